@@ -18,6 +18,11 @@ packages=(
   # firmware: Cortex-M4F cross toolchain (C, newlib, libstdc++), the emulated board (qemu-system-arm -M mps2-an386)
   # and flashing the STM32G474 over an ST-LINK (openocd; the flash_stm32g474 target, never run by the tests)
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm openocd
+  # the bridge: its TOML configuration; python-can reads the candump logs it writes (a test)
+  libtomlplusplus-dev python3-can
+  # real SocketCAN in a VM (tests/vm): the machines have no CAN in their kernel, so the tests boot Debian's own
+  # kernel (downloaded, never installed) in QEMU with a busybox initramfs and can-utils as independent clients
+  qemu-system-x86 busybox-static can-utils cpio
 )
 
 missing=()
