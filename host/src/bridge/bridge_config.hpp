@@ -1,0 +1,82 @@
+// The bridge's configuration: what `airec bridge --config FILE` reads (TOML, docs/bridge.md and the
+// line-by-line example config/bridge.toml). Plain values with safe defaults; load_bridge_config()
+// (bridge_config.cpp) fills them from a file and refuses anything it does not understand, naming the key.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include "airec/core/joint_map.hpp"
+#include "airec/link/leader_link.hpp"
+#include "bridge/leader_validator.hpp"
+#include "bridge/safety_filter.hpp"
+
+namespace airec::host::bridge {
+
+enum class CanBackend : std::uint8_t { kSocketCan, kSlcan };
+
+struct CanBusConfig {
+  CanBackend backend = CanBackend::kSocketCan;
+  std::string interface = "can0";  // SocketCAN interface name, or the slcan adapter's serial device
+  bool fd = true;                  // CAN FD frames; false: the classic-CAN fallback (docs/protocol.md)
+  int slcan_serial_baud = 115200;  // slcan only: the adapter's serial rate (USB CDC adapters ignore it)
+  int slcan_bitrate_kbit = 1000;   // slcan only: the CAN bit rate the adapter is opened with (S command)
+};
+
+enum class FollowerKind : std::uint8_t { kCan, kDynamixel, kSim };
+
+struct DynamixelFollowerConfig {
+  std::string device = "/dev/ttyUSB0";
+  int baud = 4'000'000;
+  int actuator_count = 0;
+  std::array<std::uint8_t, core::kMaxActuators> ids{};  // Dynamixel ID of actuator a (mapping.actuators[a])
+  int bus_watchdog_ms = 100;  // Bus Watchdog (addr 98) the servos are set to: they stop if the bridge dies
+};
+
+struct ArmBridgeConfig {
+  bool enabled = false;
+  link::Arm arm = link::Arm::kLeft;
+  LeaderValidatorConfig leader{};          // leader joint ranges (with a margin)
+  core::JointMapConfig<double> mapping{};  // leader -> follower joints, gripper, actuators
+  SafetyConfig safety{};                   // follower channels: joints 0..n-1, then the gripper
+  std::array<double, core::kMaxJoints + 1> current_limit_A{};  // sent in follower CAN frames, per channel
+  DynamixelFollowerConfig dynamixel{};
+};
+
+struct RealtimeConfig {
+  int fifo_priority = 80;   // SCHED_FIFO priority of the pipeline thread; 0: ordinary scheduling
+  int cpu = -1;             // pin the pipeline thread to this CPU; -1: no pinning
+  bool lock_memory = true;  // mlockall(MCL_CURRENT | MCL_FUTURE)
+};
+
+struct BridgeConfig {
+  double period_s = 0.001;  // the pipeline's tick (the leader sends at this rate)
+  CanBusConfig leader_bus{};
+  FollowerKind follower = FollowerKind::kSim;  // safe default: nothing moves until a real output is chosen
+  CanBusConfig follower_bus{.interface = "can1"};
+  std::array<ArmBridgeConfig, 2> arms{};  // [0] left, [1] right
+  RealtimeConfig realtime{};
+  double stats_period_s = 1.0;
+  bool engage_on_start = false;  // true: start the bumpless ramp as soon as the leader is valid
+};
+
+// A configuration file that cannot be used: which key (dotted path, e.g.
+// "arm.left.safety.joint[3].upper_rad") and why. `airec bridge` prints it and exits 2.
+class BridgeConfigError : public std::runtime_error {
+ public:
+  BridgeConfigError(std::string key, const std::string& why)
+      : std::runtime_error(key + ": " + why), key_(std::move(key)) {}
+  const std::string& key() const { return key_; }
+
+ private:
+  std::string key_;
+};
+
+// Parses TOML text (source_name for messages); throws BridgeConfigError. Unknown keys are errors.
+BridgeConfig parse_bridge_config(const std::string& toml_text, const std::string& source_name);
+BridgeConfig load_bridge_config(const std::string& path);
+
+}  // namespace airec::host::bridge
