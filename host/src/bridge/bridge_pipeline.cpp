@@ -1,0 +1,332 @@
+#include "bridge/bridge_pipeline.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace airec::host::bridge {
+namespace {
+
+constexpr std::uint64_t kTimeSyncPeriod_ns = 1'000'000'000;
+constexpr double kMaxCredit = 2.0;
+constexpr double kHoldAfterPeriods = 1.5;
+// Credit is a sum of ratios of integers: a deadline computed for "credit reaches 1" may land a rounding
+// error short of it. The tolerance makes that deadline do its step (and so the loop always progresses).
+constexpr double kCreditTolerance = 1e-9;
+constexpr double kWireMaxPosition_rad = 32767 * link::kFollowerPositionPerLsb_rad;
+
+link::FollowerCommandState wire_state(BridgeState s) {
+  switch (s) {
+    case BridgeState::kDisengaged:
+      return link::FollowerCommandState::kDisengaged;
+    case BridgeState::kEngaging:
+      return link::FollowerCommandState::kEngaging;
+    case BridgeState::kEngaged:
+      return link::FollowerCommandState::kEngaged;
+    case BridgeState::kStaleHold:
+      return link::FollowerCommandState::kStaleHold;
+    case BridgeState::kEstop:
+      return link::FollowerCommandState::kEstop;
+  }
+  return link::FollowerCommandState::kEstop;
+}
+
+std::string arm_key(int i) {
+  return i == 0 ? "arm.left" : "arm.right";
+}
+
+}  // namespace
+
+BridgePipeline::BridgePipeline(const BridgeConfig& config) : config_(config) {
+  if (!(config.period_s > 0.0) || !(config.period_s <= 0.1))
+    throw BridgeConfigError("period_s", "must be in (0, 0.1] s");
+  period_ns_ = static_cast<std::uint64_t>(std::llround(config.period_s * 1e9));
+  hold_delay_ns_ = static_cast<std::uint64_t>(std::llround(kHoldAfterPeriods * config.period_s * 1e9));
+  bool any = false;
+  for (int i = 0; i < 2; ++i) {
+    const ArmBridgeConfig& c = config.arms[static_cast<std::size_t>(i)];
+    ArmRuntime& a = arms_[static_cast<std::size_t>(i)];
+    a.arm = static_cast<link::Arm>(i);
+    if (!c.enabled) continue;
+    any = true;
+    a.enabled = true;
+    if (c.arm != a.arm) throw BridgeConfigError(arm_key(i), "arm side does not match its table");
+    if (a.map.configure(c.mapping) != core::Status::kOk)
+      throw BridgeConfigError(arm_key(i) + ".joint", "the joint mapping is invalid");
+    a.channels = c.mapping.joint_count + 1;
+    SafetyConfig safety = c.safety;
+    safety.period_s = config.period_s;
+    if (safety.joint_count != a.channels)
+      throw BridgeConfigError(arm_key(i) + ".safety", "needs one channel per joint plus the gripper");
+    for (int j = 0; j < safety.joint_count; ++j) {
+      const auto& l = safety.joints[static_cast<std::size_t>(j)];
+      if (std::fabs(l.lower_rad) > kWireMaxPosition_rad || std::fabs(l.upper_rad) > kWireMaxPosition_rad)
+        throw BridgeConfigError(arm_key(i) + ".joint[" + std::to_string(j) + "]",
+                                "follower limits beyond the wire's +-3.2767 rad");
+    }
+    if (!a.safety.configure(safety))
+      throw BridgeConfigError(arm_key(i) + ".safety", "the safety limits are invalid");
+    a.validator = LeaderValidator(c.leader);
+    for (int j = 0; j < a.channels; ++j) {
+      const double amps = c.current_limit_A[static_cast<std::size_t>(j)];
+      if (!(amps >= 0.0 && amps <= 65.535))
+        throw BridgeConfigError(arm_key(i) + ".joint[" + std::to_string(j) + "].current_limit_A",
+                                "must be in [0, 65.535] A");
+      a.current_limit_A[static_cast<std::size_t>(j)] = amps;
+    }
+    a.engage_when_ready = config.engage_on_start;
+  }
+  if (!any) throw BridgeConfigError("arm", "no arm is enabled");
+}
+
+void BridgePipeline::emit(Bus bus, const hal::CanFrame& frame) {
+  if (output_count_ == kMaxOutputs) {
+    ++stats_.output_overflows;
+    return;
+  }
+  outputs_[output_count_++] = OutputFrame{bus, frame};
+}
+
+void BridgePipeline::on_frame(Bus bus, const hal::CanFrame& frame, std::uint64_t t_ns) {
+  for (ArmRuntime& a : arms_)
+    if (a.enabled) advance_credit(a, t_ns, period_ns_);
+  if (bus == Bus::kFollower) {
+    for (ArmRuntime& a : arms_)
+      if (a.enabled && !frame.extended &&
+          frame.id == link::follower_frame_id(a.arm, link::FollowerMessage::kState))
+        return on_follower_state(a, frame);
+    ++stats_.ignored_frames;
+    return;
+  }
+  if (bus != Bus::kLeader) return;
+  if (!frame.extended && frame.id == link::kEstopId) {
+    link::Estop e;
+    if (link::decode(frame, e) == link::LinkStatus::kOk) return on_estop(e);
+    ++stats_.ignored_frames;
+    return;
+  }
+  if (!frame.extended && frame.id == link::kBridgeControlId) {
+    link::BridgeControl c;
+    if (link::decode(frame, c) == link::LinkStatus::kOk) return on_control(c);
+    ++stats_.ignored_frames;
+    return;
+  }
+  for (ArmRuntime& a : arms_) {
+    if (!a.enabled || frame.extended) continue;
+    ArmPipelineStats& s = stats_.arms[index(a.arm)];
+    if (frame.id == link::frame_id(a.arm, link::Message::kLeaderState))
+      return on_leader_state(a, frame, t_ns);
+    if (frame.id == link::frame_id(a.arm, link::Message::kHeartbeat)) {
+      ++s.heartbeats;
+      return;
+    }
+    if (frame.id == link::frame_id(a.arm, link::Message::kFault)) {
+      link::FaultReport r;
+      if (link::decode(a.arm, frame, r) == link::LinkStatus::kOk) {
+        ++s.fault_reports;
+        s.last_leader_faults = r.fault_flags;
+      }
+      return;
+    }
+    if (frame.id == link::frame_id(a.arm, link::Message::kTimeSyncReply)) {
+      link::TimeSyncReply r;
+      if (link::decode(a.arm, frame, r) == link::LinkStatus::kOk) on_time_sync_reply(a, r, t_ns);
+      return;
+    }
+  }
+  ++stats_.ignored_frames;
+}
+
+void BridgePipeline::on_leader_state(ArmRuntime& a, const hal::CanFrame& frame, std::uint64_t t_ns) {
+  ArmPipelineStats& s = stats_.arms[index(a.arm)];
+  ++s.leader_frames;
+  link::LeaderState state;
+  const link::LinkStatus status = link::decode(a.arm, frame, state);
+  if (status != link::LinkStatus::kOk) {
+    ++s.leader_decode_errors;
+    s.last_decode_error = status;
+    return;
+  }
+  if (a.validator.check(state) != LeaderVerdict::kAccepted) return;
+  core::JointVec<double> leader = core::JointVec<double>::Zero();
+  const int joints = a.channels - 1;
+  for (int j = 0; j < joints; ++j)
+    leader[j] = static_cast<double>(state.position_rad[static_cast<std::size_t>(j)]);
+  core::FollowerTargets<double> mapped;
+  a.map.map(leader, static_cast<double>(state.position_rad[link::kLinkJoints - 1]), mapped);
+  if (mapped.invalid_mask != 0) {
+    ++s.mapped_invalid;
+    return;
+  }
+  Target target{};
+  for (int j = 0; j < joints; ++j) target[static_cast<std::size_t>(j)] = mapped.joint_rad[j];
+  target[static_cast<std::size_t>(joints)] = mapped.gripper;
+  if (a.pending) ++s.coalesced;
+  a.pending = target;
+  a.pending_leader_time_us = state.leader_time_us;
+  if (a.engage_when_ready && s.follower_pose_known && a.safety.state() == BridgeState::kDisengaged) {
+    a.safety.engage();
+    a.engage_when_ready = false;
+  }
+  run_due(a, t_ns);
+}
+
+void BridgePipeline::on_follower_state(ArmRuntime& a, const hal::CanFrame& frame) {
+  ArmPipelineStats& s = stats_.arms[index(a.arm)];
+  link::FollowerState state;
+  if (link::decode(a.arm, frame, state) != link::LinkStatus::kOk || state.channel_count != a.channels) {
+    ++s.follower_decode_errors;
+    return;
+  }
+  ++s.follower_states;
+  Target pose{};
+  bool complete = true;
+  for (int j = 0; j < a.channels; ++j) {
+    pose[static_cast<std::size_t>(j)] = state.position_rad[static_cast<std::size_t>(j)];
+    complete = complete && std::isfinite(state.position_rad[static_cast<std::size_t>(j)]);
+  }
+  // Only a complete pose makes it known; a partial one still updates the channels it has (the filter keeps
+  // the others) once the pose is known.
+  if (complete || s.follower_pose_known) {
+    a.safety.set_follower_pose(pose);
+    s.follower_pose_known = true;
+  }
+}
+
+void BridgePipeline::on_estop(const link::Estop& e) {
+  if (e.latch) {
+    ++stats_.estops;
+    for (ArmRuntime& a : arms_)
+      if (a.enabled) {
+        a.safety.estop();
+        a.pending.reset();
+        a.engage_when_ready = false;
+      }
+  } else {
+    ++stats_.estop_resets;
+    for (ArmRuntime& a : arms_)
+      if (a.enabled) a.safety.reset_estop();
+  }
+  // The follower's controllers see the e-stop (and its reset) directly too, not only as a command state.
+  hal::CanFrame f;
+  if (link::encode(e, f) == link::LinkStatus::kOk) emit(Bus::kFollower, f);
+}
+
+void BridgePipeline::on_control(const link::BridgeControl& c) {
+  for (ArmRuntime& a : arms_) {
+    if (!a.enabled || !(c.arm_mask & (1u << index(a.arm)))) continue;
+    if (c.command == link::BridgeControlCommand::kDisengage) {
+      a.safety.disengage();
+      a.engage_when_ready = false;
+    } else if (!stats_.arms[index(a.arm)].follower_pose_known) {
+      ++stats_.arms[index(a.arm)].engage_refused;
+    } else {
+      a.safety.engage();
+    }
+  }
+}
+
+void BridgePipeline::on_time_sync_reply(ArmRuntime& a, const link::TimeSyncReply& r, std::uint64_t t_ns) {
+  ArmPipelineStats& s = stats_.arms[index(a.arm)];
+  const auto now_us = static_cast<std::uint32_t>(t_ns / 1000);
+  const auto round_trip_us = static_cast<std::uint32_t>(now_us - r.host_time_us);  // wrap-safe
+  if (round_trip_us > 100'000) return;  // a stale or foreign reply says nothing about the offset
+  const std::uint32_t midpoint_us = r.host_time_us + round_trip_us / 2;
+  s.leader_minus_host_us = static_cast<std::int32_t>(r.leader_time_us - midpoint_us);
+  s.time_sync_round_trip_us = round_trip_us;
+  s.clock_offset_known = true;
+}
+
+void BridgePipeline::advance_credit(ArmRuntime& a, std::uint64_t t_ns, std::uint64_t period_ns) {
+  if (!a.started) {
+    a.started = true;
+    a.credit_time_ns = t_ns;
+    a.last_step_ns = t_ns;
+    a.next_time_sync_ns = t_ns;
+    return;
+  }
+  if (t_ns <= a.credit_time_ns) return;  // inputs slightly out of order: no credit from the past
+  a.credit = std::min(
+      kMaxCredit, a.credit + static_cast<double>(t_ns - a.credit_time_ns) / static_cast<double>(period_ns));
+  a.credit_time_ns = t_ns;
+}
+
+void BridgePipeline::run_due(ArmRuntime& a, std::uint64_t t_ns) {
+  advance_credit(a, t_ns, period_ns_);
+  if (a.credit < 1.0 - kCreditTolerance) return;
+  if (a.pending) {
+    const Target target = *a.pending;
+    a.pending.reset();
+    a.last_leader_time_us = a.pending_leader_time_us;
+    step(a, t_ns, target);
+  } else if (t_ns - a.last_step_ns >= hold_delay_ns_) {
+    ++stats_.arms[index(a.arm)].hold_steps;
+    step(a, t_ns, std::nullopt);
+  }
+}
+
+void BridgePipeline::on_time(std::uint64_t t_ns) {
+  for (ArmRuntime& a : arms_) {
+    if (!a.enabled || !a.started) continue;
+    run_due(a, t_ns);
+    if (t_ns >= a.next_time_sync_ns) {
+      a.next_time_sync_ns = t_ns + kTimeSyncPeriod_ns;
+      hal::CanFrame f;
+      const link::TimeSyncRequest req{static_cast<std::uint32_t>(t_ns / 1000), ++a.time_sync_sequence};
+      if (link::encode(a.arm, req, f) == link::LinkStatus::kOk) emit(Bus::kLeader, f);
+    }
+  }
+}
+
+std::uint64_t BridgePipeline::next_deadline_ns() const {
+  std::uint64_t next = std::numeric_limits<std::uint64_t>::max();
+  for (const ArmRuntime& a : arms_) {
+    if (!a.enabled) continue;
+    if (!a.started) continue;  // nothing received for this arm yet: nothing to hold, nobody to sync with
+    const double missing = std::max(0.0, 1.0 - a.credit) * static_cast<double>(period_ns_);
+    const auto credit_at = a.credit_time_ns + static_cast<std::uint64_t>(std::ceil(missing));
+    const auto hold_at = a.last_step_ns + hold_delay_ns_;
+    next = std::min({next, a.pending ? credit_at : std::max(credit_at, hold_at), a.next_time_sync_ns});
+  }
+  return next;
+}
+
+void BridgePipeline::step(ArmRuntime& a, std::uint64_t t_ns, const std::optional<Target>& target) {
+  ArmPipelineStats& s = stats_.arms[index(a.arm)];
+  a.credit -= 1.0;
+  a.last_step_ns = t_ns;
+  ++s.steps;
+  const SafetyCommand& cmd = a.safety.step(t_ns, target);
+  s.state = cmd.state;
+  if (!s.follower_pose_known) return;  // never command a follower whose pose we have not seen
+
+  link::FollowerCommand out;
+  out.state = wire_state(cmd.state);
+  out.sequence = ++a.command_sequence;
+  out.leader_time_us = target ? a.last_leader_time_us : 0;
+  out.channel_count = a.channels;
+  out.clipped_mask = cmd.clipped_mask;
+  link::RawTargetRecord raw;
+  raw.state = out.state;
+  raw.sequence = out.sequence;
+  raw.channel_count = a.channels;
+  raw.clipped_mask = cmd.clipped_mask;
+  for (int j = 0; j < a.channels; ++j) {
+    const auto k = static_cast<std::size_t>(j);
+    out.target_rad[k] = cmd.command_rad[k];
+    out.current_limit_A[k] = a.current_limit_A[k];
+    raw.raw_rad[k] = static_cast<float>(cmd.raw_rad[k]);
+  }
+  hal::CanFrame f;
+  // The limits were checked against the wire's range at construction, so encoding cannot fail; if it ever
+  // did, nothing is sent (the follower's own watchdog then stops it) rather than a wrapped value.
+  if (link::encode(a.arm, out, f) == link::LinkStatus::kOk) {
+    emit(Bus::kFollower, f);
+    ++s.commands_sent;
+    a.last_command = out;
+  }
+  if (link::encode(a.arm, raw, f) == link::LinkStatus::kOk) emit(Bus::kLogOnly, f);
+}
+
+}  // namespace airec::host::bridge

@@ -1,0 +1,161 @@
+// The bridge's pipeline, as a deterministic function of its inputs: received frames (leader bus, follower
+// bus) and the passing of time, each with a timestamp, in; frames to send (and to log) out. The real-time
+// loop (bridge_loop) feeds it kernel receive timestamps; `airec bridge --replay` feeds it a log's. Same
+// inputs, same outputs, bit for bit — which is what makes a replay a test.
+//
+// Per arm: receive -> decode (link::decode) -> validate (LeaderValidator) -> map (core::JointMap: offsets,
+// signs, tandem actuators, gripper) -> safety (SafetyFilter: limits, slew, bumpless engage, staleness hold,
+// latched e-stop) -> encode (link::FollowerCommand) -> send. The safety stage moves at most one period's
+// worth per step, so steps are paced: a leader state is stepped at once if the arm has step credit (credit
+// accrues one per period, at most two: a late frame followed by an early one costs no latency), otherwise it
+// waits for the credit, newer states replacing older ones. With no leader state for 1.5 periods the arm
+// steps without a target (the hold, and the staleness watchdog's clock). Sustained, no arm steps faster than
+// one step per period, so the velocity and acceleration limits hold in wall time, not just per step.
+//
+// Nothing is commanded to an arm whose follower pose is unknown (no FollowerState yet): its first command
+// would otherwise be a jump to zero. Engaging such an arm is refused and counted.
+//
+// No allocation after construction; outputs go to a fixed-capacity buffer the caller drains.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <span>
+
+#include "airec/core/joint_map.hpp"
+#include "airec/hal/can_frame.hpp"
+#include "airec/link/follower_link.hpp"
+#include "airec/link/leader_link.hpp"
+#include "bridge/bridge_config.hpp"
+#include "bridge/leader_validator.hpp"
+#include "bridge/safety_filter.hpp"
+
+namespace airec::host::bridge {
+
+enum class Bus : std::uint8_t { kLeader = 0, kFollower = 1, kLogOnly = 2 };
+
+struct OutputFrame {
+  Bus bus = Bus::kFollower;
+  hal::CanFrame frame{};
+};
+
+struct ArmPipelineStats {
+  std::uint64_t leader_frames = 0;  // LeaderState frames for this arm
+  std::uint64_t leader_decode_errors = 0;
+  link::LinkStatus last_decode_error = link::LinkStatus::kOk;
+  std::uint64_t mapped_invalid = 0;  // accepted by the validator but a mapped target was not finite
+  std::uint64_t coalesced = 0;       // states replaced by a newer one while waiting for step credit
+  std::uint64_t steps = 0;
+  std::uint64_t hold_steps = 0;  // steps without a new target
+  std::uint64_t commands_sent = 0;
+  std::uint64_t engage_refused = 0;  // engage asked while the follower pose was unknown
+  std::uint64_t follower_states = 0;
+  std::uint64_t follower_decode_errors = 0;
+  std::uint64_t heartbeats = 0;
+  std::uint64_t fault_reports = 0;
+  std::uint16_t last_leader_faults = 0;
+  bool follower_pose_known = false;
+  BridgeState state = BridgeState::kDisengaged;
+  // Leader clock offset from the time sync (leader_us - host_us), valid once a reply arrived.
+  bool clock_offset_known = false;
+  std::int64_t leader_minus_host_us = 0;
+  std::int64_t time_sync_round_trip_us = 0;
+};
+
+struct PipelineStats {
+  std::array<ArmPipelineStats, 2> arms{};
+  std::uint64_t estops = 0;  // latch frames taken (leader bus, local)
+  std::uint64_t estop_resets = 0;
+  std::uint64_t ignored_frames = 0;    // frames on our buses that are not ours (other nodes)
+  std::uint64_t output_overflows = 0;  // outputs dropped because the caller did not drain (a bug)
+};
+
+class BridgePipeline {
+ public:
+  static constexpr std::size_t kMaxOutputs = 32;
+
+  // Throws BridgeConfigError if the configuration cannot be run (parse_bridge_config already checks this;
+  // the pipeline checks again so a hand-built configuration is held to the same rules).
+  explicit BridgePipeline(const BridgeConfig& config);
+
+  // A frame received on bus at t_ns (its receive timestamp). Leader bus: LeaderState, e-stop,
+  // BridgeControl, heartbeat, fault, time sync reply. Follower bus: FollowerState.
+  void on_frame(Bus bus, const hal::CanFrame& frame, std::uint64_t t_ns);
+  // Time has reached t_ns: steps that are due run now (pending states, hold steps, time sync requests).
+  void on_time(std::uint64_t t_ns);
+  // When on_time() next has something to do (ns, same clock as the inputs; max when nothing is due).
+  std::uint64_t next_deadline_ns() const;
+  // on_time() at every deadline up to and including t_ns, in order, handing each one's outputs to
+  // sink(const OutputFrame&) and clearing them: what the loop and the replay call before each input and when
+  // they wake, so both take the same steps at the same times. (The outputs of the frames before must have
+  // been drained.)
+  template <typename Sink>
+  void advance_to(std::uint64_t t_ns, Sink&& sink) {
+    for (std::uint64_t d = next_deadline_ns(); d <= t_ns;) {
+      on_time(d);
+      for (const OutputFrame& o : outputs()) sink(o);
+      clear_outputs();
+      const std::uint64_t next = next_deadline_ns();
+      if (next <= d) break;  // no progress: never spin (the credit tolerance makes this unreachable)
+      d = next;
+    }
+  }
+
+  std::span<const OutputFrame> outputs() const { return {outputs_.data(), output_count_}; }
+  void clear_outputs() { output_count_ = 0; }
+
+  const PipelineStats& stats() const { return stats_; }
+  const SafetyCounters& safety_counters(link::Arm arm) const { return arms_[index(arm)].safety.counters(); }
+  const LeaderValidatorCounters& validator_counters(link::Arm arm) const {
+    return arms_[index(arm)].validator.counters();
+  }
+  bool arm_enabled(link::Arm arm) const { return arms_[index(arm)].enabled; }
+  // The command last sent to an arm (for tests and the stats report).
+  const link::FollowerCommand& last_command(link::Arm arm) const { return arms_[index(arm)].last_command; }
+
+ private:
+  using Target = std::array<double, kMaxBridgeJoints>;
+  struct ArmRuntime {
+    bool enabled = false;
+    link::Arm arm = link::Arm::kLeft;
+    int channels = 0;  // mapping joints + the gripper
+    LeaderValidator validator{LeaderValidatorConfig{}};
+    core::JointMap<double> map{};
+    SafetyFilter safety{};
+    std::array<double, link::kFollowerChannels> current_limit_A{};
+    double credit = 2.0;
+    std::uint64_t credit_time_ns = 0;
+    std::uint64_t last_step_ns = 0;
+    bool started = false;  // first input seen: the clocks above are set
+    std::optional<Target> pending{};
+    std::uint32_t pending_leader_time_us = 0;
+    std::uint32_t last_leader_time_us = 0;
+    std::uint16_t command_sequence = 0;
+    link::FollowerCommand last_command{};
+    std::uint64_t next_time_sync_ns = 0;
+    std::uint32_t time_sync_sequence = 0;
+    bool engage_when_ready = false;
+  };
+  static std::size_t index(link::Arm arm) { return static_cast<std::size_t>(arm); }
+
+  void on_leader_state(ArmRuntime& a, const hal::CanFrame& frame, std::uint64_t t_ns);
+  void on_follower_state(ArmRuntime& a, const hal::CanFrame& frame);
+  void on_estop(const link::Estop& estop);
+  void on_control(const link::BridgeControl& control);
+  void on_time_sync_reply(ArmRuntime& a, const link::TimeSyncReply& reply, std::uint64_t t_ns);
+  static void advance_credit(ArmRuntime& a, std::uint64_t t_ns, std::uint64_t period_ns);
+  void run_due(ArmRuntime& a, std::uint64_t t_ns);
+  void step(ArmRuntime& a, std::uint64_t t_ns, const std::optional<Target>& target);
+  void emit(Bus bus, const hal::CanFrame& frame);
+
+  BridgeConfig config_;
+  std::uint64_t period_ns_ = 1'000'000;
+  std::uint64_t hold_delay_ns_ = 1'500'000;
+  std::array<ArmRuntime, 2> arms_{};
+  std::array<OutputFrame, kMaxOutputs> outputs_{};
+  std::size_t output_count_ = 0;
+  PipelineStats stats_{};
+};
+
+}  // namespace airec::host::bridge
