@@ -21,6 +21,7 @@
 #include "airec/sim/arm_plant.hpp"
 #include "airec/sim/servo.hpp"
 #include "airec/sim/world.hpp"
+#include "inertia_plant.hpp"
 
 namespace airec::sim {
 namespace {
@@ -28,32 +29,13 @@ namespace {
 namespace xm = dxl::xm;
 using Bytes = std::vector<std::uint8_t>;
 
-// Each port an inertia with viscous damping, explicit Euler (the same small plant as servo_test.cpp).
-class InertiaPlant final : public ArmPlant {
- public:
-  explicit InertiaPlant(std::size_t ports) : ports_(ports) {}
-  std::span<MotorPort> motors() override { return ports_; }
-  double timestep_s() const override { return 0.001; }
-  void step() override {
-    for (MotorPort& p : ports_) {
-      const double acceleration = (p.torque_command_Nm - 0.5 * p.velocity_rad_s) / 0.01;
-      p.position_rad += p.velocity_rad_s * 0.001;
-      p.velocity_rad_s += acceleration * 0.001;
-    }
-    time_s_ += 0.001;
-  }
-  double time_s() const override { return time_s_; }
-
- private:
-  std::vector<MotorPort> ports_;
-  double time_s_ = 0.0;
-};
+using testing::InertiaPlant;
 
 // n servos with IDs 1..n on ports 0..n-1, all on one bus. Port i starts at i * 0.1 rad so that every servo
 // reads differently.
 struct Rig {
   explicit Rig(std::size_t n, std::uint8_t return_delay_2us = 0, const SimServoBusConfig& bus_config = {})
-      : plant(n), world(plant), bus(world, bus_config) {
+      : plant(n, 0.01, 0.5), world(plant), bus(world, bus_config) {
     for (std::size_t i = 0; i < n; ++i) {
       plant.motors()[i].position_rad = 0.1 * static_cast<double>(i);
       SimServoConfig c;

@@ -1,0 +1,245 @@
+// The all-Dynamixel follower (`[follower] kind = "dynamixel"`): the bridge's follower bus is a Dynamixel
+// Protocol 2.0 serial bus. Seen by the pipeline as a CanChannel, so the same pipeline drives it: each
+// FollowerCommand becomes one Sync Write of Goal Position to every actuator of the arm (tandem actuators
+// included: actuator angle = sign * joint angle + offset, docs/bridge.md), and the servos' Present Position
+// comes back as FollowerState frames (read at open, then every pose_read_every commands), which the bumpless
+// engage starts from.
+//
+// Bring-up (open()), per servo: ping, torque off, Extended Position mode (4: a joint that came back one turn
+// off still maps), Bus Watchdog 0 (clears an expired one), then Goal Position := Present Position and torque
+// on — so enabling torque never moves the arm — and last the Bus Watchdog (default 100 ms) on every servo:
+// if the bridge dies or stalls, the servos stop on their own. Angles: 0 rad is the servo's centre, 2048
+// ticks; 4096 ticks per turn.
+//
+// Templated on the bus and clock so the host's serial port and sim_hal's simulated servos run the same code.
+// send() and receive() allocate nothing.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <span>
+#include <stdexcept>
+#include <string>
+
+#include "airec/core/actuator.hpp"
+#include "airec/dxl/control_table.hpp"
+#include "airec/dxl/endian.hpp"
+#include "airec/dxl/packet.hpp"
+#include "airec/dxl/receiver.hpp"
+#include "airec/dxl/servo_setup.hpp"
+#include "airec/hal/clock.hpp"
+#include "airec/hal/servo_bus.hpp"
+#include "airec/link/follower_link.hpp"
+#include "bridge/bridge_config.hpp"
+#include "bridge/can_channel.hpp"
+
+namespace airec::host::bridge {
+
+// 0 rad at tick 2048, 4096 ticks per turn; a mirrored mounting is the actuator's sign in the mapping.
+inline constexpr core::ServoAngleMap kFollowerServoAngles{};
+
+struct DynamixelFollowerCounters {
+  std::uint64_t sync_writes = 0;
+  std::uint64_t write_failures = 0;
+  std::uint64_t pose_reads = 0;
+  std::uint64_t incomplete_pose_reads = 0;
+};
+
+template <hal::ServoBus Bus, hal::MonotonicClock Clock>
+class DynamixelFollower final : public CanChannel {
+ public:
+  DynamixelFollower(Bus& bus, Clock& clock, link::Arm arm, const ArmBridgeConfig& config, std::string name,
+                    int pose_read_every = 50)
+      : bus_(bus),
+        clock_(clock),
+        arm_(arm),
+        config_(config),
+        name_(std::move(name)),
+        pose_read_every_(pose_read_every) {
+    actuators_ = config.mapping.actuator_count;
+    if (actuators_ < 1 || actuators_ != config.dynamixel.actuator_count)
+      throw std::runtime_error(name_ + ": every actuator of the mapping needs a Dynamixel id");
+    channels_ = config.mapping.joint_count + 1;
+    for (int a = 0; a < actuators_; ++a)
+      ids_[static_cast<std::size_t>(a)] = config.dynamixel.ids[static_cast<std::size_t>(a)];
+  }
+
+  // Brings every servo up as described above; throws std::runtime_error naming the servo and the step.
+  void open() {
+    dxl::ServoConfigurator<Bus, Clock> setup(bus_, clock_);
+    for (int a = 0; a < actuators_; ++a) {
+      dxl::ServoSetup s;
+      s.id = ids_[static_cast<std::size_t>(a)];
+      s.mode = dxl::xm::OperatingMode::kExtendedPosition;
+      s.bus_watchdog_20ms = 0;
+      s.torque_on = false;
+      const dxl::SetupResult r = setup.configure(s);
+      if (!r.ok)
+        throw std::runtime_error(name_ + ": servo id " + std::to_string(s.id) + " failed at " +
+                                 dxl::to_string(r.failed_step) +
+                                 (r.no_reply ? " (no reply: wiring, baud rate, id?)" : " (error reply)"));
+    }
+    if (!read_pose())
+      throw std::runtime_error(name_ + ": not every servo answered the Present Position read");
+    for (int a = 0; a < actuators_; ++a) {
+      const std::uint8_t id = ids_[static_cast<std::size_t>(a)];
+      if (!write_one(id, dxl::xm::kGoalPosition,
+                     static_cast<std::uint32_t>(present_ticks_[static_cast<std::size_t>(a)])) ||
+          !write_one(id, dxl::xm::kTorqueEnable, 1) ||
+          !write_one(id, dxl::xm::kBusWatchdog,
+                     static_cast<std::uint32_t>(config_.dynamixel.bus_watchdog_ms / 20)))
+        throw std::runtime_error(name_ + ": servo id " + std::to_string(id) + " refused torque-on");
+    }
+    pose_pending_ = true;
+  }
+
+  const std::string& name() const override { return name_; }
+  int readable_fd() const override { return -1; }
+  CanBusState bus_state() const override { return CanBusState::kErrorActive; }
+  const CanChannelCounters& counters() const override { return counters_; }
+  const DynamixelFollowerCounters& dxl_counters() const { return dxl_counters_; }
+
+  // FollowerCommand of our arm: one Sync Write of every actuator's Goal Position. An e-stop frame: the servos
+  // keep their last goal (they hold). Anything else is not for this bus and is accepted silently.
+  bool send(const hal::CanFrame& frame) override {
+    link::FollowerCommand c;
+    if (link::decode(arm_, frame, c) != link::LinkStatus::kOk) return true;
+    if (c.channel_count != channels_) {
+      ++counters_.tx_dropped;
+      return false;
+    }
+    std::array<std::array<std::uint8_t, 4>, core::kMaxActuators> data{};
+    std::array<dxl::SyncWriteEntry, core::kMaxActuators> entries{};
+    for (int a = 0; a < actuators_; ++a) {
+      const auto k = static_cast<std::size_t>(a);
+      const auto& m = config_.mapping.actuators[k];
+      const int channel = m.joint == core::kGripperJoint ? channels_ - 1 : m.joint;
+      const double angle = m.sign * c.target_rad[static_cast<std::size_t>(channel)] + m.offset_rad;
+      dxl::write_le(data[k], 0, 4,
+                    static_cast<std::uint32_t>(core::rad_to_ticks(kFollowerServoAngles, angle)));
+      entries[k] = dxl::SyncWriteEntry{ids_[k], std::span<const std::uint8_t>(data[k].data(), 4)};
+    }
+    const dxl::EncodeResult e = dxl::encode_sync_write(
+        dxl::xm::kGoalPosition.address, 4,
+        std::span<const dxl::SyncWriteEntry>(entries.data(), static_cast<std::size_t>(actuators_)), tx_);
+    if (!e.ok() || !bus_.send(std::span<const std::uint8_t>(tx_.data(), e.size_bytes))) {
+      ++dxl_counters_.write_failures;
+      ++counters_.tx_dropped;
+      return false;
+    }
+    ++dxl_counters_.sync_writes;
+    ++counters_.tx_frames;
+    if (pose_read_every_ > 0 && ++commands_since_read_ >= pose_read_every_) {
+      commands_since_read_ = 0;
+      if (read_pose()) pose_pending_ = true;
+    }
+    return true;
+  }
+
+  // The last pose read, once, as a FollowerState frame.
+  bool receive(ReceivedCanFrame& out) override {
+    if (!pose_pending_) return false;
+    pose_pending_ = false;
+    link::FollowerState s;
+    s.sequence = ++state_sequence_;
+    s.torque_on = true;
+    s.channel_count = channels_;
+    for (int j = 0; j < channels_; ++j) s.position_rad[static_cast<std::size_t>(j)] = std::nan("");
+    // Each channel from its first actuator (a tandem joint's second actuator follows the first).
+    for (int a = actuators_ - 1; a >= 0; --a) {
+      const auto& m = config_.mapping.actuators[static_cast<std::size_t>(a)];
+      const int channel = m.joint == core::kGripperJoint ? channels_ - 1 : m.joint;
+      s.position_rad[static_cast<std::size_t>(channel)] =
+          m.sign *
+          (core::ticks_to_rad<double>(kFollowerServoAngles, present_ticks_[static_cast<std::size_t>(a)]) -
+           m.offset_rad);
+    }
+    if (link::encode(arm_, s, out.frame) != link::LinkStatus::kOk) return false;
+    out.rx_time_ns = pose_time_ns_;
+    ++counters_.rx_frames;
+    return true;
+  }
+
+ private:
+  bool write_one(std::uint8_t id, dxl::xm::Field field, std::uint32_t value) {
+    std::array<std::uint8_t, 4> data{};
+    dxl::write_le(data, 0, field.size_bytes, value);
+    const dxl::EncodeResult e = dxl::encode_write(
+        id, field.address, std::span<const std::uint8_t>(data.data(), field.size_bytes), tx_);
+    return e.ok() && exchange(std::span<const std::uint8_t>(tx_.data(), e.size_bytes), 1, nullptr);
+  }
+
+  // One Sync Read of Present Position; true if every servo answered (present_ticks_ updated).
+  bool read_pose() {
+    ++dxl_counters_.pose_reads;
+    const dxl::EncodeResult e = dxl::encode_sync_read(
+        dxl::xm::kPresentPosition.address, 4,
+        std::span<const std::uint8_t>(ids_.data(), static_cast<std::size_t>(actuators_)), tx_);
+    std::uint32_t answered_mask = 0;
+    const bool ok = e.ok() && exchange(std::span<const std::uint8_t>(tx_.data(), e.size_bytes), actuators_,
+                                       &answered_mask);
+    if (!ok) ++dxl_counters_.incomplete_pose_reads;
+    pose_time_ns_ = clock_.now_ns();
+    return ok;
+  }
+
+  // Sends request and collects `replies` good status packets (positions into present_ticks_ when
+  // answered_mask is given) until the reply timeout.
+  bool exchange(std::span<const std::uint8_t> request, int replies, std::uint32_t* answered_mask) {
+    rx_.reset();
+    if (!bus_.send(request)) return false;
+    const std::uint64_t deadline = clock_.now_ns() + kReplyTimeout_ns;
+    int got = 0;
+    std::array<std::uint8_t, 1> byte{};
+    while (got < replies && bus_.receive(byte, deadline) == 1) {
+      for (dxl::RxEvent ev = rx_.push_byte(byte[0]); ev != dxl::RxEvent::kNone; ev = rx_.poll()) {
+        dxl::StatusPacket status;
+        if (ev != dxl::RxEvent::kPacketReady ||
+            dxl::decode_status(rx_.packet(), params_, status) != dxl::Result::kOk ||
+            dxl::error_number(status.error) != dxl::ErrorNumber::kNone)
+          continue;
+        if (answered_mask == nullptr) {
+          ++got;
+          continue;
+        }
+        for (int a = 0; a < actuators_; ++a) {
+          const auto k = static_cast<std::size_t>(a);
+          if (status.id != ids_[k] || status.params.size() != 4 || (*answered_mask & (1u << a))) continue;
+          std::uint32_t raw = 0;
+          if (!dxl::read_le(status.params, 0, 4, raw)) continue;
+          present_ticks_[k] = dxl::sign_extend(raw, 4);
+          *answered_mask |= 1u << a;
+          ++got;
+        }
+      }
+    }
+    return got >= replies;
+  }
+
+  // Replies at 4 Mbit/s take tens of microseconds; 5 ms also covers a servo still at the factory Return
+  // Delay (500 us) on a 57.6 kbit/s bus for a short read.
+  static constexpr std::uint64_t kReplyTimeout_ns = 5'000'000;
+
+  Bus& bus_;
+  Clock& clock_;
+  link::Arm arm_;
+  ArmBridgeConfig config_;
+  std::string name_;
+  int pose_read_every_;
+  int actuators_ = 0;
+  int channels_ = 0;
+  std::array<std::uint8_t, core::kMaxActuators> ids_{};
+  std::array<std::int32_t, core::kMaxActuators> present_ticks_{};
+  std::array<std::uint8_t, dxl::kMaxPacketBytes> tx_{};
+  std::array<std::uint8_t, dxl::kMaxPacketBytes> params_{};
+  dxl::Receiver rx_{};
+  bool pose_pending_ = false;
+  std::uint64_t pose_time_ns_ = 0;
+  int commands_since_read_ = 0;
+  std::uint16_t state_sequence_ = 0;
+  CanChannelCounters counters_{};
+  DynamixelFollowerCounters dxl_counters_{};
+};
+
+}  // namespace airec::host::bridge

@@ -1,0 +1,137 @@
+// The all-Dynamixel follower against simulated XM servos at the byte level: bring-up that never moves the
+// arm, Sync Write of goal positions through the actuator mapping (a tandem pair, an offset, the gripper),
+// the pose read back as FollowerState, and the Bus Watchdog stopping the servos when the bridge goes quiet.
+#include "bridge/dynamixel_follower.hpp"
+
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <vector>
+
+#include "airec/sim/servo.hpp"
+#include "airec/sim/servo_bus.hpp"
+#include "airec/sim/world.hpp"
+#include "bridge_test_config.hpp"
+#include "inertia_plant.hpp"
+
+namespace airec::host::bridge {
+namespace {
+
+// Two joints and the gripper on four servos: joint 0 driven by ids 1 and 2 in tandem (mirrored), joint 1 by
+// id 3 with a 0.1 rad offset, the gripper by id 4.
+ArmBridgeConfig follower_config() {
+  ArmBridgeConfig c = testing::test_arm_config(link::Arm::kLeft);
+  c.mapping.joint_count = 2;
+  c.safety.joint_count = 3;
+  c.mapping.actuator_count = 4;
+  c.mapping.actuators[0] = {0, 1.0, 0.0};
+  c.mapping.actuators[1] = {0, -1.0, 0.0};
+  c.mapping.actuators[2] = {1, 1.0, 0.1};
+  c.mapping.actuators[3] = {core::kGripperJoint, 1.0, 0.0};
+  c.dynamixel.actuator_count = 4;
+  c.dynamixel.ids = {1, 2, 3, 4};
+  c.dynamixel.bus_watchdog_ms = 100;
+  return c;
+}
+
+struct Rig {
+  sim::testing::InertiaPlant plant{4, 0.002, 0.05};
+  sim::World world{plant};
+  sim::SimServoBus bus{world};
+  std::vector<std::unique_ptr<sim::SimServo>> servos;
+  Rig() {
+    const double start[4] = {0.3, -0.3, 0.5, 0.2};
+    for (std::size_t i = 0; i < 4; ++i) {
+      plant.motors()[i].position_rad = start[i];
+      sim::SimServoConfig sc;
+      sc.id = static_cast<std::uint8_t>(i + 1);
+      servos.push_back(std::make_unique<sim::SimServo>(sc));
+      EXPECT_TRUE(world.attach(*servos.back(), i));
+      bus.attach(*servos.back());
+    }
+  }
+};
+
+hal::CanFrame command(double j0, double j1, double gripper) {
+  link::FollowerCommand c;
+  c.state = link::FollowerCommandState::kEngaged;
+  c.channel_count = 3;
+  c.target_rad = {j0, j1, gripper};
+  hal::CanFrame f;
+  EXPECT_EQ(link::encode(link::Arm::kLeft, c, f), link::LinkStatus::kOk);
+  return f;
+}
+
+TEST(DynamixelFollower, BringUpEnablesTorqueWithoutMovingAndReportsThePose) {
+  Rig rig;
+  DynamixelFollower<sim::SimServoBus, sim::World> follower(rig.bus, rig.world, link::Arm::kLeft,
+                                                           follower_config(), "dxl-test");
+  follower.open();
+  for (const auto& s : rig.servos) {
+    EXPECT_TRUE(s->torque_enabled());
+    EXPECT_EQ(s->register_value(dxl::xm::kOperatingMode), 4u);
+    EXPECT_EQ(s->register_value(dxl::xm::kBusWatchdog), 5u);  // 100 ms in 20 ms units
+  }
+  ReceivedCanFrame rx;
+  ASSERT_TRUE(follower.receive(rx));
+  link::FollowerState pose;
+  ASSERT_EQ(link::decode(link::Arm::kLeft, rx.frame, pose), link::LinkStatus::kOk);
+  EXPECT_NEAR(pose.position_rad[0], 0.3, 2e-3);  // joint 0 from its first actuator
+  EXPECT_NEAR(pose.position_rad[1], 0.4, 2e-3);  // 0.5 minus the 0.1 offset
+  EXPECT_NEAR(pose.position_rad[2], 0.2, 2e-3);
+  EXPECT_FALSE(follower.receive(rx));  // once per read
+  // Keep the watchdog fed with "stay where you are" and check nothing moved.
+  for (int i = 0; i < 200; ++i) {
+    ASSERT_TRUE(follower.send(command(0.3, 0.4, 0.2)));
+    rig.world.advance_by(1'000'000);
+  }
+  EXPECT_NEAR(rig.plant.motors()[0].position_rad, 0.3, 5e-3);
+  EXPECT_NEAR(rig.plant.motors()[2].position_rad, 0.5, 5e-3);
+}
+
+TEST(DynamixelFollower, CommandsReachEveryActuatorThroughTheMappingAndTheWatchdogStopsThem) {
+  Rig rig;
+  DynamixelFollower<sim::SimServoBus, sim::World> follower(rig.bus, rig.world, link::Arm::kLeft,
+                                                           follower_config(), "dxl-test");
+  follower.open();
+  for (int i = 0; i < 800; ++i) {
+    ASSERT_TRUE(follower.send(command(0.5, 0.6, 0.1)));
+    rig.world.advance_by(1'000'000);
+  }
+  EXPECT_NEAR(rig.plant.motors()[0].position_rad, 0.5, 0.01);
+  EXPECT_NEAR(rig.plant.motors()[1].position_rad, -0.5, 0.01);  // the mirrored tandem partner
+  EXPECT_NEAR(rig.plant.motors()[2].position_rad, 0.7, 0.01);
+  EXPECT_NEAR(rig.plant.motors()[3].position_rad, 0.1, 0.01);
+  EXPECT_GE(follower.dxl_counters().sync_writes, 800u);
+  EXPECT_GE(follower.dxl_counters().pose_reads, 800u / 50u);
+  EXPECT_EQ(follower.dxl_counters().incomplete_pose_reads, 0u);
+  // A command for another arm or with the wrong channel count never reaches the servos.
+  hal::CanFrame other;
+  link::FollowerCommand c;
+  c.channel_count = 3;
+  ASSERT_EQ(link::encode(link::Arm::kRight, c, other), link::LinkStatus::kOk);
+  const auto writes = follower.dxl_counters().sync_writes;
+  EXPECT_TRUE(follower.send(other));
+  EXPECT_EQ(follower.dxl_counters().sync_writes, writes);
+  // The bridge goes quiet: within the 100 ms watchdog every servo stops on its own.
+  rig.world.advance_by(300'000'000);
+  for (const auto& s : rig.servos) EXPECT_TRUE(s->bus_watchdog_expired());
+}
+
+TEST(DynamixelFollower, ASilentServoFailsBringUpNamingIt) {
+  Rig rig;
+  ArmBridgeConfig c = follower_config();
+  c.dynamixel.ids = {1, 2, 9, 4};  // nobody answers id 9
+  DynamixelFollower<sim::SimServoBus, sim::World> follower(rig.bus, rig.world, link::Arm::kLeft, c,
+                                                           "dxl-test");
+  try {
+    follower.open();
+    FAIL() << "open() accepted a missing servo";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("servo id 9"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("no reply"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace airec::host::bridge
