@@ -87,14 +87,14 @@ class BridgePipeline {
   // When on_time() next has something to do (ns, same clock as the inputs; max when nothing is due).
   std::uint64_t next_deadline_ns() const;
   // on_time() at every deadline up to and including t_ns, in order, handing each one's outputs to
-  // sink(const OutputFrame&) and clearing them: what the loop and the replay call before each input and when
+  // sink(const OutputFrame&, std::uint64_t deadline_ns) and clearing them: what the loop and the replay call before each input and when
   // they wake, so both take the same steps at the same times. (The outputs of the frames before must have
   // been drained.)
   template <typename Sink>
   void advance_to(std::uint64_t t_ns, Sink&& sink) {
     for (std::uint64_t d = next_deadline_ns(); d <= t_ns;) {
       on_time(d);
-      for (const OutputFrame& o : outputs()) sink(o);
+      for (const OutputFrame& o : outputs()) sink(o, d);
       clear_outputs();
       const std::uint64_t next = next_deadline_ns();
       if (next <= d) break;  // no progress: never spin (the credit tolerance makes this unreachable)

@@ -62,7 +62,7 @@ std::vector<std::pair<Arm, link::FollowerCommand>> take_commands(BridgePipeline&
   return out;
 }
 
-void collect(const OutputFrame& o) {
+void collect(const OutputFrame& o, std::uint64_t) {
   g_sent.push_back(o);
 }
 void advance(BridgePipeline& p, std::uint64_t t) {

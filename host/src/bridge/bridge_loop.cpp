@@ -1,0 +1,319 @@
+#include "bridge/bridge_loop.hpp"
+
+#include <poll.h>
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <thread>
+
+#include "airec/link/follower_link.hpp"
+#include "bridge/memory_can_channel.hpp"
+
+namespace airec::host::bridge {
+
+void LatencyHistogram::add_ns(std::int64_t latency_ns) {
+  const std::int64_t us = std::clamp<std::int64_t>(latency_ns / 1000, 0, kMaxMicros);
+  ++buckets_[static_cast<std::size_t>(us)];
+  ++count_;
+  max_ns_ = std::max(max_ns_, latency_ns);
+}
+
+double LatencyHistogram::percentile_us(double p) const {
+  if (count_ == 0) return 0.0;
+  const auto rank = static_cast<std::uint64_t>(std::ceil(p * static_cast<double>(count_)));
+  std::uint64_t seen = 0;
+  for (std::size_t us = 0; us < buckets_.size(); ++us) {
+    seen += buckets_[us];
+    if (seen >= std::max<std::uint64_t>(rank, 1)) return static_cast<double>(us);
+  }
+  return kMaxMicros;
+}
+
+void LatencyHistogram::clear() {
+  buckets_.fill(0);
+  count_ = 0;
+  max_ns_ = 0;
+}
+
+void IntervalStats::add(double interval_us) {
+  ++n;
+  const double delta = interval_us - mean_us;
+  mean_us += delta / static_cast<double>(n);
+  m2 += delta * (interval_us - mean_us);
+}
+double IntervalStats::stddev_us() const {
+  return n > 1 ? std::sqrt(m2 / static_cast<double>(n - 1)) : 0.0;
+}
+
+BridgeLoop::BridgeLoop(BridgePipeline& pipeline, CanChannel& leader, std::span<CanChannel* const> follower,
+                       FrameRecorder* recorder, double period_s)
+    : pipeline_(pipeline),
+      leader_(leader),
+      recorder_(recorder),
+      period_ns_(static_cast<std::uint64_t>(std::llround(period_s * 1e9))) {
+  follower_count_ = static_cast<int>(std::min<std::size_t>(follower.size(), follower_.size()));
+  for (int i = 0; i < follower_count_; ++i)
+    follower_[static_cast<std::size_t>(i)] = follower[static_cast<std::size_t>(i)];
+  any_polled_channel_ = leader_.readable_fd() < 0;
+  for (int i = 0; i < follower_count_; ++i)
+    any_polled_channel_ = any_polled_channel_ || follower_[static_cast<std::size_t>(i)]->readable_fd() < 0;
+}
+
+void BridgeLoop::add_local_requests(std::uint64_t now_ns) {
+  auto add = [&](const hal::CanFrame& f, bool to_leaders) {
+    if (event_count_ < events_.size())
+      events_[event_count_++] = Event{Bus::kLeader, 0, ReceivedCanFrame{f, now_ns}};
+    if (to_leaders && !leader_.send(f)) ++send_failures_;
+  };
+  hal::CanFrame f;
+  // The e-stop first: if both an e-stop and an engage were asked in one wake, the engage meets the latch.
+  if (estop_requested_.exchange(false) && link::encode(link::Estop{true, 0}, f) == link::LinkStatus::kOk)
+    add(f, true);
+  if (reset_requested_.exchange(false) && link::encode(link::Estop{false, 0}, f) == link::LinkStatus::kOk)
+    add(f, true);
+  if (disengage_requested_.exchange(false) &&
+      link::encode(link::BridgeControl{link::BridgeControlCommand::kDisengage, 0b11}, f) ==
+          link::LinkStatus::kOk)
+    add(f, false);
+  if (engage_requested_.exchange(false) &&
+      link::encode(link::BridgeControl{link::BridgeControlCommand::kEngage, 0b11}, f) ==
+          link::LinkStatus::kOk)
+    add(f, false);
+}
+
+void BridgeLoop::collect() {
+  ReceivedCanFrame rx;
+  while (event_count_ < events_.size() && leader_.receive(rx))
+    events_[event_count_++] = Event{Bus::kLeader, 0, rx};
+  for (int i = 0; i < follower_count_; ++i)
+    while (event_count_ < events_.size() && follower_[static_cast<std::size_t>(i)]->receive(rx))
+      events_[event_count_++] = Event{Bus::kFollower, i, rx};
+  // Receive-timestamp order across the channels (insertion sort: a handful of frames per wake, mostly
+  // sorted already).
+  for (std::size_t i = 1; i < event_count_; ++i)
+    for (std::size_t j = i; j > 0 && events_[j].rx.rx_time_ns < events_[j - 1].rx.rx_time_ns; --j)
+      std::swap(events_[j], events_[j - 1]);
+}
+
+void BridgeLoop::handle_output(const OutputFrame& o, std::uint64_t pipeline_ns) {
+  if (o.bus == Bus::kLogOnly) {
+    if (recorder_) recorder_->record(pipeline_ns, kLogRaw, o.frame);
+    return;
+  }
+  if (o.bus == Bus::kLeader) {
+    if (!leader_.send(o.frame)) ++send_failures_;
+    if (recorder_) recorder_->record(pipeline_ns, kLogLeader, o.frame);
+    return;
+  }
+  for (int i = 0; i < follower_count_; ++i)
+    if (!follower_[static_cast<std::size_t>(i)]->send(o.frame)) ++send_failures_;
+  const std::uint64_t sent_ns = realtime_now_ns();
+  if (recorder_) recorder_->record(pipeline_ns, kLogFollower, o.frame);
+  for (const link::Arm arm : {link::Arm::kLeft, link::Arm::kRight}) {
+    if (o.frame.extended || o.frame.id != link::follower_frame_id(arm, link::FollowerMessage::kCommand))
+      continue;
+    ArmLoopStats& s = arm_stats_[static_cast<std::size_t>(arm)];
+    if (s.last_command_ns != 0)
+      s.command_interval.add(static_cast<double>(sent_ns - s.last_command_ns) * 1e-3);
+    s.last_command_ns = sent_ns;
+    link::FollowerCommand c;
+    if (link::decode(arm, o.frame, c) != link::LinkStatus::kOk || c.leader_time_us == 0) continue;
+    const std::uint64_t rx_ns = last_leader_rx_ns_[static_cast<std::size_t>(arm)];
+    if (rx_ns != 0) s.bridge_latency.add_ns(static_cast<std::int64_t>(sent_ns - rx_ns));
+    const ArmPipelineStats& p = pipeline_.stats().arms[static_cast<std::size_t>(arm)];
+    if (p.clock_offset_known) {
+      // The leader's timestamp on this host's clock (32-bit microseconds, wrap-safe differences).
+      const auto sent_us = static_cast<std::uint32_t>(sent_ns / 1000);
+      const auto leader_on_host_us = static_cast<std::uint32_t>(c.leader_time_us - p.leader_minus_host_us);
+      s.end_to_end_latency.add_ns(
+          static_cast<std::int64_t>(static_cast<std::int32_t>(sent_us - leader_on_host_us)) * 1000);
+    }
+  }
+}
+
+void BridgeLoop::publish_report(std::uint64_t now_ns) {
+  std::unique_lock<std::mutex> lock(report_mutex_, std::try_to_lock);
+  if (!lock.owns_lock()) return;  // the reporter is copying: try again at the next wake
+  report_.window_s = static_cast<double>(now_ns - window_start_ns_) * 1e-9;
+  report_.pipeline = pipeline_.stats();
+  for (const link::Arm arm : {link::Arm::kLeft, link::Arm::kRight}) {
+    const auto k = static_cast<std::size_t>(arm);
+    if (!pipeline_.arm_enabled(arm)) continue;
+    report_.safety[k] = pipeline_.safety_counters(arm);
+    report_.validator[k] = pipeline_.validator_counters(arm);
+    report_.arms[k] = arm_stats_[k];
+    arm_stats_[k].bridge_latency.clear();
+    arm_stats_[k].end_to_end_latency.clear();
+    arm_stats_[k].command_interval = IntervalStats{};
+  }
+  report_.leader_bus_state = leader_.bus_state();
+  report_.leader_bus = leader_.counters();
+  report_.follower_channels = follower_count_;
+  for (int i = 0; i < follower_count_; ++i) {
+    report_.follower_bus_state[static_cast<std::size_t>(i)] =
+        follower_[static_cast<std::size_t>(i)]->bus_state();
+    report_.follower_bus[static_cast<std::size_t>(i)] = follower_[static_cast<std::size_t>(i)]->counters();
+  }
+  report_.late_wakeups = late_wakeups_;
+  report_.send_failures = send_failures_;
+  window_start_ns_ = now_ns;
+  report_requested_.store(false);
+  report_ready_.store(true);
+}
+
+bool BridgeLoop::take_report(LoopReport& out, int timeout_ms) {
+  report_ready_.store(false);
+  report_requested_.store(true);
+  for (int waited = 0; !report_ready_.load(); ++waited) {
+    if (waited >= timeout_ms) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  std::lock_guard<std::mutex> lock(report_mutex_);
+  out = report_;
+  return true;
+}
+
+void BridgeLoop::run(const std::atomic<bool>& stop) {
+  std::array<pollfd, 3> fds{};
+  nfds_t nfds = 0;
+  if (leader_.readable_fd() >= 0) fds[nfds++] = pollfd{leader_.readable_fd(), POLLIN, 0};
+  for (int i = 0; i < follower_count_; ++i) {
+    const int fd = follower_[static_cast<std::size_t>(i)]->readable_fd();
+    if (fd >= 0) fds[nfds++] = pollfd{fd, POLLIN, 0};
+  }
+  auto sink = [this](const OutputFrame& o, std::uint64_t d) { handle_output(o, d); };
+  window_start_ns_ = realtime_now_ns();
+  // The pipeline's time never goes back: an input stamped before what the pipeline already processed
+  // (it arrived after the last wake's advance) is taken, and logged, at that time. So a replay of the log,
+  // in order, takes exactly the same steps.
+  std::uint64_t pipeline_time_ns = 0;
+  while (!stop.load(std::memory_order_relaxed)) {
+    std::uint64_t now = realtime_now_ns();
+    const std::uint64_t deadline = pipeline_.next_deadline_ns();
+    std::uint64_t wait_ns = 10'000'000;  // so stop and report requests are seen
+    if (deadline != std::numeric_limits<std::uint64_t>::max())
+      wait_ns = std::min(wait_ns, deadline > now ? deadline - now : 0);
+    if (any_polled_channel_) wait_ns = std::min(wait_ns, period_ns_ / 4);
+    const timespec ts{static_cast<time_t>(wait_ns / 1'000'000'000),
+                      static_cast<long>(wait_ns % 1'000'000'000)};
+    ppoll(fds.data(), nfds, &ts, nullptr);  // EINTR (a signal) is just an early wake
+    now = realtime_now_ns();
+    if (deadline != std::numeric_limits<std::uint64_t>::max() && now > deadline + period_ns_) ++late_wakeups_;
+
+    event_count_ = 0;
+    add_local_requests(now);
+    collect();
+    for (std::size_t i = 0; i < event_count_; ++i) {
+      Event& e = events_[i];
+      const std::uint64_t t = std::max(e.rx.rx_time_ns, pipeline_time_ns);
+      pipeline_time_ns = t;
+      pipeline_.advance_to(t, sink);
+      const hal::CanFrame& f = e.rx.frame;
+      if (recorder_) recorder_->record(t, e.bus == Bus::kLeader ? kLogLeader : kLogFollower, f);
+      if (e.bus == Bus::kLeader && !f.extended)
+        for (const link::Arm arm : {link::Arm::kLeft, link::Arm::kRight})
+          if (f.id == link::frame_id(arm, link::Message::kLeaderState))
+            last_leader_rx_ns_[static_cast<std::size_t>(arm)] = e.rx.rx_time_ns;
+      pipeline_.on_frame(e.bus, f, t);
+      for (const OutputFrame& o : pipeline_.outputs()) handle_output(o, t);
+      pipeline_.clear_outputs();
+    }
+    if (now > pipeline_time_ns) {
+      pipeline_time_ns = now;
+      pipeline_.advance_to(now, sink);
+    }
+    if (report_requested_.load(std::memory_order_relaxed)) publish_report(now);
+  }
+}
+
+std::vector<std::string> make_thread_realtime(int fifo_priority, int cpu, bool lock_memory) {
+  std::vector<std::string> warnings;
+  if (lock_memory && mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+    warnings.push_back(std::string("mlockall failed (") + std::strerror(errno) +
+                       "): pages may be swapped out under memory pressure; raise LimitMEMLOCK or give "
+                       "CAP_IPC_LOCK (systemd/airec-bridge.service does)");
+  if (fifo_priority > 0) {
+    sched_param param{};
+    param.sched_priority = fifo_priority;
+    const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
+    if (rc != 0)
+      warnings.push_back(std::string("SCHED_FIFO priority ") + std::to_string(fifo_priority) + " refused (" +
+                         std::strerror(rc) +
+                         "): running with ordinary scheduling, expect millisecond jitter under load; give "
+                         "CAP_SYS_NICE or LimitRTPRIO, or set realtime.fifo_priority = 0 to silence this");
+  }
+  if (cpu >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(cpu, &set);
+    const int rc = pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+    if (rc != 0)
+      warnings.push_back("pinning to CPU " + std::to_string(cpu) + " failed (" + std::strerror(rc) + ")");
+  }
+  // Touch the stack the loop will use so that its pages are resident (and locked) before the first frame.
+  volatile std::uint8_t stack[256 * 1024];
+  for (std::size_t i = 0; i < sizeof stack; i += 4096) stack[i] = 0;
+  return warnings;
+}
+
+std::string format_report(const LoopReport& r, const std::array<bool, 2>& arms_enabled,
+                          const std::string& leader_name, const std::array<std::string, 2>& follower_names) {
+  std::string out;
+  char line[512];
+  const double w = r.window_s > 0 ? r.window_s : 1.0;
+  for (std::size_t k = 0; k < 2; ++k) {
+    if (!arms_enabled[k]) continue;
+    const ArmPipelineStats& p = r.pipeline.arms[k];
+    const ArmLoopStats& a = r.arms[k];
+    std::uint64_t clips = 0;
+    for (auto c : r.safety[k].clip_events) clips += c;
+    std::snprintf(
+        line, sizeof line,
+        "bridge %-5s %-10s cmd %6.0f/s  latency rx->tx p50 %4.0f p99 %4.0f max %5.0f us  "
+        "e2e p50 %4.0f p99 %4.0f us  interval %6.1f+-%5.1f us  missed %llu refused %llu clips %llu "
+        "stale %llu estops %llu%s\n",
+        k == 0 ? "left" : "right", to_string(p.state), static_cast<double>(a.command_interval.n) / w,
+        a.bridge_latency.percentile_us(0.5), a.bridge_latency.percentile_us(0.99), a.bridge_latency.max_us(),
+        a.end_to_end_latency.percentile_us(0.5), a.end_to_end_latency.percentile_us(0.99),
+        a.command_interval.mean_us, a.command_interval.stddev_us(),
+        static_cast<unsigned long long>(r.validator[k].missed_frames),
+        static_cast<unsigned long long>(r.validator[k].refused), static_cast<unsigned long long>(clips),
+        static_cast<unsigned long long>(r.safety[k].stale_events),
+        static_cast<unsigned long long>(r.safety[k].estops),
+        p.follower_pose_known ? "" : "  (follower pose unknown: not commanding)");
+    out += line;
+  }
+  auto bus_line = [&](const std::string& name, CanBusState s, const CanChannelCounters& c) {
+    std::snprintf(
+        line, sizeof line,
+        "bus    %-12s %-13s rx %llu tx %llu tx-dropped %llu rx-dropped %llu error-frames %llu bus-off %llu "
+        "malformed %llu\n",
+        name.c_str(), to_string(s), static_cast<unsigned long long>(c.rx_frames),
+        static_cast<unsigned long long>(c.tx_frames), static_cast<unsigned long long>(c.tx_dropped),
+        static_cast<unsigned long long>(c.rx_dropped), static_cast<unsigned long long>(c.error_frames),
+        static_cast<unsigned long long>(c.bus_off_events), static_cast<unsigned long long>(c.malformed));
+    out += line;
+  };
+  bus_line(leader_name, r.leader_bus_state, r.leader_bus);
+  for (int i = 0; i < r.follower_channels; ++i)
+    bus_line(follower_names[static_cast<std::size_t>(i)], r.follower_bus_state[static_cast<std::size_t>(i)],
+             r.follower_bus[static_cast<std::size_t>(i)]);
+  if (r.late_wakeups || r.send_failures || r.pipeline.output_overflows) {
+    std::snprintf(line, sizeof line, "loop   late wake-ups %llu  send failures %llu  output overflows %llu\n",
+                  static_cast<unsigned long long>(r.late_wakeups),
+                  static_cast<unsigned long long>(r.send_failures),
+                  static_cast<unsigned long long>(r.pipeline.output_overflows));
+    out += line;
+  }
+  return out;
+}
+
+}  // namespace airec::host::bridge

@@ -1,0 +1,153 @@
+// The bridge's real-time loop: sleeps until a frame arrives or the pipeline's next deadline, takes every
+// waiting frame from the leader and follower channels in receive-timestamp order, runs the pipeline, sends
+// what it produced, and records inputs and outputs for the log. It runs on one thread (run()); other
+// threads talk to it only through atomics (local e-stop/engage requests, stop) and a snapshot of its
+// statistics taken under a lock it only ever try-locks. Nothing here allocates once run() has started.
+//
+// Logging is deterministic on purpose: an input is recorded with its receive timestamp, an output with the
+// pipeline time that produced it (the input's timestamp or the deadline), not with the wall-clock send time.
+// A replay of the log through the same pipeline therefore reproduces the output lines exactly. The wall
+// clock is used for what it is good at: the latency statistics.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <mutex>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "bridge/bridge_pipeline.hpp"
+#include "bridge/can_channel.hpp"
+
+namespace airec::host::bridge {
+
+// Where the loop's frames go for the log (the candump writer). Must not block or allocate.
+class FrameRecorder {
+ public:
+  virtual ~FrameRecorder() = default;
+  // interface: 0 the leader bus, 1 the follower bus, 2 the raw-target records (docs/bridge-logs.md).
+  virtual void record(std::uint64_t time_ns, int interface, const hal::CanFrame& frame) = 0;
+};
+
+inline constexpr int kLogLeader = 0;
+inline constexpr int kLogFollower = 1;
+inline constexpr int kLogRaw = 2;
+
+// Latency in whole microseconds, 0..kMaxMicros (beyond: counted in the last bucket). Fixed size: no
+// allocation.
+class LatencyHistogram {
+ public:
+  static constexpr int kMaxMicros = 2000;
+  void add_ns(std::int64_t latency_ns);
+  std::uint64_t count() const { return count_; }
+  // The smallest latency (us) at or below which fraction p of the samples lie; 0 if empty.
+  double percentile_us(double p) const;
+  double max_us() const { return static_cast<double>(max_ns_) * 1e-3; }
+  void clear();
+
+ private:
+  std::array<std::uint32_t, kMaxMicros + 1> buckets_{};
+  std::uint64_t count_ = 0;
+  std::int64_t max_ns_ = 0;
+};
+
+// Mean and spread of the interval between commands to one arm (Welford).
+struct IntervalStats {
+  std::uint64_t n = 0;
+  double mean_us = 0.0;
+  double m2 = 0.0;
+  void add(double interval_us);
+  double stddev_us() const;
+};
+
+struct ArmLoopStats {
+  LatencyHistogram bridge_latency;      // leader frame received -> follower command sent (this host's clock)
+  LatencyHistogram end_to_end_latency;  // leader timestamp -> follower command sent (needs the time sync)
+  IntervalStats command_interval;
+  std::uint64_t last_command_ns = 0;
+};
+
+struct LoopReport {
+  double window_s = 0.0;
+  PipelineStats pipeline{};
+  std::array<SafetyCounters, 2> safety{};
+  std::array<LeaderValidatorCounters, 2> validator{};
+  std::array<ArmLoopStats, 2> arms{};
+  CanBusState leader_bus_state = CanBusState::kStopped;
+  CanChannelCounters leader_bus{};
+  std::array<CanBusState, 2> follower_bus_state{};
+  std::array<CanChannelCounters, 2> follower_bus{};
+  int follower_channels = 0;
+  std::uint64_t late_wakeups = 0;  // woke more than one period after a deadline (the thread was starved)
+  std::uint64_t send_failures = 0;
+};
+
+class BridgeLoop {
+ public:
+  // follower: one channel (a CAN bus, the simulated follower) or one per arm (Dynamixel buses).
+  BridgeLoop(BridgePipeline& pipeline, CanChannel& leader, std::span<CanChannel* const> follower,
+             FrameRecorder* recorder, double period_s);
+
+  // The loop; returns when stop becomes true (checked at least every 10 ms).
+  void run(const std::atomic<bool>& stop);
+
+  // From any thread: handled by the loop at its next wake as if the frame had arrived on the leader bus
+  // (so they are logged and replayed); the e-stop is also sent to the leaders.
+  void request_estop() { estop_requested_.store(true); }
+  void request_estop_reset() { reset_requested_.store(true); }
+  void request_engage() { engage_requested_.store(true); }
+  void request_disengage() { disengage_requested_.store(true); }
+
+  // From the reporting thread: the statistics since the last call (latencies and intervals restart; the
+  // counters are totals). False if the loop did not answer within timeout_ms.
+  bool take_report(LoopReport& out, int timeout_ms = 200);
+
+ private:
+  struct Event {
+    Bus bus = Bus::kLeader;
+    int follower_index = 0;
+    ReceivedCanFrame rx{};
+  };
+  void collect();
+  void add_local_requests(std::uint64_t now_ns);
+  void handle_output(const OutputFrame& o, std::uint64_t pipeline_ns);
+  void publish_report(std::uint64_t now_ns);
+
+  BridgePipeline& pipeline_;
+  CanChannel& leader_;
+  std::array<CanChannel*, 2> follower_{};
+  int follower_count_ = 0;
+  FrameRecorder* recorder_;
+  std::uint64_t period_ns_;
+  bool any_polled_channel_ = false;  // a channel without a file descriptor: wake every period to poll it
+
+  static constexpr std::size_t kMaxEventsPerWake = 256;
+  std::array<Event, kMaxEventsPerWake> events_{};
+  std::size_t event_count_ = 0;
+  std::array<std::uint64_t, 2> last_leader_rx_ns_{};
+
+  std::array<ArmLoopStats, 2> arm_stats_{};
+  std::uint64_t late_wakeups_ = 0;
+  std::uint64_t send_failures_ = 0;
+  std::uint64_t window_start_ns_ = 0;
+
+  std::atomic<bool> estop_requested_{false}, reset_requested_{false}, engage_requested_{false},
+      disengage_requested_{false};
+  std::atomic<bool> report_requested_{false};
+  std::atomic<bool> report_ready_{false};
+  std::mutex report_mutex_;
+  LoopReport report_{};
+};
+
+// Real-time setup of the calling thread, as far as this process is allowed: mlockall, SCHED_FIFO at
+// priority, CPU pinning, a prefaulted stack. Returns one warning per step that failed (with what to do);
+// empty when everything took.
+std::vector<std::string> make_thread_realtime(int fifo_priority, int cpu, bool lock_memory);
+
+// One line per arm and per bus, for the periodic report (docs/bridge.md, "Statistics report").
+std::string format_report(const LoopReport& r, const std::array<bool, 2>& arms_enabled,
+                          const std::string& leader_name, const std::array<std::string, 2>& follower_names);
+
+}  // namespace airec::host::bridge

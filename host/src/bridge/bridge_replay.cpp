@@ -1,0 +1,79 @@
+#include "bridge/bridge_replay.hpp"
+
+#include <cstring>
+
+#include "airec/link/follower_link.hpp"
+#include "airec/link/leader_link.hpp"
+
+namespace airec::host::bridge {
+
+bool RecordedFrame::operator==(const RecordedFrame& o) const {
+  return time_ns == o.time_ns && interface == o.interface && frame.id == o.frame.id &&
+         frame.extended == o.frame.extended && frame.fd == o.frame.fd &&
+         frame.bit_rate_switch == o.frame.bit_rate_switch && frame.length_bytes == o.frame.length_bytes &&
+         std::memcmp(frame.data.data(), o.frame.data.data(), frame.length_bytes) == 0;
+}
+
+bool is_pipeline_input(const RecordedFrame& r) {
+  if (r.interface == kLogRaw) return false;
+  const auto& f = r.frame;
+  if (r.interface == kLogFollower) {
+    for (const link::Arm arm : {link::Arm::kLeft, link::Arm::kRight})
+      if (!f.extended && f.id == link::follower_frame_id(arm, link::FollowerMessage::kState)) return true;
+    return false;  // commands and forwarded e-stops: the bridge's own
+  }
+  // Leader bus: everything is an input except what the bridge sends to the leaders.
+  for (const link::Arm arm : {link::Arm::kLeft, link::Arm::kRight})
+    for (const link::Message m : {link::Message::kShcCommand, link::Message::kLimitsUpdate,
+                                  link::Message::kNeutralUpdate, link::Message::kTimeSyncRequest})
+      if (!f.extended && f.id == link::frame_id(arm, m)) return false;
+  return true;
+}
+
+std::vector<RecordedFrame> recorded_outputs(const std::vector<RecordedFrame>& log) {
+  std::vector<RecordedFrame> out;
+  for (const RecordedFrame& r : log)
+    if (!is_pipeline_input(r)) out.push_back(r);
+  return out;
+}
+
+std::vector<RecordedFrame> replay(const BridgeConfig& config, const std::vector<RecordedFrame>& log) {
+  BridgePipeline pipeline(config);
+  MemoryRecorder out(log.size());
+  auto sink = [&](const OutputFrame& o, std::uint64_t d) {
+    out.record(d,
+               o.bus == Bus::kLeader     ? kLogLeader
+               : o.bus == Bus::kFollower ? kLogFollower
+                                         : kLogRaw,
+               o.frame);
+  };
+  std::uint64_t last_time_ns = 0;
+  for (const RecordedFrame& r : log) {
+    last_time_ns = std::max(last_time_ns, r.time_ns);
+    if (!is_pipeline_input(r)) continue;
+    pipeline.advance_to(r.time_ns, sink);
+    pipeline.on_frame(r.interface == kLogLeader ? Bus::kLeader : Bus::kFollower, r.frame, r.time_ns);
+    for (const OutputFrame& o : pipeline.outputs()) sink(o, r.time_ns);
+    pipeline.clear_outputs();
+  }
+  // The outputs after the last input (hold steps, time sync) up to the end of the recording.
+  pipeline.advance_to(last_time_ns, sink);
+  return std::move(out.frames);
+}
+
+std::string compare_outputs(const std::vector<RecordedFrame>& expected,
+                            const std::vector<RecordedFrame>& got) {
+  const std::size_t n = std::min(expected.size(), got.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    if (expected[i] == got[i]) continue;
+    return "output " + std::to_string(i) + ": recorded id 0x" + std::to_string(expected[i].frame.id) +
+           " at " + std::to_string(expected[i].time_ns) + " ns, replayed id 0x" +
+           std::to_string(got[i].frame.id) + " at " + std::to_string(got[i].time_ns) + " ns";
+  }
+  if (expected.size() != got.size())
+    return "recorded " + std::to_string(expected.size()) + " outputs, replay produced " +
+           std::to_string(got.size());
+  return {};
+}
+
+}  // namespace airec::host::bridge

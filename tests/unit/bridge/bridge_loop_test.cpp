@@ -1,0 +1,127 @@
+// The real-time loop with real threads and the wall clock: a simulated leader sending both arms' states at
+// 1 kHz through an in-memory CAN link (and answering time sync), the simulated follower, a local e-stop
+// half way. Then the recording of that run is replayed through a fresh pipeline and must give the same
+// outputs, line for line: the determinism that `airec bridge --replay` promises, under real timing.
+#include "bridge/bridge_loop.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "bridge/bridge_replay.hpp"
+#include "bridge/memory_can_channel.hpp"
+#include "bridge/sim_follower.hpp"
+#include "bridge_test_config.hpp"
+
+namespace airec::host::bridge {
+namespace {
+
+using link::Arm;
+
+TEST(BridgeLoop, RelaysALiveSessionAndItsRecordingReplaysIdentically) {
+  BridgeConfig config = testing::test_bridge_config();
+  config.follower = FollowerKind::kSim;
+  config.engage_on_start = true;
+  BridgePipeline pipeline(config);
+  MemoryCanLink leader_link("can0", "leader-sim");
+  SimFollowerConfig sim;
+  sim.arm_enabled = {true, true};
+  sim.channel_count = {9, 9};
+  for (auto& pose : sim.start_pose_rad) {
+    pose.fill(0.15);
+    pose[8] = 0.4;
+  }
+  SimFollowerChannel follower(sim, realtime_now_ns);
+  MemoryRecorder recorder(200'000);
+  CanChannel* followers[] = {&follower};
+  BridgeLoop loop(pipeline, leader_link.a(), followers, &recorder, config.period_s);
+
+  std::atomic<bool> stop{false};
+  std::thread bridge([&] { loop.run(stop); });
+
+  // The leaders: 1.2 s of states at 1 kHz, their clock 5 s ahead of this host's; an e-stop at 0.8 s.
+  constexpr std::int64_t kLeaderAhead_us = 5'000'000;
+  auto& leaders = leader_link.b();
+  const auto start = std::chrono::steady_clock::now();
+  std::uint16_t seq = 0;
+  int time_sync_replies = 0;
+  for (int tick = 0; tick < 1200; ++tick) {
+    std::this_thread::sleep_until(start + std::chrono::microseconds(1000 * tick));
+    const auto host_us = static_cast<std::uint32_t>(realtime_now_ns() / 1000);
+    ++seq;
+    for (const Arm arm : {Arm::kLeft, Arm::kRight}) {
+      link::LeaderState s;
+      s.sequence = seq;
+      s.leader_time_us = static_cast<std::uint32_t>(host_us + kLeaderAhead_us);
+      s.app_state = link::LeaderAppState::kRunning;
+      s.position_rad.fill(static_cast<float>(0.2 + 0.05 * std::sin(tick * 0.01)));
+      s.position_rad[8] = 0.5f;
+      hal::CanFrame f;
+      ASSERT_EQ(link::encode(arm, s, f), link::LinkStatus::kOk);
+      ASSERT_TRUE(leaders.send(f));
+    }
+    ReceivedCanFrame rx;
+    while (leaders.receive(rx)) {
+      for (const Arm arm : {Arm::kLeft, Arm::kRight}) {
+        link::TimeSyncRequest req;
+        if (link::decode(arm, rx.frame, req) != link::LinkStatus::kOk) continue;
+        hal::CanFrame reply;
+        const auto now_us = static_cast<std::uint32_t>(realtime_now_ns() / 1000);
+        ASSERT_EQ(link::encode(arm,
+                               link::TimeSyncReply{req.host_time_us,
+                                                   static_cast<std::uint32_t>(now_us + kLeaderAhead_us)},
+                               reply),
+                  link::LinkStatus::kOk);
+        ASSERT_TRUE(leaders.send(reply));
+        ++time_sync_replies;
+      }
+    }
+    if (tick == 800) loop.request_estop();
+  }
+  LoopReport report;
+  ASSERT_TRUE(loop.take_report(report, 1000));
+  stop = true;
+  bridge.join();
+
+  EXPECT_GE(time_sync_replies, 2);  // one per arm at least
+  for (std::size_t k = 0; k < 2; ++k) {
+    const ArmPipelineStats& p = report.pipeline.arms[k];
+    EXPECT_TRUE(p.follower_pose_known);
+    EXPECT_TRUE(p.clock_offset_known);
+    EXPECT_NEAR(static_cast<double>(p.leader_minus_host_us), kLeaderAhead_us, 2000.0);
+    EXPECT_GT(p.commands_sent, 900u) << k;  // ~1200 ticks minus start-up
+    EXPECT_EQ(p.state, BridgeState::kEstop);
+    EXPECT_GT(report.arms[k].bridge_latency.count(), 500u);
+    EXPECT_GT(report.arms[k].end_to_end_latency.count(), 500u);
+    // Loose: a loaded CI machine, no real-time priority. The benchmark measures this properly.
+    EXPECT_LT(report.arms[k].bridge_latency.percentile_us(0.5), 1000.0);
+  }
+  EXPECT_EQ(report.pipeline.estops, 1u);
+  // The follower moved from 0.15 toward the leader's ~0.2 before the e-stop, and stopped there.
+  EXPECT_GT(follower.pose(Arm::kLeft)[0], 0.17);
+  const std::string text = format_report(report, {true, true}, "can0", {"simfollower", ""});
+  EXPECT_NE(text.find("bridge left"), std::string::npos) << text;
+  EXPECT_NE(text.find("e-stop"), std::string::npos) << text;
+
+  const auto recorded = recorded_outputs(recorder.frames);
+  ASSERT_GT(recorded.size(), 3000u);
+  const auto replayed = replay(config, recorder.frames);
+  EXPECT_EQ(compare_outputs(recorded, replayed), "");
+}
+
+TEST(LatencyHistogram, PercentilesAndOverflow) {
+  LatencyHistogram h;
+  for (int i = 1; i <= 100; ++i) h.add_ns(i * 1000);
+  EXPECT_EQ(h.percentile_us(0.5), 50.0);
+  EXPECT_EQ(h.percentile_us(0.99), 99.0);
+  h.add_ns(5'000'000);  // 5 ms: beyond the histogram, still counted and still the maximum
+  EXPECT_EQ(h.count(), 101u);
+  EXPECT_EQ(h.percentile_us(1.0), LatencyHistogram::kMaxMicros);
+  EXPECT_DOUBLE_EQ(h.max_us(), 5000.0);
+}
+
+}  // namespace
+}  // namespace airec::host::bridge
