@@ -1,0 +1,10 @@
+# The bridge's files read by independent tools (label cli): candump logs through python-can and log2asc.
+# Debian's python3-can installs into the system interpreter only; a python3 earlier on PATH (pyenv, venv) would
+# not see it, hence the explicit default.
+set(AIREC_SYSTEM_PYTHON3 /usr/bin/python3 CACHE FILEPATH "Python 3 that has python-can (Debian python3-can)")
+add_executable(write_candump_sample write_candump_sample.cpp)
+target_link_libraries(write_candump_sample PRIVATE airec_host airec_warnings)
+add_test(NAME cli_candump_interop
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/candump_interop_test.sh $<TARGET_FILE:write_candump_sample>
+                 ${AIREC_SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(cli_candump_interop PROPERTIES LABELS cli)
