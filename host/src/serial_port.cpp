@@ -52,7 +52,70 @@ bool baud_constant(std::uint32_t baud, speed_t& out) {
       return false;
   }
 }
+// The wider set open_raw_serial_fd() accepts.
+bool any_baud_constant(std::uint32_t baud, speed_t& out) {
+  if (baud_constant(baud, out)) return true;
+  switch (baud) {
+    case 19200:
+      out = B19200;
+      return true;
+    case 38400:
+      out = B38400;
+      return true;
+    case 230400:
+      out = B230400;
+      return true;
+    case 460800:
+      out = B460800;
+      return true;
+    case 500000:
+      out = B500000;
+      return true;
+    case 921600:
+      out = B921600;
+      return true;
+    default:
+      return false;
+  }
+}
 }  // namespace
+
+int open_raw_serial_fd(const std::string& device, std::uint32_t baud, std::string& error) {
+  speed_t speed{};
+  if (!any_baud_constant(baud, speed)) {
+    error =
+        device + ": serial rate " + std::to_string(baud) +
+        " is not one of 9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 921600, 1000000, 2000000, "
+        "3000000, 4000000";
+    return -1;
+  }
+  const int fd = ::open(device.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) {
+    error =
+        device + ": " + std::strerror(errno) + (errno == EACCES ? " (add yourself to group dialout)" : "");
+    return -1;
+  }
+  termios tio{};
+  if (tcgetattr(fd, &tio) != 0) {
+    error = device + ": not a serial port (" + std::strerror(errno) + ")";
+    ::close(fd);
+    return -1;
+  }
+  cfmakeraw(&tio);
+  tio.c_cflag |= CLOCAL | CREAD;
+  tio.c_cflag &= ~static_cast<tcflag_t>(CSTOPB | PARENB | CRTSCTS);
+  tio.c_cc[VMIN] = 0;
+  tio.c_cc[VTIME] = 0;
+  cfsetispeed(&tio, speed);
+  cfsetospeed(&tio, speed);
+  if (tcsetattr(fd, TCSANOW, &tio) != 0) {
+    error = device + ": cannot set " + std::to_string(baud) + " baud (" + std::strerror(errno) + ")";
+    ::close(fd);
+    return -1;
+  }
+  tcflush(fd, TCIOFLUSH);
+  return fd;
+}
 
 SerialPort::~SerialPort() {
   close();

@@ -44,6 +44,12 @@ class SerialPort {
   std::string error_;
 };
 
+// A raw 8N1, non-blocking file descriptor on `device` for byte-stream protocols that own their framing (the
+// slcan CAN adapter): no echo, no line editing, reads return at once. Rates: those of SerialPort plus 19200,
+// 38400, 230400, 460800, 500000, 921600 (USB CDC adapters ignore the rate). Returns -1 with `error` set,
+// naming the device and the reason.
+int open_raw_serial_fd(const std::string& device, std::uint32_t baud, std::string& error);
+
 // FTDI-based USB adapters hold received bytes up to their latency timer (16 ms by default) before passing
 // them on, which makes a 1 kHz loop impossible. Returns a warning with the fix if the device's timer is not 1
 // ms, or an empty string if it is (or the device has no such timer).
