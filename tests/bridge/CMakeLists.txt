@@ -8,3 +8,11 @@ add_test(NAME cli_candump_interop
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/candump_interop_test.sh $<TARGET_FILE:write_candump_sample>
                  ${AIREC_SYSTEM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(cli_candump_interop PROPERTIES LABELS cli)
+
+# The no-allocation proof of the real-time I/O calls (replaces the allocator: not with the sanitizers).
+if(NOT AIREC_SANITIZE)
+  add_executable(bridge_io_alloc_test bridge_io_alloc_test.cpp)
+  target_link_libraries(bridge_io_alloc_test PRIVATE airec_host airec_warnings util)
+  add_test(NAME bridge_io_allocates_nothing COMMAND bridge_io_alloc_test)
+  set_tests_properties(bridge_io_allocates_nothing PROPERTIES LABELS alloc)
+endif()

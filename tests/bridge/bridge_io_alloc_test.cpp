@@ -1,0 +1,200 @@
+// Proof that the bridge's real-time I/O calls do not allocate: CandumpLogWriter::log(), SlcanChannel::send()
+// and SlcanChannel::receive() are run 10^5 / 10^4 times each while every operator new / malloc / calloc /
+// realloc of the calling thread is counted (the log's writer thread and the fake adapter may allocate: they
+// are not the real-time thread). Set-up (opening, constructing) is outside the count.
+#include <poll.h>
+#include <pty.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <new>
+#include <string>
+#include <thread>
+
+#include "bridge/candump_log.hpp"
+#include "bridge/slcan_channel.hpp"
+
+// The replacement operators below pair with malloc/free on purpose.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
+namespace {
+std::atomic<long> g_allocations{0};
+thread_local bool t_counting = false;
+void note() {
+  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
+}
+}  // namespace
+
+extern "C" void* __libc_malloc(std::size_t);
+extern "C" void* __libc_calloc(std::size_t, std::size_t);
+extern "C" void* __libc_realloc(void*, std::size_t);
+
+void* operator new(std::size_t n) {
+  note();
+  if (void* p = __libc_malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) {
+  return operator new(n);
+}
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
+  note();
+  return __libc_malloc(n ? n : 1);
+}
+void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept {
+  return operator new(n, t);
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p, std::size_t) noexcept {
+  std::free(p);
+}
+extern "C" void* malloc(std::size_t n) {
+  note();
+  return __libc_malloc(n);
+}
+extern "C" void* calloc(std::size_t a, std::size_t b) {
+  note();
+  return __libc_calloc(a, b);
+}
+extern "C" void* realloc(void* p, std::size_t n) {
+  note();
+  return __libc_realloc(p, n);
+}
+
+namespace {
+
+using namespace airec;
+using namespace airec::host::bridge;
+
+template <typename F>
+long count(F&& body) {
+  g_allocations = 0;
+  t_counting = true;
+  body();
+  t_counting = false;
+  return g_allocations.load();
+}
+
+// ACKs every command line (not frames), and sends one classic frame each time it is poked.
+class Responder {
+ public:
+  Responder() {
+    char name[128];
+    if (openpty(&master_, &slave_, name, nullptr, nullptr) == 0) path_ = name;
+    thread_ = std::thread([this] {
+      std::string line;
+      while (!stop_) {
+        pollfd p{master_, POLLIN, 0};
+        if (::poll(&p, 1, 5) <= 0) continue;
+        char buf[4096];
+        const ssize_t n = ::read(master_, buf, sizeof buf);
+        for (ssize_t i = 0; i < n; ++i) {
+          if (buf[i] != '\r') {
+            line += buf[i];
+          } else {
+            if (!line.empty() && line[0] != 't' && line[0] != 'b') (void)!::write(master_, "\r", 1);
+            line.clear();
+          }
+        }
+      }
+    });
+  }
+  ~Responder() {
+    stop_ = true;
+    thread_.join();
+    ::close(master_);
+    ::close(slave_);
+  }
+  void inject(const char* s, std::size_t n) { (void)!::write(master_, s, n); }
+  const std::string& path() const { return path_; }
+
+ private:
+  int master_ = -1, slave_ = -1;
+  std::string path_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+}  // namespace
+
+int main() {
+  // The counter must see allocations at all, or a zero below would prove nothing.
+  const long probe = count([] {
+    void* p = std::malloc(64);
+    void* q = ::operator new(4);  // a call, not a new-expression: the compiler may not elide it
+    std::free(p);
+    ::operator delete(q);
+  });
+  if (probe != 2) {
+    std::fprintf(stderr, "FAIL: the allocation counter does not work (saw %ld of 2)\n", probe);
+    return 1;
+  }
+  int failures = 0;
+  hal::CanFrame f;
+  f.id = 0x123;
+  f.fd = true;
+  f.bit_rate_switch = true;
+  f.length_bytes = 64;
+
+  const std::string path = "/tmp/airec_bridge_io_alloc_" + std::to_string(::getpid()) + ".log";
+  {
+    CandumpLogWriter writer(path, {"can0", "can1"}, 1 << 17);
+    long logged = 0;
+    const long in_log = count([&] {
+      for (int i = 0; i < 100'000; ++i) logged += writer.log(static_cast<std::uint64_t>(i), i % 2, f) ? 1 : 0;
+    });
+    writer.close();
+    std::printf("CandumpLogWriter::log: %ld calls, %ld allocations\n", logged, in_log);
+    failures += in_log != 0 || logged != 100'000;
+  }
+  std::remove(path.c_str());
+
+  Responder adapter;
+  SlcanChannel channel(adapter.path(), SlcanOptions{});
+  long sent = 0;
+  const long in_send = count([&] {
+    for (int i = 0; i < 10'000; ++i) sent += channel.send(f) ? 1 : 0;
+  });
+  std::printf("SlcanChannel::send: %ld of 10000 frames queued, %ld allocations\n", sent, in_send);
+  failures += in_send != 0 || sent == 0;
+
+  const char kFrames[] = "t1232AABB\rt12G\rb7FF1AA\r";  // two frames and a malformed line
+  long received = 0;
+  const long in_receive = count([&] {
+    ReceivedCanFrame rx;
+    for (int i = 0; i < 2'000; ++i) {
+      t_counting = false;  // the fake adapter's write is the test's doing, not the RT path
+      adapter.inject(kFrames, sizeof kFrames - 1);
+      t_counting = true;
+      for (int spin = 0; spin < 1000 && received < 2 * (i + 1); ++spin) {
+        if (channel.receive(rx)) {
+          ++received;
+        } else {
+          t_counting = false;
+          pollfd p{channel.readable_fd(), POLLIN, 0};
+          ::poll(&p, 1, 1);
+          t_counting = true;
+        }
+      }
+    }
+  });
+  std::printf("SlcanChannel::receive: %ld frames, %llu malformed lines, %ld allocations\n", received,
+              static_cast<unsigned long long>(channel.counters().malformed), in_receive);
+  failures += in_receive != 0 || received != 4'000;
+  if (failures) {
+    std::fprintf(stderr, "FAIL: a real-time bridge I/O call allocated or lost frames\n");
+    return 1;
+  }
+  std::printf("ok: no allocation on the bridge's real-time I/O paths\n");
+  return 0;
+}
