@@ -373,8 +373,12 @@ bool CandumpLogWriter::drain() {
     const std::size_t n = format_candump_line(r, line, interface_width_);
     tail_.store(tail + 1, std::memory_order_release);  // the slot is copied out: the producer may reuse it
     if (n == 0) {
-      if (write_failures_.fetch_add(1, std::memory_order_relaxed) == 0)
-        write_error_ = "a frame that CAN cannot carry was logged (id 0x" + std::to_string(r.frame.id) + ")";
+      if (write_failures_.fetch_add(1, std::memory_order_relaxed) == 0) {
+        char id[16];
+        std::snprintf(id, sizeof id, "%X", r.frame.id);
+        write_error_ = std::string("a frame that CAN cannot carry was logged (id 0x") + id + ", " +
+                       std::to_string(r.frame.length_bytes) + " bytes)";
+      }
       continue;
     }
     if (std::fwrite(line.data(), 1, n, file_) != n) {

@@ -245,6 +245,23 @@ TEST(CandumpLogWriter, CountsWhatAFullRingDropsAndNeverBlocks) {
   std::remove(path.c_str());
 }
 
+TEST(CandumpLogWriter, CountsFramesCanCannotCarryAndKeepsTheRest) {
+  const std::string path = temp_path("candump_invalid");
+  CandumpLogWriter writer(path, {"can0"}, 16);
+  EXPECT_TRUE(writer.log(1000, 0, frame(0x800, false, false, false, 1)));  // an 11-bit id cannot be 0x800
+  EXPECT_TRUE(writer.log(2000, 0, frame(0x7FF, false, false, false, 1)));
+  writer.close();
+  EXPECT_EQ(writer.write_failures(), 1u);
+  EXPECT_EQ(writer.written(), 1u);
+  EXPECT_NE(writer.write_error().find("id 0x800"), std::string::npos) << writer.write_error();
+  CandumpLogReader reader(path);
+  CandumpRecord r;
+  ASSERT_TRUE(reader.next(r));
+  EXPECT_EQ(r.frame.id, 0x7FFu);
+  EXPECT_FALSE(reader.next(r));
+  std::remove(path.c_str());
+}
+
 TEST(CandumpLogWriter, RefusesUnusableNamesAndPaths) {
   EXPECT_THROW(CandumpLogWriter("/nonexistent/dir/x.log", {"can0"}), std::runtime_error);
   EXPECT_THROW(CandumpLogWriter(temp_path("candump_names"), {"can 0"}), std::runtime_error);
