@@ -9,3 +9,7 @@ target_compile_definitions(airec_core_bench PRIVATE AIREC_MODELS_DIR="${PROJECT_
 
 add_executable(airec_dxl_bench dxl_bench.cpp)
 target_link_libraries(airec_dxl_bench PRIVATE airec_core benchmark::benchmark airec_warnings)
+
+add_executable(airec_bridge_bench bridge_bench.cpp)
+target_include_directories(airec_bridge_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_link_libraries(airec_bridge_bench PRIVATE airec_host benchmark::benchmark airec_warnings)

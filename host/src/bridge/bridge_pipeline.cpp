@@ -9,11 +9,7 @@ namespace airec::host::bridge {
 namespace {
 
 constexpr std::uint64_t kTimeSyncPeriod_ns = 1'000'000'000;
-constexpr double kMaxCredit = 2.0;
 constexpr double kHoldAfterPeriods = 1.5;
-// Credit is a sum of ratios of integers: a deadline computed for "credit reaches 1" may land a rounding
-// error short of it. The tolerance makes that deadline do its step (and so the loop always progresses).
-constexpr double kCreditTolerance = 1e-9;
 constexpr double kWireMaxPosition_rad = 32767 * link::kFollowerPositionPerLsb_rad;
 
 link::FollowerCommandState wire_state(BridgeState s) {
@@ -90,7 +86,7 @@ void BridgePipeline::emit(Bus bus, const hal::CanFrame& frame) {
 
 void BridgePipeline::on_frame(Bus bus, const hal::CanFrame& frame, std::uint64_t t_ns) {
   for (ArmRuntime& a : arms_)
-    if (a.enabled) advance_credit(a, t_ns, period_ns_);
+    if (a.enabled) start_clock(a, t_ns);
   if (bus == Bus::kFollower) {
     for (ArmRuntime& a : arms_)
       if (a.enabled && !frame.extended &&
@@ -162,14 +158,12 @@ void BridgePipeline::on_leader_state(ArmRuntime& a, const hal::CanFrame& frame, 
   Target target{};
   for (int j = 0; j < joints; ++j) target[static_cast<std::size_t>(j)] = mapped.joint_rad[j];
   target[static_cast<std::size_t>(joints)] = mapped.gripper;
-  if (a.pending) ++s.coalesced;
-  a.pending = target;
-  a.pending_leader_time_us = state.leader_time_us;
   if (a.engage_when_ready && s.follower_pose_known && a.safety.state() == BridgeState::kDisengaged) {
     a.safety.engage();
     a.engage_when_ready = false;
   }
-  run_due(a, t_ns);
+  a.last_leader_time_us = state.leader_time_us;
+  step(a, t_ns, target);
 }
 
 void BridgePipeline::on_follower_state(ArmRuntime& a, const hal::CanFrame& frame) {
@@ -200,7 +194,6 @@ void BridgePipeline::on_estop(const link::Estop& e) {
     for (ArmRuntime& a : arms_)
       if (a.enabled) {
         a.safety.estop();
-        a.pending.reset();
         a.engage_when_ready = false;
       }
   } else {
@@ -238,38 +231,22 @@ void BridgePipeline::on_time_sync_reply(ArmRuntime& a, const link::TimeSyncReply
   s.clock_offset_known = true;
 }
 
-void BridgePipeline::advance_credit(ArmRuntime& a, std::uint64_t t_ns, std::uint64_t period_ns) {
-  if (!a.started) {
-    a.started = true;
-    a.credit_time_ns = t_ns;
-    a.last_step_ns = t_ns;
-    a.next_time_sync_ns = t_ns;
-    return;
-  }
-  if (t_ns <= a.credit_time_ns) return;  // inputs slightly out of order: no credit from the past
-  a.credit = std::min(
-      kMaxCredit, a.credit + static_cast<double>(t_ns - a.credit_time_ns) / static_cast<double>(period_ns));
-  a.credit_time_ns = t_ns;
-}
-
-void BridgePipeline::run_due(ArmRuntime& a, std::uint64_t t_ns) {
-  advance_credit(a, t_ns, period_ns_);
-  if (a.credit < 1.0 - kCreditTolerance) return;
-  if (a.pending) {
-    const Target target = *a.pending;
-    a.pending.reset();
-    a.last_leader_time_us = a.pending_leader_time_us;
-    step(a, t_ns, target);
-  } else if (t_ns - a.last_step_ns >= hold_delay_ns_) {
-    ++stats_.arms[index(a.arm)].hold_steps;
-    step(a, t_ns, std::nullopt);
-  }
+void BridgePipeline::start_clock(ArmRuntime& a, std::uint64_t t_ns) {
+  if (a.started) return;
+  a.started = true;
+  a.last_step_ns = t_ns;
+  a.next_time_sync_ns = t_ns;
 }
 
 void BridgePipeline::on_time(std::uint64_t t_ns) {
   for (ArmRuntime& a : arms_) {
     if (!a.enabled || !a.started) continue;
-    run_due(a, t_ns);
+    // No leader state for 1.5 periods: a step without a target (the hold, the ramp's progress, and the
+    // staleness watchdog's clock).
+    if (t_ns >= a.last_step_ns + hold_delay_ns_) {
+      ++stats_.arms[index(a.arm)].hold_steps;
+      step(a, t_ns, std::nullopt);
+    }
     if (t_ns >= a.next_time_sync_ns) {
       a.next_time_sync_ns = t_ns + kTimeSyncPeriod_ns;
       hal::CanFrame f;
@@ -284,18 +261,14 @@ std::uint64_t BridgePipeline::next_deadline_ns() const {
   for (const ArmRuntime& a : arms_) {
     if (!a.enabled) continue;
     if (!a.started) continue;  // nothing received for this arm yet: nothing to hold, nobody to sync with
-    const double missing = std::max(0.0, 1.0 - a.credit) * static_cast<double>(period_ns_);
-    const auto credit_at = a.credit_time_ns + static_cast<std::uint64_t>(std::ceil(missing));
-    const auto hold_at = a.last_step_ns + hold_delay_ns_;
-    next = std::min({next, a.pending ? credit_at : std::max(credit_at, hold_at), a.next_time_sync_ns});
+    next = std::min({next, a.last_step_ns + hold_delay_ns_, a.next_time_sync_ns});
   }
   return next;
 }
 
 void BridgePipeline::step(ArmRuntime& a, std::uint64_t t_ns, const std::optional<Target>& target) {
   ArmPipelineStats& s = stats_.arms[index(a.arm)];
-  a.credit -= 1.0;
-  a.last_step_ns = t_ns;
+  a.last_step_ns = std::max(a.last_step_ns, t_ns);
   ++s.steps;
   const SafetyCommand& cmd = a.safety.step(t_ns, target);
   s.state = cmd.state;

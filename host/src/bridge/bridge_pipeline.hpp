@@ -5,12 +5,11 @@
 //
 // Per arm: receive -> decode (link::decode) -> validate (LeaderValidator) -> map (core::JointMap: offsets,
 // signs, tandem actuators, gripper) -> safety (SafetyFilter: limits, slew, bumpless engage, staleness hold,
-// latched e-stop) -> encode (link::FollowerCommand) -> send. The safety stage moves at most one period's
-// worth per step, so steps are paced: a leader state is stepped at once if the arm has step credit (credit
-// accrues one per period, at most two: a late frame followed by an early one costs no latency), otherwise it
-// waits for the credit, newer states replacing older ones. With no leader state for 1.5 periods the arm
-// steps without a target (the hold, and the staleness watchdog's clock). Sustained, no arm steps faster than
-// one step per period, so the velocity and acceleration limits hold in wall time, not just per step.
+// latched e-stop) -> encode (link::FollowerCommand) -> send. Each accepted state is stepped at once (no
+// added latency); the safety stage moves each step for the time since the previous one (at most a period),
+// so however the frames come — early, late, bunched — the velocity and acceleration limits hold in wall
+// time. With no leader state for 1.5 periods the arm steps without a target (the hold, the ramp's progress,
+// and the staleness watchdog's clock).
 //
 // Nothing is commanded to an arm whose follower pose is unknown (no FollowerState yet): its first command
 // would otherwise be a jump to zero. Engaging such an arm is refused and counted.
@@ -45,7 +44,6 @@ struct ArmPipelineStats {
   std::uint64_t leader_decode_errors = 0;
   link::LinkStatus last_decode_error = link::LinkStatus::kOk;
   std::uint64_t mapped_invalid = 0;  // accepted by the validator but a mapped target was not finite
-  std::uint64_t coalesced = 0;       // states replaced by a newer one while waiting for step credit
   std::uint64_t steps = 0;
   std::uint64_t hold_steps = 0;  // steps without a new target
   std::uint64_t commands_sent = 0;
@@ -82,14 +80,14 @@ class BridgePipeline {
   // A frame received on bus at t_ns (its receive timestamp). Leader bus: LeaderState, e-stop,
   // BridgeControl, heartbeat, fault, time sync reply. Follower bus: FollowerState.
   void on_frame(Bus bus, const hal::CanFrame& frame, std::uint64_t t_ns);
-  // Time has reached t_ns: steps that are due run now (pending states, hold steps, time sync requests).
+  // Time has reached t_ns: steps that are due run now (hold steps, time sync requests).
   void on_time(std::uint64_t t_ns);
   // When on_time() next has something to do (ns, same clock as the inputs; max when nothing is due).
   std::uint64_t next_deadline_ns() const;
   // on_time() at every deadline up to and including t_ns, in order, handing each one's outputs to
-  // sink(const OutputFrame&, std::uint64_t deadline_ns) and clearing them: what the loop and the replay call before each input and when
-  // they wake, so both take the same steps at the same times. (The outputs of the frames before must have
-  // been drained.)
+  // sink(const OutputFrame&, std::uint64_t deadline_ns) and clearing them: what the loop and the replay call
+  // before each input and when they wake, so both take the same steps at the same times. (The outputs of the
+  // frames before must have been drained.)
   template <typename Sink>
   void advance_to(std::uint64_t t_ns, Sink&& sink) {
     for (std::uint64_t d = next_deadline_ns(); d <= t_ns;) {
@@ -97,7 +95,7 @@ class BridgePipeline {
       for (const OutputFrame& o : outputs()) sink(o, d);
       clear_outputs();
       const std::uint64_t next = next_deadline_ns();
-      if (next <= d) break;  // no progress: never spin (the credit tolerance makes this unreachable)
+      if (next <= d) break;  // no progress: never spin (deadlines always move forward)
       d = next;
     }
   }
@@ -124,12 +122,8 @@ class BridgePipeline {
     core::JointMap<double> map{};
     SafetyFilter safety{};
     std::array<double, link::kFollowerChannels> current_limit_A{};
-    double credit = 2.0;
-    std::uint64_t credit_time_ns = 0;
     std::uint64_t last_step_ns = 0;
-    bool started = false;  // first input seen: the clocks above are set
-    std::optional<Target> pending{};
-    std::uint32_t pending_leader_time_us = 0;
+    bool started = false;  // first input seen: the clocks are set
     std::uint32_t last_leader_time_us = 0;
     std::uint16_t command_sequence = 0;
     link::FollowerCommand last_command{};
@@ -144,8 +138,7 @@ class BridgePipeline {
   void on_estop(const link::Estop& estop);
   void on_control(const link::BridgeControl& control);
   void on_time_sync_reply(ArmRuntime& a, const link::TimeSyncReply& reply, std::uint64_t t_ns);
-  static void advance_credit(ArmRuntime& a, std::uint64_t t_ns, std::uint64_t period_ns);
-  void run_due(ArmRuntime& a, std::uint64_t t_ns);
+  static void start_clock(ArmRuntime& a, std::uint64_t t_ns);
   void step(ArmRuntime& a, std::uint64_t t_ns, const std::optional<Target>& target);
   void emit(Bus bus, const hal::CanFrame& frame);
 

@@ -40,6 +40,7 @@ bool SafetyFilter::configure(const SafetyConfig& c) {
   state_ = BridgeState::kDisengaged;
   velocity_.fill(0.0);
   have_target_ = false;
+  have_step_ = false;
   return true;
 }
 
@@ -73,10 +74,9 @@ bool SafetyFilter::reset_estop() {
 // One tick of motion toward goal: speed capped at max_speed, acceleration at the joint's limit, and the speed
 // also capped so that the joint can still stop at the goal (and at the position limits) within its
 // acceleration: v <= sqrt(2 a d). The result stays within the position limits.
-double SafetyFilter::limited_step(int j, double goal, double max_speed) {
+double SafetyFilter::limited_step(int j, double goal, double max_speed, double dt) {
   const auto k = static_cast<std::size_t>(j);
   const auto& l = config_.joints[k];
-  const double dt = config_.period_s;
   const double a = l.max_acceleration_rad_s2;
   goal = std::clamp(goal, l.lower_rad, l.upper_rad);
   const double distance = goal - command_[k];
@@ -98,6 +98,16 @@ double SafetyFilter::limited_step(int j, double goal, double max_speed) {
 const SafetyCommand& SafetyFilter::step(std::uint64_t now_ns,
                                         const std::optional<std::array<double, kMaxBridgeJoints>>& target) {
   const int n = config_.joint_count;
+  // The time this step may move for: what passed since the last step, at most one period. Frames that come
+  // early (or several at once) therefore move the command less, never faster than the limits in wall time;
+  // a late one moves it one period's worth, never more. No time at all: the command stays.
+  double dt = config_.period_s;
+  if (have_step_)
+    dt = now_ns > last_step_ns_
+             ? std::min(config_.period_s, static_cast<double>(now_ns - last_step_ns_) * 1e-9)
+             : 0.0;
+  if (!have_step_ || now_ns > last_step_ns_) last_step_ns_ = now_ns;
+  have_step_ = true;
   bool valid = target.has_value();
   for (int j = 0; valid && j < n; ++j) valid = std::isfinite((*target)[static_cast<std::size_t>(j)]);
   if (target.has_value() && !valid) ++counters_.rejected_targets;
@@ -123,18 +133,18 @@ const SafetyCommand& SafetyFilter::step(std::uint64_t now_ns,
     if (moving) {
       const double speed = state_ == BridgeState::kEngaging ? config_.engage_speed_rad_s
                                                             : config_.joints[k].max_velocity_rad_s;
-      limited_step(j, last_target_[k], speed);
+      if (dt > 0.0) limited_step(j, last_target_[k], speed, dt);
       all_close =
           all_close &&
           std::fabs(command_[k] - std::clamp(last_target_[k], config_.joints[k].lower_rad,
                                              config_.joints[k].upper_rad)) <= config_.engaged_tolerance_rad;
-    } else {
+    } else if (dt > 0.0) {
       // Hold: come to rest at the acceleration limit rather than freezing a moving command.
       const auto& l = config_.joints[k];
-      const double dv = std::min(std::fabs(velocity_[k]), l.max_acceleration_rad_s2 * config_.period_s);
+      const double dv = std::min(std::fabs(velocity_[k]), l.max_acceleration_rad_s2 * dt);
       const double v = velocity_[k] - std::copysign(dv, velocity_[k]);
-      const double next = std::clamp(command_[k] + v * config_.period_s, l.lower_rad, l.upper_rad);
-      velocity_[k] = (next - command_[k]) / config_.period_s;
+      const double next = std::clamp(command_[k] + v * dt, l.lower_rad, l.upper_rad);
+      velocity_[k] = (next - command_[k]) / dt;
       command_[k] = next;
     }
     out_.command_rad[k] = command_[k];

@@ -3,7 +3,8 @@
 //
 //  - position limits per joint (the follower's, not the leader's);
 //  - velocity and acceleration limits per joint, braking-aware: the command never overshoots a target or runs
-//    into a position limit faster than it can stop;
+//    into a position limit faster than it can stop; they hold in wall time: a step moves for the time since
+//    the previous step, at most one period (so early or bunched frames cannot speed the follower up);
 //  - bumpless engage: on engage (and after every stale period) the command starts from the follower's own
 //  pose
 //    and ramps toward the leader at engage_speed, never jumping;
@@ -79,7 +80,7 @@ class SafetyFilter {
   const SafetyConfig& config() const { return config_; }
 
  private:
-  double limited_step(int j, double goal_rad, double max_speed_rad_s);
+  double limited_step(int j, double goal_rad, double max_speed_rad_s, double dt_s);
 
   SafetyConfig config_{};
   BridgeState state_ = BridgeState::kDisengaged;
@@ -88,6 +89,8 @@ class SafetyFilter {
   std::array<double, kMaxBridgeJoints> last_target_{};
   bool have_target_ = false;
   std::uint64_t last_target_ns_ = 0;
+  bool have_step_ = false;
+  std::uint64_t last_step_ns_ = 0;
   SafetyCommand out_{};
   SafetyCounters counters_{};
 };

@@ -187,7 +187,7 @@ TEST(BridgePipeline, EstopLatchesEveryArmIsForwardedAndOnlyAResetClearsIt) {
   EXPECT_EQ(p.stats().arms[0].state, BridgeState::kDisengaged);  // reset does not re-engage by itself
 }
 
-TEST(BridgePipeline, ABurstOfStatesNeverStepsFasterThanTheCreditAllows) {
+TEST(BridgePipeline, ABurstOfStatesMovesTheFollowerNoFasterThanItsLimitsInWallTime) {
   BridgeConfig config = testing::test_bridge_config();
   config.arms[1].enabled = false;
   config.engage_on_start = true;
@@ -196,14 +196,21 @@ TEST(BridgePipeline, ABurstOfStatesNeverStepsFasterThanTheCreditAllows) {
   feed(p, Bus::kFollower, follower_frame(Arm::kLeft, 0.0), t);
   std::uint16_t seq = 0;
   for (int i = 0; i < 100; ++i) feed(p, Bus::kLeader, leader_frame(Arm::kLeft, ++seq, 0.0), t += kMs);
-  const std::uint64_t steps_before = p.stats().arms[0].steps;
-  // 50 states in the same microsecond (a leader catching up after a stall).
+  ASSERT_EQ(p.stats().arms[0].state, BridgeState::kEngaged);
+  take_commands(p);
+  // 50 states in the same nanosecond, the leader far away (a leader catching up after a stall): each is
+  // relayed at once, but together they may move the follower by one period's worth only.
   t += 5 * kMs;
-  for (int i = 0; i < 50; ++i) feed(p, Bus::kLeader, leader_frame(Arm::kLeft, ++seq, 0.001 * i), t);
-  EXPECT_LE(p.stats().arms[0].steps - steps_before, 2u + 5u);  // the stall's hold steps, then the burst's 2
-  EXPECT_GE(p.stats().arms[0].coalesced, 47u);
-  advance(p, t + 10 * kMs);
-  EXPECT_LE(p.stats().arms[0].steps - steps_before, 2u + 5u + 10u);
+  for (int i = 0; i < 50; ++i) feed(p, Bus::kLeader, leader_frame(Arm::kLeft, ++seq, 1.0), t);
+  auto cmds = take_commands(p);
+  ASSERT_GE(cmds.size(), 50u);
+  const double v_max = config.arms[0].safety.joints[0].max_velocity_rad_s;
+  EXPECT_LE(cmds.back().second.target_rad[0], v_max * 0.001 + 1e-4);
+  // Then 10 ms of states at 1 kHz: at most 10 periods more.
+  for (int i = 0; i < 10; ++i) feed(p, Bus::kLeader, leader_frame(Arm::kLeft, ++seq, 1.0), t += kMs);
+  cmds = take_commands(p);
+  EXPECT_LE(cmds.back().second.target_rad[0], v_max * 0.011 + 1e-4);
+  EXPECT_GT(cmds.back().second.target_rad[0], 0.0);
 }
 
 TEST(BridgePipeline, SameInputsGiveTheSameOutputsBitForBit) {

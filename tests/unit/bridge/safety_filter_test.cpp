@@ -179,5 +179,30 @@ TEST(SafetyFilter, AMillionAdversarialInputsNeverLeaveTheLimits) {
   EXPECT_GT(f.counters().stale_events, 0u);
 }
 
+TEST(SafetyFilter, IrregularFrameTimingNeverBeatsTheVelocityLimitInWallTime) {
+  SafetyFilter f;
+  const SafetyConfig c = config(3);
+  ASSERT_TRUE(f.configure(c));
+  std::mt19937_64 rng(7);
+  f.set_follower_pose(pose(0.0, 0.0, 0.0));
+  f.engage();
+  std::uint64_t t = 0;
+  Pose previous = pose(0.0, 0.0, 0.0);
+  for (int i = 0; i < 200'000; ++i) {
+    // Early, late, bunched (several in the same nanosecond) and now and then a long gap.
+    const int kind = static_cast<int>(rng() % 10);
+    const std::uint64_t dt = kind < 3 ? 0 : kind < 9 ? rng() % (2 * kTick_ns) : (rng() % 100) * kTick_ns;
+    t += dt;
+    const double goal = (rng() % 2) ? 2.0 : -2.0;  // always far: the limit is what moves it
+    const SafetyCommand& out = f.step(t, pose(goal, -goal, goal));
+    for (std::size_t j = 0; j < 3; ++j) {
+      const double allowed =
+          c.joints[j].max_velocity_rad_s * std::min(static_cast<double>(dt) * 1e-9, c.period_s);
+      ASSERT_LE(std::fabs(out.command_rad[j] - previous[j]), allowed + 1e-12) << "step " << i << " dt " << dt;
+      previous[j] = out.command_rad[j];
+    }
+  }
+}
+
 }  // namespace
 }  // namespace airec::host::bridge

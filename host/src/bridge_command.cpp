@@ -1,0 +1,354 @@
+#include "bridge_command.hpp"
+
+#include <signal.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "bridge/bridge_config.hpp"
+#include "bridge/bridge_loop.hpp"
+#include "bridge/bridge_pipeline.hpp"
+#include "bridge/bridge_replay.hpp"
+#include "bridge/candump_log.hpp"
+#include "bridge/dynamixel_follower.hpp"
+#include "bridge/memory_can_channel.hpp"
+#include "bridge/sim_follower.hpp"
+#include "bridge/slcan_channel.hpp"
+#include "bridge/socketcan_channel.hpp"
+#include "serial_port.hpp"
+
+namespace airec::host {
+namespace {
+
+using namespace airec::host::bridge;
+
+struct BridgeOptions {
+  std::string config_path;
+  std::string log_path;
+  std::string replay_path;
+  std::string replay_output_path;
+  double duration_s = 0.0;
+  bool engage = false;
+  bool keyboard = true;
+};
+
+// The interface names of the log (docs/bridge-logs.md): what candump and python-can show as the channel.
+std::array<std::string, 3> log_interface_names(const BridgeConfig& c) {
+  auto bus_name = [](const CanBusConfig& b) {
+    if (b.backend == CanBackend::kSocketCan) return b.interface;
+    const auto slash = b.interface.find_last_of('/');  // /dev/ttyACM0 -> ttyACM0
+    std::string name = slash == std::string::npos ? b.interface : b.interface.substr(slash + 1);
+    return name.substr(0, kCandumpMaxInterfaceChars);
+  };
+  std::string follower = c.follower == FollowerKind::kCan         ? bus_name(c.follower_bus)
+                         : c.follower == FollowerKind::kDynamixel ? std::string("dynamixel")
+                                                                  : std::string("simfollower");
+  return {bus_name(c.leader_bus), follower, "raw"};
+}
+
+std::unique_ptr<CanChannel> open_can(const CanBusConfig& b, const std::string& log_name) {
+  if (b.backend == CanBackend::kSocketCan) {
+    SocketCanOptions o;
+    o.fd = b.fd;
+    return SocketCanChannel::open(b.interface, o);
+  }
+  SlcanOptions o;
+  o.name = log_name;
+  o.serial_baud = static_cast<std::uint32_t>(b.slcan_serial_baud);
+  o.bitrate_kbit = static_cast<std::uint32_t>(b.slcan_bitrate_kbit);
+  o.fd = b.fd;
+  return std::make_unique<SlcanChannel>(b.interface, o);
+}
+
+// The log's frames to the candump writer, interface by interface.
+class CandumpRecorder final : public FrameRecorder {
+ public:
+  explicit CandumpRecorder(CandumpLogWriter& writer) : writer_(writer) {}
+  void record(std::uint64_t time_ns, int interface, const hal::CanFrame& frame) override {
+    writer_.log(time_ns, interface, frame);
+  }
+
+ private:
+  CandumpLogWriter& writer_;
+};
+
+// Keys on a terminal, without Enter: the operator's e-stop and engage. Restores the terminal on exit.
+class Keyboard {
+ public:
+  Keyboard() {
+    if (!isatty(STDIN_FILENO) || tcgetattr(STDIN_FILENO, &saved_) != 0) return;
+    termios raw = saved_;
+    raw.c_lflag &= static_cast<tcflag_t>(~(ICANON | ECHO));
+    raw.c_cc[VMIN] = 0;
+    raw.c_cc[VTIME] = 1;  // reads return every 100 ms so the thread sees stop
+    active_ = tcsetattr(STDIN_FILENO, TCSANOW, &raw) == 0;
+  }
+  ~Keyboard() {
+    if (active_) tcsetattr(STDIN_FILENO, TCSANOW, &saved_);
+  }
+  bool active() const { return active_; }
+  // The next key, or 0 after 100 ms without one.
+  char key() const {
+    char c = 0;
+    return ::read(STDIN_FILENO, &c, 1) == 1 ? c : 0;
+  }
+
+ private:
+  termios saved_{};
+  bool active_ = false;
+};
+
+SimFollowerConfig sim_follower_config(const BridgeConfig& c) {
+  SimFollowerConfig s;
+  s.state_period_ns = static_cast<std::uint64_t>(c.period_s * 1e9);
+  for (std::size_t k = 0; k < 2; ++k) {
+    s.arm_enabled[k] = c.arms[k].enabled;
+    s.channel_count[k] = c.arms[k].mapping.joint_count + 1;
+    // The simulated follower starts at rest in the middle of its range, away from the leader's pose, so a
+    // session shows the bumpless engage.
+    for (int j = 0; j < s.channel_count[k]; ++j) {
+      const auto& l = c.arms[k].safety.joints[static_cast<std::size_t>(j)];
+      s.start_pose_rad[k][static_cast<std::size_t>(j)] = 0.5 * (l.lower_rad + l.upper_rad);
+    }
+  }
+  return s;
+}
+
+int run_replay(const BridgeConfig& config, const BridgeOptions& o) {
+  const auto names = log_interface_names(config);
+  std::vector<RecordedFrame> log;
+  try {
+    CandumpLogReader reader(o.replay_path);
+    CandumpRecord r;
+    while (reader.next(r)) {
+      int interface = -1;
+      for (int i = 0; i < 3; ++i)
+        if (r.interface_name() == names[static_cast<std::size_t>(i)]) interface = i;
+      if (interface < 0) {
+        std::cerr << "airec bridge: " << o.replay_path << ":" << reader.line_number() << ": interface '"
+                  << r.interface_name() << "' is none of this configuration's (" << names[0] << ", " << names[1]
+                  << ", " << names[2] << "): was the log written with another config?\n";
+        return 2;
+      }
+      if (r.kind != CandumpFrameKind::kData) continue;  // error frames are bus events, not pipeline inputs
+      log.push_back(RecordedFrame{r.time_ns, interface, r.frame});
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "airec bridge: " << e.what() << "\n";
+    return 2;
+  }
+  const auto recorded = recorded_outputs(log);
+  const auto replayed = replay(config, log);
+  if (!o.replay_output_path.empty()) {
+    CandumpLogWriter out(o.replay_output_path, {names[0], names[1], names[2]}, replayed.size() + 16);
+    for (const RecordedFrame& r : replayed) out.log(r.time_ns, r.interface, r.frame);
+    out.close();
+  }
+  const std::string diff = compare_outputs(recorded, replayed);
+  std::printf("replay: %zu inputs, %zu outputs recorded, %zu replayed: %s\n", log.size() - recorded.size(),
+              recorded.size(), replayed.size(), diff.empty() ? "identical" : diff.c_str());
+  return diff.empty() ? 0 : 1;
+}
+
+int run_live(const BridgeConfig& config, const BridgeOptions& o) {
+  BridgePipeline pipeline(config);  // the config was checked; a BridgeConfigError here is still exit 2
+  const auto names = log_interface_names(config);
+  std::unique_ptr<CanChannel> leader;
+  std::unique_ptr<CanChannel> follower_can;
+  std::unique_ptr<SimFollowerChannel> follower_sim;
+  std::vector<std::unique_ptr<SerialPort>> serial_ports;
+  HostClock clock;
+  std::vector<std::unique_ptr<DynamixelFollower<SerialPort, HostClock>>> follower_dxl;
+  std::vector<CanChannel*> followers;
+  try {
+    leader = open_can(config.leader_bus, names[0]);
+    switch (config.follower) {
+      case FollowerKind::kCan:
+        follower_can = open_can(config.follower_bus, names[1]);
+        followers.push_back(follower_can.get());
+        break;
+      case FollowerKind::kSim:
+        follower_sim = std::make_unique<SimFollowerChannel>(sim_follower_config(config), realtime_now_ns, names[1]);
+        followers.push_back(follower_sim.get());
+        break;
+      case FollowerKind::kDynamixel:
+        for (std::size_t k = 0; k < 2; ++k) {
+          const ArmBridgeConfig& arm = config.arms[k];
+          if (!arm.enabled) continue;
+          auto port = std::make_unique<SerialPort>();
+          if (!port->open(arm.dynamixel.device, static_cast<std::uint32_t>(arm.dynamixel.baud)))
+            throw std::runtime_error(port->error());
+          auto dxl = std::make_unique<DynamixelFollower<SerialPort, HostClock>>(*port, clock, arm.arm, arm,
+                                                                                 names[1]);
+          dxl->open();
+          followers.push_back(dxl.get());
+          serial_ports.push_back(std::move(port));
+          follower_dxl.push_back(std::move(dxl));
+        }
+        break;
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "airec bridge: " << e.what() << "\n";
+    return 1;
+  }
+
+  std::unique_ptr<CandumpLogWriter> log_writer;
+  std::unique_ptr<CandumpRecorder> recorder;
+  if (!o.log_path.empty()) {
+    try {
+      log_writer = std::make_unique<CandumpLogWriter>(o.log_path, std::vector<std::string>(names.begin(), names.end()));
+    } catch (const std::exception& e) {
+      std::cerr << "airec bridge: " << e.what() << "\n";
+      return 1;
+    }
+    recorder = std::make_unique<CandumpRecorder>(*log_writer);
+  }
+
+  // Signals are taken by this thread only (sigtimedwait below): every other thread blocks them.
+  sigset_t signals;
+  sigemptyset(&signals);
+  for (int s : {SIGINT, SIGTERM, SIGUSR1, SIGUSR2}) sigaddset(&signals, s);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  BridgeLoop loop(pipeline, *leader, followers, recorder.get(), config.period_s);
+  std::atomic<bool> stop{false};
+  std::thread rt([&] {
+    for (const std::string& w : make_thread_realtime(config.realtime.fifo_priority, config.realtime.cpu,
+                                                     config.realtime.lock_memory))
+      std::cerr << "airec bridge: warning: " << w << "\n";
+    loop.run(stop);
+  });
+  if (o.engage) loop.request_engage();
+
+  std::optional<Keyboard> keyboard;
+  std::thread keys;
+  if (o.keyboard) {
+    keyboard.emplace();
+    if (keyboard->active()) {
+      std::cerr << "airec bridge: keys: e or space = E-STOP, r = reset e-stop, g = engage, d = disengage, q = quit\n";
+      keys = std::thread([&] {
+        while (!stop.load()) {
+          switch (keyboard->key()) {
+            case 'e':
+            case ' ':
+              loop.request_estop();
+              break;
+            case 'r':
+              loop.request_estop_reset();
+              break;
+            case 'g':
+              loop.request_engage();
+              break;
+            case 'd':
+              loop.request_disengage();
+              break;
+            case 'q':
+              stop = true;
+              break;
+            default:
+              break;
+          }
+        }
+      });
+    }
+  }
+  std::cerr << "airec bridge: running (" << names[0] << " -> " << names[1] << "); SIGUSR2 = e-stop, SIGUSR1 = "
+            << "report now, SIGINT/SIGTERM = stop\n";
+
+  const std::array<bool, 2> arms_enabled{config.arms[0].enabled, config.arms[1].enabled};
+  const std::array<std::string, 2> follower_names{names[1], follower_dxl.size() > 1 ? names[1] : std::string()};
+  const auto start = std::chrono::steady_clock::now();
+  auto next_report = start + std::chrono::duration<double>(config.stats_period_s);
+  auto report = [&] {
+    LoopReport r;
+    if (loop.take_report(r)) std::cerr << format_report(r, arms_enabled, names[0], follower_names);
+  };
+  while (!stop.load()) {
+    const timespec wait{0, 100'000'000};
+    const int sig = sigtimedwait(&signals, nullptr, &wait);
+    if (sig == SIGINT || sig == SIGTERM) stop = true;
+    if (sig == SIGUSR2) loop.request_estop();
+    if (sig == SIGUSR1) report();
+    const auto now = std::chrono::steady_clock::now();
+    if (config.stats_period_s > 0 && now >= next_report) {
+      report();
+      next_report += std::chrono::duration<double>(config.stats_period_s);
+    }
+    if (o.duration_s > 0 && now - start >= std::chrono::duration<double>(o.duration_s)) stop = true;
+  }
+  report();
+  rt.join();
+  if (keys.joinable()) keys.join();
+  if (log_writer) {
+    log_writer->close();
+    std::cerr << "airec bridge: log " << o.log_path << ": " << log_writer->written() << " frames written, "
+              << log_writer->dropped() << " dropped";
+    if (log_writer->write_failures()) std::cerr << ", write errors: " << log_writer->write_error();
+    std::cerr << "\n";
+    if (log_writer->dropped() || log_writer->write_failures()) return 1;
+  }
+  return 0;
+}
+
+int run_bridge(const BridgeOptions& o) {
+  BridgeConfig config;
+  try {
+    config = load_bridge_config(o.config_path);
+    if (config.follower == FollowerKind::kCan && !config.follower_bus.fd)
+      throw BridgeConfigError("follower_bus.fd", "the follower command frame is CAN FD (48 bytes): set fd = true");
+    if (o.engage) config.engage_on_start = true;
+    BridgePipeline check(config);
+  } catch (const BridgeConfigError& e) {
+    std::cerr << "airec bridge: " << o.config_path << ": " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "airec bridge: " << o.config_path << ": " << e.what() << "\n";
+    return 2;
+  }
+  return o.replay_path.empty() ? run_live(config, o) : run_replay(config, o);
+}
+
+}  // namespace
+
+void add_bridge_command(CLI::App& app, int& exit_code) {
+  auto o = std::make_shared<BridgeOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "bridge",
+      "Relay the leader arms to the follower: receive -> decode -> validate -> map -> safety -> send, at the\n"
+      "leader's rate on a real-time thread. Safety is always on: follower limits, velocity and acceleration\n"
+      "limits, a bumpless engage from the follower's own pose, a 20 ms staleness hold, a latched e-stop\n"
+      "(CAN id 0x001, the e key, SIGUSR2) that only a reset clears. The follower does not move until engaged\n"
+      "(g key, a BridgeControl frame on id 0x002, --engage or engage_on_start). docs/bridge.md explains it all;\n"
+      "config/bridge.toml is a commented example.\n\n"
+      "Examples:\n"
+      "  airec bridge --config /etc/airec/bridge.toml --log session.log\n"
+      "  airec bridge --config bridge.toml --replay session.log      # same outputs as recorded? exit 0 if so");
+  cmd->add_option("--config", o->config_path, "TOML configuration (bad key or value: message naming it, exit 2)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--log", o->log_path,
+                  "write both buses (and the raw targets) to this candump log (candump, canplayer, python-can "
+                  "read it)");
+  cmd->add_option("--replay", o->replay_path,
+                  "feed this log back through the pipeline instead of running live; exit 0 if the outputs are "
+                  "identical to the recorded ones, 1 with the first difference otherwise")
+      ->check(CLI::ExistingFile)
+      ->excludes("--log");
+  cmd->add_option("--output", o->replay_output_path, "with --replay: write the replayed outputs as a candump log");
+  cmd->add_option("--duration", o->duration_s, "stop after this many seconds (0: until SIGINT, SIGTERM or q)")
+      ->check(CLI::Range(0.0, 1e7));
+  cmd->add_flag("--engage", o->engage, "engage each arm as soon as its leader and follower are valid");
+  cmd->add_flag("!--no-keyboard", o->keyboard, "do not read keys from the terminal");
+  cmd->callback([o, &exit_code] { exit_code = run_bridge(*o); });
+}
+
+}  // namespace airec::host
