@@ -5,7 +5,7 @@ find_package(CLI11 REQUIRED)
 
 add_library(airec_host STATIC src/urdf_arm_loader.cpp src/dxl_format.cpp src/serial_port.cpp
                               src/bridge/safety_filter.cpp src/bridge/leader_validator.cpp
-                              src/bridge/can_channel.cpp
+                              src/bridge/can_channel.cpp src/bridge/socketcan_channel.cpp src/bridge/can_poller.cpp
                               src/calibration_blob_io.cpp)
 target_include_directories(airec_host PUBLIC src)
 target_link_libraries(airec_host PUBLIC airec_core ${urdfdom_LIBRARIES} PRIVATE airec_warnings)
