@@ -1,5 +1,6 @@
 # Test suites. Labels: unit (core and host logic), crosscheck (gravity against KDL and MuJoCo), alloc (the core
-# never allocates), cli (the airec binary's behaviour), fuzz (bounded fuzzing of every decoder).
+# never allocates), cli (the airec binary's behaviour), fuzz (bounded fuzzing of every decoder),
+# vm (SocketCAN in a QEMU VM).
 if(AIREC_LIBFUZZER)  # the fuzz preset builds the fuzz targets only
   add_subdirectory(fuzz)
   return()
@@ -74,6 +75,9 @@ set_tests_properties(core_layering PROPERTIES LABELS unit)
 
 add_test(NAME cli_dxl COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/dxl_cli_test.sh $<TARGET_FILE:airec>)
 set_tests_properties(cli_dxl PROPERTIES LABELS cli)
+
+# SocketCAN in a QEMU VM (label vm): the SocketCAN backend on a real kernel, the cangw reference relay, the probe.
+add_subdirectory(vm)
 
 # The firmware: cross build for the Cortex-M4F, heap/size/stack proofs, the QEMU run (label firmware).
 add_subdirectory(firmware)

@@ -1,0 +1,36 @@
+# VM tests (label vm): the SocketCAN backend against real SocketCAN, in a QEMU x86_64 VM booting Debian's
+# kernel (this machine's kernel has no CAN). See docs/vm-tests.md. Built and run in the release build only:
+# each boot costs seconds of emulation, and what they test is the kernel interface, not memory safety.
+if(AIREC_SANITIZE)
+  return()
+endif()
+
+add_executable(airec_socketcan_vm_test socketcan_vm_test.cpp)
+target_link_libraries(airec_socketcan_vm_test PRIVATE airec_host GTest::gtest_main airec_warnings)
+
+add_executable(can_relay_probe tools/can_relay_probe.cpp)
+target_link_libraries(can_relay_probe PRIVATE airec_host airec_warnings)
+
+add_executable(vm_exit tools/vm_exit.cpp)
+target_link_libraries(vm_exit PRIVATE airec_warnings)
+
+set(vm_kernel_dir ${CMAKE_BINARY_DIR}/vm-kernel)
+set(vm_run bash ${CMAKE_CURRENT_SOURCE_DIR}/run_in_vm.sh --kernel-dir ${vm_kernel_dir} --binary $<TARGET_FILE:vm_exit>)
+
+# Downloads the kernel package once (about 70 MB, ~10 s); quick when cached.
+add_test(NAME vm_fetch_kernel COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fetch_kernel.sh ${vm_kernel_dir})
+set_tests_properties(vm_fetch_kernel PROPERTIES LABELS vm FIXTURES_SETUP vm_kernel TIMEOUT 300)
+
+# One boot: SocketCanChannel against can-utils, then the kernel gateway (cangw) as the reference relay.
+add_test(NAME vm_socketcan
+         COMMAND ${vm_run} --work-dir ${CMAKE_CURRENT_BINARY_DIR}/socketcan
+                 --script ${CMAKE_CURRENT_SOURCE_DIR}/scripts/socketcan.sh
+                 --binary $<TARGET_FILE:airec_socketcan_vm_test> --timeout 150)
+# One boot: latency and loss through relays, measured by can_relay_probe (add a relay in scripts/relay_probe.sh).
+add_test(NAME vm_relay_probe
+         COMMAND ${vm_run} --work-dir ${CMAKE_CURRENT_BINARY_DIR}/relay_probe
+                 --script ${CMAKE_CURRENT_SOURCE_DIR}/scripts/relay_probe.sh
+                 --binary $<TARGET_FILE:can_relay_probe> --timeout 150)
+# The boots run one at a time (each is one emulated CPU on a shared machine; the probe's figures need it).
+set_tests_properties(vm_socketcan vm_relay_probe PROPERTIES LABELS vm FIXTURES_REQUIRED vm_kernel
+                                                            RESOURCE_LOCK vm_qemu TIMEOUT 180)

@@ -1,0 +1,16 @@
+# Runs inside the VM (tests/vm/run_in_vm.sh): latency and loss through CAN relays, vcan0 -> relay -> vcan1.
+# A new relay is one line: probe_relay LABEL "start" "stop" [probe arguments]; a process relay uses
+# "spawn COMMAND..." / "stop_spawned", e.g. for the bridge once it exists:
+#   probe_relay bridge "spawn airec bridge --config /etc/airec-bridge.toml" "stop_spawned" --fd --count 2000 --rate 2000
+. /vm_lib.sh
+
+gw_classic="cangw -A -s vcan0 -d vcan1 -e"
+gw_fd="cangw -A -s vcan0 -d vcan1 -e -X"
+
+# The leader link's rate (two arms at 1 kHz): no frame may be lost.
+probe_relay cangw-classic-2kfps "$gw_classic" "cangw -F" --count 2000 --rate 2000
+probe_relay cangw-fd64-2kfps "$gw_fd" "cangw -F" --fd --count 2000 --rate 2000
+# As fast as the emulated CPU sends: the figures are printed, loss is reported but allowed.
+probe_relay cangw-fd64-max "$gw_fd" "cangw -F" --fd --count 20000 --rate 0 --allow-loss
+
+finish
