@@ -83,7 +83,8 @@ for m in can can-raw can-gw can-dev vcan vxcan; do
   insmod /lib/modules/$m.ko || echo "vm: insmod $m failed"
 done
 for i in vcan0 vcan1 vcan2; do ip link add dev $i type vcan; done
-ip link set vcan0 mtu 72 && ip link set vcan1 mtu 72
+# vcan starts with MTU 72 (CAN FD) on this kernel: set both explicitly, vcan2 to 16 (classic CAN only).
+ip link set vcan0 mtu 72 && ip link set vcan1 mtu 72 && ip link set vcan2 mtu 16
 for i in vcan0 vcan1 vcan2; do ip link set $i up; done
 cd /tmp
 if sh /test.sh; then

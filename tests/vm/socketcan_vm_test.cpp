@@ -58,6 +58,16 @@ bool receive_within(SocketCanChannel& channel, ReceivedCanFrame& out, std::chron
   }
 }
 
+// Since Linux 6.0 the kernel sets CANFD_FDF in the flags of every FD frame it delivers (candump prints "##5"
+// for BRS): drop that bit so that the expected text does not depend on the kernel version.
+std::string without_fdf_flag(std::string frame_text) {
+  const std::size_t at = frame_text.find("##");
+  if (at == std::string::npos || at + 2 >= frame_text.size()) return frame_text;
+  const int flags = std::stoi(frame_text.substr(at + 2, 1), nullptr, 16) & ~CANFD_FDF;
+  frame_text[at + 2] = "0123456789ABCDEF"[flags];
+  return frame_text;
+}
+
 // candump in the background, started before the frames it must see: -L prints "(time) ifname frame", -n stops
 // after n frames, -T gives up after a silence so that a missing frame fails the test instead of hanging it.
 class Candump {
@@ -78,7 +88,7 @@ class Candump {
     while (std::fgets(line, sizeof(line), pipe_) != nullptr) {
       std::string s(line);
       while (!s.empty() && (s.back() == '\n' || s.back() == '\r')) s.pop_back();
-      out.push_back(s.substr(s.rfind(' ') + 1));
+      out.push_back(without_fdf_flag(s.substr(s.rfind(' ') + 1)));
     }
     ::pclose(pipe_);
     pipe_ = nullptr;
@@ -211,7 +221,9 @@ TEST(SocketCanVm, KernelTimestampsArePresentMonotonicAndRecent) {
     EXPECT_LE(rx.rx_time_ns, after_ns);
     EXPECT_GT(rx.rx_time_ns, previous_ns);
     // Sent 1 ms apart: stamped when the frame arrived, not when receive() was called (all at the end).
-    if (previous_ns != 0) EXPECT_GE(rx.rx_time_ns - previous_ns, 900'000u);
+    if (previous_ns != 0) {
+      EXPECT_GE(rx.rx_time_ns - previous_ns, 900'000u);
+    }
     previous_ns = rx.rx_time_ns;
   }
   EXPECT_EQ(received, 20);
@@ -313,10 +325,15 @@ TEST(SocketCanVm, KernelDropsOnAFullReceiveQueueAreCounted) {
   ReceivedCanFrame rx;
   while (receive_within(*listener, rx, 100ms)) {
   }
+  // The kernel reports its drop count (SO_RXQ_OVFL) with the next frame it queues: the frames read so far
+  // were queued before the drops.
+  ASSERT_TRUE(sender->send(frame(0x201, false, 8)));
+  ASSERT_TRUE(receive_within(*listener, rx, 1s));
+  EXPECT_EQ(rx.frame.id, 0x201u);
   const CanChannelCounters& c = listener->counters();
   EXPECT_GT(c.rx_dropped, 0u);
-  EXPECT_GT(c.rx_frames, 0u);
-  EXPECT_EQ(c.rx_frames + c.rx_dropped, static_cast<std::uint64_t>(kFrames));
+  EXPECT_GT(c.rx_frames, 1u);
+  EXPECT_EQ(c.rx_frames + c.rx_dropped, static_cast<std::uint64_t>(kFrames) + 1);
 }
 
 TEST(SocketCanVm, AnInterfaceGoingDownStopsTheChannelAndSendsAreDropped) {
