@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <time.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -17,6 +18,50 @@
 
 #include "bridge/can_poller.hpp"
 #include "bridge/socketcan_channel.hpp"
+
+// Every allocation of this binary (operator new and the C allocator) is counted, so that a test can show that
+// send() and receive() allocate nothing: they run on the bridge's real-time thread. The replacements pair
+// with malloc/free on purpose.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+namespace {
+std::atomic<std::uint64_t> g_allocations{0};
+}
+// glibc's __libc_* entry points let the counting wrappers forward without counting twice or recursing.
+extern "C" void* __libc_malloc(std::size_t);
+extern "C" void* __libc_calloc(std::size_t, std::size_t);
+extern "C" void* __libc_realloc(void*, std::size_t);
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = __libc_malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) {
+  return operator new(size);
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p, std::size_t) noexcept {
+  std::free(p);
+}
+extern "C" void* malloc(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(size);
+}
+extern "C" void* calloc(std::size_t count, std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(count, size);
+}
+extern "C" void* realloc(void* p, std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, size);
+}
 
 namespace airec::host::bridge {
 namespace {
@@ -348,6 +393,29 @@ TEST(SocketCanVm, AnInterfaceGoingDownStopsTheChannelAndSendsAreDropped) {
   EXPECT_TRUE(channel->send(frame(0x10, false, 2)));
   EXPECT_EQ(channel->bus_state(), CanBusState::kErrorActive);
   shell("ip link del dev vcan3");
+}
+
+TEST(SocketCanVm, SendAndReceiveAllocateNothing) {
+  auto sender = SocketCanChannel::open("vcan0", SocketCanOptions{});
+  auto listener = SocketCanChannel::open("vcan0", SocketCanOptions{});
+  const hal::CanFrame fd64 = frame(0x100, true, 64);
+  ReceivedCanFrame rx;
+  const std::uint64_t before = g_allocations.load();
+  int received = 0;
+  for (int i = 0; i < 1000; ++i) {
+    sender->send(fd64);
+    while (listener->receive(rx)) ++received;
+  }
+  listener->receive(rx);  // the empty case too
+  const std::uint64_t allocations = g_allocations.load() - before;
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_EQ(received, 1000);
+  // The counter works: these allocate.
+  auto* probe = new int(1);
+  void* block = std::malloc(16);
+  EXPECT_GE(g_allocations.load(), before + allocations + 2);
+  std::free(block);
+  delete probe;
 }
 
 std::string open_error(const std::string& ifname, const SocketCanOptions& options) {

@@ -11,6 +11,7 @@ gw_fd="cangw -A -s vcan0 -d vcan1 -e -X"
 probe_relay cangw-classic-2kfps "$gw_classic" "cangw -F" --count 2000 --rate 2000
 probe_relay cangw-fd64-2kfps "$gw_fd" "cangw -F" --fd --count 2000 --rate 2000
 # As fast as the emulated CPU sends: the figures are printed, loss is reported but allowed.
+probe_relay cangw-classic-max "$gw_classic" "cangw -F" --count 20000 --rate 0 --allow-loss
 probe_relay cangw-fd64-max "$gw_fd" "cangw -F" --fd --count 20000 --rate 0 --allow-loss
 
 finish
