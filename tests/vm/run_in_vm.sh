@@ -39,8 +39,11 @@ done
 busybox=/bin/busybox
 [ -x "$busybox" ] && ! ldd "$busybox" >/dev/null 2>&1 || fail "busybox-static is not installed (/bin/busybox, static)"
 
-start_s=$(date +%s.%N)
-elapsed() { echo "$(date +%s.%N) - $start_s" | bc | xargs printf '%.1f'; }
+start_ms=$(($(date +%s%N) / 1000000))
+elapsed() {
+  local ms=$(($(date +%s%N) / 1000000 - start_ms))
+  printf '%d.%d' $((ms / 1000)) $((ms % 1000 / 100))
+}
 
 rm -rf "$work_dir"
 root="$work_dir/root"

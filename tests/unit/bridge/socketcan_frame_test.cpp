@@ -150,7 +150,8 @@ TEST(SocketCanFrame, ExtendedClassicRoundTripsThroughCanFrame) {
 
 TEST(SocketCanFrame, StandardIdIgnoresBitsAboveElevenWhenDecoding) {
   canfd_frame in{};
-  in.can_id = 0x923;  // bit 11 set without CAN_EFF_FLAG: not a valid standard id, the kernel never delivers it
+  in.can_id =
+      0x923;  // bit 11 set without CAN_EFF_FLAG: not a valid standard id, the kernel never delivers it
   in.len = 0;
   hal::CanFrame out;
   ASSERT_TRUE(decode_socketcan_frame(in, CAN_MTU, out));
