@@ -62,6 +62,15 @@ TEST(SocketCanErrorFrame, BusOffIsStickyUntilRestarted) {
   EXPECT_EQ(counters.bus_off_events, 2u);
 }
 
+TEST(SocketCanErrorFrame, AControllerReportOfErrorActiveAlsoEndsBusOff) {
+  // Some drivers report the recovery as a state change (CAN_ERR_CRTL_ACTIVE) rather than CAN_ERR_RESTARTED.
+  CanBusState state = CanBusState::kBusOff;
+  CanChannelCounters counters;
+  apply_error_frame(error_frame(CAN_ERR_CRTL, CAN_ERR_CRTL_ACTIVE), state, counters);
+  EXPECT_EQ(state, CanBusState::kErrorActive);
+  EXPECT_EQ(counters.restarts, 0u);
+}
+
 TEST(SocketCanErrorFrame, BusErrorsCountButLeaveTheStateAlone) {
   CanBusState state = CanBusState::kErrorWarning;
   CanChannelCounters counters;
