@@ -20,6 +20,8 @@ add_library(airec_host STATIC
   src/bridge/candump_log.cpp
   src/bridge/slcan_codec.cpp
   src/bridge/slcan_channel.cpp
+  src/bridge/socketcan_channel.cpp
+  src/bridge/can_poller.cpp
 )
 target_include_directories(airec_host PUBLIC src)
 target_link_libraries(airec_host PUBLIC airec_core ${urdfdom_LIBRARIES} PRIVATE airec_warnings)
