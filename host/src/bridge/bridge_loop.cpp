@@ -1,6 +1,5 @@
 #include "bridge/bridge_loop.hpp"
 
-#include <poll.h>
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
@@ -15,6 +14,7 @@
 #include <thread>
 
 #include "airec/link/follower_link.hpp"
+#include "bridge/can_poller.hpp"
 #include "bridge/memory_can_channel.hpp"
 
 namespace airec::host::bridge {
@@ -182,13 +182,13 @@ bool BridgeLoop::take_report(LoopReport& out, int timeout_ms) {
 }
 
 void BridgeLoop::run(const std::atomic<bool>& stop) {
-  std::array<pollfd, 3> fds{};
-  nfds_t nfds = 0;
-  if (leader_.readable_fd() >= 0) fds[nfds++] = pollfd{leader_.readable_fd(), POLLIN, 0};
-  for (int i = 0; i < follower_count_; ++i) {
-    const int fd = follower_[static_cast<std::size_t>(i)]->readable_fd();
-    if (fd >= 0) fds[nfds++] = pollfd{fd, POLLIN, 0};
-  }
+  // Channels with a descriptor are waited on; those without (the simulated follower, a Dynamixel bus, which
+  // only answers when asked) are looked at on every wake, which then comes at least every quarter period.
+  CanPoller poller;
+  if (leader_.readable_fd() >= 0) poller.add(leader_);
+  for (int i = 0; i < follower_count_; ++i)
+    if (follower_[static_cast<std::size_t>(i)]->readable_fd() >= 0)
+      poller.add(*follower_[static_cast<std::size_t>(i)]);
   auto sink = [this](const OutputFrame& o, std::uint64_t d) { handle_output(o, d); };
   window_start_ns_ = realtime_now_ns();
   // The pipeline's time never goes back: an input stamped before what the pipeline already processed
@@ -202,9 +202,10 @@ void BridgeLoop::run(const std::atomic<bool>& stop) {
     if (deadline != std::numeric_limits<std::uint64_t>::max())
       wait_ns = std::min(wait_ns, deadline > now ? deadline - now : 0);
     if (any_polled_channel_) wait_ns = std::min(wait_ns, period_ns_ / 4);
-    const timespec ts{static_cast<time_t>(wait_ns / 1'000'000'000),
-                      static_cast<long>(wait_ns % 1'000'000'000)};
-    ppoll(fds.data(), nfds, &ts, nullptr);  // EINTR (a signal) is just an early wake
+    if (poller.size() > 0)
+      poller.wait(static_cast<std::int64_t>(wait_ns));
+    else
+      std::this_thread::sleep_for(std::chrono::nanoseconds(wait_ns));
     now = realtime_now_ns();
     if (deadline != std::numeric_limits<std::uint64_t>::max() && now > deadline + period_ns_) ++late_wakeups_;
 
