@@ -2,13 +2,15 @@
 # is fine here except on real-time paths.
 find_package(urdfdom REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(tomlplusplus REQUIRED)  # Debian's libtomlplusplus-dev (3.x, shared library)
 
 add_library(airec_host STATIC src/urdf_arm_loader.cpp src/dxl_format.cpp src/serial_port.cpp
                               src/bridge/safety_filter.cpp src/bridge/leader_validator.cpp
-                              src/bridge/can_channel.cpp
+                              src/bridge/can_channel.cpp src/bridge/bridge_config.cpp src/bridge/toml_section.cpp
                               src/calibration_blob_io.cpp)
 target_include_directories(airec_host PUBLIC src)
-target_link_libraries(airec_host PUBLIC airec_core ${urdfdom_LIBRARIES} PRIVATE airec_warnings)
+target_link_libraries(airec_host PUBLIC airec_core ${urdfdom_LIBRARIES} PUBLIC tomlplusplus::tomlplusplus PRIVATE
+                                                                                airec_warnings)
 target_include_directories(airec_host SYSTEM PUBLIC ${urdfdom_INCLUDE_DIRS})
 
 add_executable(airec src/main.cpp src/model_command.cpp src/dxl_command.cpp src/dxl_serial_commands.cpp

@@ -63,16 +63,27 @@ struct BridgeConfig {
   bool engage_on_start = false;  // true: start the bumpless ramp as soon as the leader is valid
 };
 
-// A configuration file that cannot be used: which key (dotted path, e.g.
-// "arm.left.safety.joint[3].upper_rad") and why. `airec bridge` prints it and exits 2.
+// A configuration file that cannot be used: which key (dotted path, e.g. "arm.left.joint[3].upper_rad"),
+// why, and where ("bridge.toml:42", or "bridge.toml:3:7" for a TOML syntax error; empty if toml++ gave no
+// position). what() reads "bridge.toml:42: arm.left.joint[3].upper_rad: why". `airec bridge` prints it and
+// exits 2.
 class BridgeConfigError : public std::runtime_error {
  public:
-  BridgeConfigError(std::string key, const std::string& why)
-      : std::runtime_error(key + ": " + why), key_(std::move(key)) {}
+  BridgeConfigError(std::string key, const std::string& why, std::string location = {})
+      : std::runtime_error(message(key, why, location)),
+        key_(std::move(key)),
+        location_(std::move(location)) {}
   const std::string& key() const { return key_; }
+  const std::string& location() const { return location_; }
 
  private:
+  static std::string message(const std::string& key, const std::string& why, const std::string& location) {
+    std::string m = location.empty() ? std::string() : location + ": ";
+    if (!key.empty()) m += key + ": ";
+    return m + why;
+  }
   std::string key_;
+  std::string location_;
 };
 
 // Parses TOML text (source_name for messages); throws BridgeConfigError. Unknown keys are errors.

@@ -1,0 +1,535 @@
+// The bridge's TOML configuration (docs/bridge.md, config/bridge.toml). Three passes: toml++ parses (syntax
+// errors with file:line:column); every key is checked against the schema below (unknown keys, with a "did
+// you mean"); then values are read, range-checked and cross-checked, each failure naming its key. Last, the
+// filled configuration goes through the same configure() calls the pipeline makes, so that a file that
+// loads is a file the bridge accepts.
+#include "bridge/bridge_config.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+#include "bridge/toml_section.hpp"
+
+namespace airec::host::bridge {
+
+namespace {
+
+using config_detail::KeySchema;
+using config_detail::Section;
+using config_detail::Shape;
+
+// ---- Schema: every key each table may hold. Keep in step with docs/bridge.md and config/bridge.toml.
+constexpr KeySchema kBusKeys[] = {
+    {"backend"}, {"interface"}, {"fd"}, {"slcan_serial_baud"}, {"slcan_bitrate_kbit"},
+};
+constexpr KeySchema kFollowerKeys[] = {{"kind"}};
+constexpr KeySchema kRealtimeKeys[] = {{"fifo_priority"}, {"cpu"}, {"lock_memory"}};
+constexpr KeySchema kJointKeys[] = {
+    {"name"},
+    {"leader_lower_rad"},
+    {"leader_upper_rad"},
+    {"sign"},
+    {"scale"},
+    {"leader_offset_rad"},
+    {"follower_offset_rad"},
+    {"wrap"},
+    {"lower_rad"},
+    {"upper_rad"},
+    {"max_velocity_rad_s"},
+    {"max_acceleration_rad_s2"},
+    {"current_limit_A"},
+};
+// The follower's gripper is prismatic (m) on the shipped arm, revolute (rad) on others: either family of
+// keys, not both.
+struct GripperUnitKeys {
+  std::string_view follower_closed, follower_open, lower, upper, max_velocity, max_acceleration;
+};
+constexpr GripperUnitKeys kGripperMetreKeys{"follower_closed_m", "follower_open_m",  "lower_m",
+                                            "upper_m",           "max_velocity_m_s", "max_acceleration_m_s2"};
+constexpr GripperUnitKeys kGripperRadianKeys{"follower_closed_rad", "follower_open_rad",
+                                             "lower_rad",           "upper_rad",
+                                             "max_velocity_rad_s",  "max_acceleration_rad_s2"};
+constexpr KeySchema kGripperKeys[] = {
+    {"leader_closed_rad"},
+    {"leader_open_rad"},
+    {"leader_lower_rad"},
+    {"leader_upper_rad"},
+    {kGripperMetreKeys.follower_closed},
+    {kGripperMetreKeys.follower_open},
+    {kGripperMetreKeys.lower},
+    {kGripperMetreKeys.upper},
+    {kGripperMetreKeys.max_velocity},
+    {kGripperMetreKeys.max_acceleration},
+    {kGripperRadianKeys.follower_closed},
+    {kGripperRadianKeys.follower_open},
+    {kGripperRadianKeys.lower},
+    {kGripperRadianKeys.upper},
+    {kGripperRadianKeys.max_velocity},
+    {kGripperRadianKeys.max_acceleration},
+    {"current_limit_A"},
+};
+constexpr KeySchema kActuatorKeys[] = {{"name"}, {"joint"}, {"sign"}, {"offset_rad"}, {"dynamixel_id"}};
+constexpr KeySchema kSafetyKeys[] = {{"engage_speed_rad_s"}, {"engaged_tolerance_rad"}, {"stale_timeout_ms"}};
+constexpr KeySchema kDynamixelKeys[] = {{"device"}, {"baud"}, {"bus_watchdog_ms"}};
+constexpr KeySchema kArmKeys[] = {
+    {"enabled"},
+    {"joint", Shape::kTableArray, kJointKeys},
+    {"gripper", Shape::kTable, kGripperKeys},
+    {"actuator", Shape::kTableArray, kActuatorKeys},
+    {"safety", Shape::kTable, kSafetyKeys},
+    {"dynamixel", Shape::kTable, kDynamixelKeys},
+};
+constexpr KeySchema kArmsKeys[] = {{"left", Shape::kTable, kArmKeys}, {"right", Shape::kTable, kArmKeys}};
+constexpr KeySchema kTopKeys[] = {
+    {"period_s"},
+    {"engage_on_start"},
+    {"stats_period_s"},
+    {"leader_bus", Shape::kTable, kBusKeys},
+    {"follower", Shape::kTable, kFollowerKeys},
+    {"follower_bus", Shape::kTable, kBusKeys},
+    {"realtime", Shape::kTable, kRealtimeKeys},
+    {"arm", Shape::kTable, kArmsKeys},
+};
+
+// ---- Limits chosen here (2026-03, with the numbers' reasons).
+constexpr double kMaxPeriod_s = 0.1;  // below 10 Hz teleoperation is no longer usable; also bounds ramps
+// The serial rates host/src/serial_port.cpp opens, all Dynamixel Baud Rate values (4.5 Mbit/s is a
+// Dynamixel value the host's termios setup does not offer).
+constexpr std::int64_t kDynamixelBauds[] = {9600, 57600, 115200, 1'000'000, 2'000'000, 3'000'000, 4'000'000};
+constexpr std::int64_t kMaxDynamixelId = 252;      // 253 reserved, 254 broadcast (Protocol 2.0)
+constexpr std::int64_t kBusWatchdogUnit_ms = 20;   // Bus Watchdog (addr 98) counts in 20 ms
+constexpr std::int64_t kBusWatchdogMax_ms = 2540;  // 127 units
+constexpr double kMaxStaleTimeout_ms = 1000.0;     // longer, and a dead leader drives the arm for seconds
+constexpr std::int64_t kSlcanBitrates_kbit[] = {10, 20, 50, 100, 125, 250, 500, 800, 1000};  // S0..S8
+constexpr std::int64_t kSerialBauds[] = {9600,    19200,   38400,   57600,   115200,  230400,
+                                         460800,  500000,  576000,  921600,  1000000, 1152000,
+                                         1500000, 2000000, 2500000, 3000000, 3500000, 4000000};
+constexpr std::size_t kMaxInterfaceNameChars = 15;  // IFNAMSIZ - 1
+
+std::string num(double v) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%g", v);
+  return buffer;
+}
+
+template <typename T, std::size_t N>
+std::string list(const T (&values)[N]) {
+  std::string out;
+  for (const auto v : values) out += (out.empty() ? "" : ", ") + std::to_string(v);
+  return out;
+}
+
+template <typename T, std::size_t N>
+bool one_of(const T (&values)[N], T v) {
+  return std::find(std::begin(values), std::end(values), v) != std::end(values);
+}
+
+std::int64_t integer_in(const Section& s, std::string_view key, std::int64_t fallback, std::int64_t lo,
+                        std::int64_t hi) {
+  const std::int64_t v = s.integer(key, fallback);
+  if (v < lo || v > hi)
+    s.fail(key, std::to_string(v) + " is outside " + std::to_string(lo) + ".." + std::to_string(hi));
+  return v;
+}
+
+double positive(const Section& s, std::string_view key, double v) {
+  if (!(v > 0.0)) s.fail(key, "must be positive, is " + num(v));
+  return v;
+}
+
+double sign_of(const Section& s, std::string_view key) {
+  const double v = s.number(key, 1.0);
+  if (v != 1.0 && v != -1.0) s.fail(key, "must be 1 or -1, is " + num(v));
+  return v;
+}
+
+// ---- Buses, follower kind, real time.
+
+CanBusConfig read_bus(const Section& s, CanBusConfig bus) {
+  const std::string backend = s.text("backend", "socketcan");
+  if (backend == "socketcan")
+    bus.backend = CanBackend::kSocketCan;
+  else if (backend == "slcan")
+    bus.backend = CanBackend::kSlcan;
+  else
+    s.fail("backend", "\"" + backend + "\" is not a CAN backend; use \"socketcan\" or \"slcan\"");
+  bus.interface = s.text("interface", bus.interface);
+  if (bus.interface.empty()) s.fail("interface", "must not be empty");
+  if (bus.backend == CanBackend::kSocketCan) {
+    if (bus.interface.size() > kMaxInterfaceNameChars ||
+        bus.interface.find_first_of("/ \t") != std::string::npos)
+      s.fail("interface", "\"" + bus.interface +
+                              "\" is not a network interface name (up to 15 characters, no '/' or space; "
+                              "an slcan adapter's serial device needs backend = \"slcan\")");
+  } else if (bus.interface.front() != '/') {
+    s.fail("interface", "an slcan adapter is a serial device path such as /dev/airec-slcan0, not \"" +
+                            bus.interface + "\"");
+  }
+  bus.fd = s.boolean("fd", bus.fd);
+  if (bus.fd && bus.backend == CanBackend::kSlcan)
+    s.fail("fd",
+           "slcan adapters carry classic CAN only; set fd = false (or use the adapter's candleLight "
+           "firmware with backend = \"socketcan\")");
+  if (const auto baud = s.integer("slcan_serial_baud")) {
+    if (!one_of(kSerialBauds, *baud))
+      s.fail("slcan_serial_baud",
+             std::to_string(*baud) + " is not a serial rate the host opens (" + list(kSerialBauds) + ")");
+    bus.slcan_serial_baud = static_cast<int>(*baud);
+  }
+  if (const auto kbit = s.integer("slcan_bitrate_kbit")) {
+    if (!one_of(kSlcanBitrates_kbit, *kbit))
+      s.fail("slcan_bitrate_kbit",
+             std::to_string(*kbit) + " is not an slcan bit rate (" + list(kSlcanBitrates_kbit) + ")");
+    bus.slcan_bitrate_kbit = static_cast<int>(*kbit);
+  }
+  return bus;
+}
+
+FollowerKind read_follower_kind(const Section& s) {
+  const std::string kind = s.text("kind", "sim");
+  if (kind == "can") return FollowerKind::kCan;
+  if (kind == "dynamixel") return FollowerKind::kDynamixel;
+  if (kind == "sim") return FollowerKind::kSim;
+  s.fail("kind", "\"" + kind + "\" is not a follower kind; use \"can\", \"dynamixel\" or \"sim\"");
+}
+
+RealtimeConfig read_realtime(const Section& s) {
+  RealtimeConfig rt;
+  rt.fifo_priority = static_cast<int>(integer_in(s, "fifo_priority", rt.fifo_priority, 0, 99));
+  rt.cpu = static_cast<int>(integer_in(s, "cpu", rt.cpu, -1, 1023));  // CPU_SETSIZE
+  rt.lock_memory = s.boolean("lock_memory", rt.lock_memory);
+  return rt;
+}
+
+// ---- One arm.
+
+struct ArmContext {
+  FollowerKind follower;
+  double period_s;
+};
+
+void read_joint(const Section& s, int j, ArmBridgeConfig& arm) {
+  const auto k = static_cast<std::size_t>(j);
+  (void)s.text("name");  // documentation only, but it must be a string
+  auto& leader_lower = arm.leader.lower_rad[k];
+  auto& leader_upper = arm.leader.upper_rad[k];
+  leader_lower = s.required_number("leader_lower_rad");
+  leader_upper = s.required_number("leader_upper_rad");
+  if (!(leader_lower < leader_upper))
+    s.fail("leader_upper_rad", "must be above leader_lower_rad (" + num(leader_lower) + ")");
+
+  auto& map = arm.mapping.joints[k];
+  map.sign = sign_of(s, "sign");
+  map.scale = positive(s, "scale", s.number("scale", 1.0));
+  map.leader_offset_rad = s.number("leader_offset_rad", 0.0);
+  map.follower_offset_rad = s.number("follower_offset_rad", 0.0);
+  map.wrap = s.boolean("wrap", true);
+  // wrap folds the reading into (-pi, pi] around the offset: a leader range reaching further than pi from
+  // the offset would map its far end onto the other side of the follower's range.
+  if (map.wrap && (leader_upper - map.leader_offset_rad > std::numbers::pi ||
+                   map.leader_offset_rad - leader_lower > std::numbers::pi))
+    s.fail(s.has("leader_offset_rad") ? "leader_offset_rad" : "wrap",
+           "with wrap = true the leader range [" + num(leader_lower) + ", " + num(leader_upper) +
+               "] must lie within +-pi of leader_offset_rad (" + num(map.leader_offset_rad) +
+               "); centre the offset in the range or set wrap = false");
+
+  auto& limits = arm.safety.joints[k];
+  limits.lower_rad = s.required_number("lower_rad");
+  limits.upper_rad = s.required_number("upper_rad");
+  if (!(limits.lower_rad < limits.upper_rad))
+    s.fail("upper_rad", "must be above lower_rad (" + num(limits.lower_rad) + ")");
+  map.follower_lower_rad = limits.lower_rad;  // the mapping clamps to the same limits the safety stage keeps
+  map.follower_upper_rad = limits.upper_rad;
+  limits.max_velocity_rad_s =
+      positive(s, "max_velocity_rad_s", s.number("max_velocity_rad_s", limits.max_velocity_rad_s));
+  limits.max_acceleration_rad_s2 = positive(
+      s, "max_acceleration_rad_s2", s.number("max_acceleration_rad_s2", limits.max_acceleration_rad_s2));
+  arm.current_limit_A[k] = s.required_number("current_limit_A");
+  if (arm.current_limit_A[k] < 0.0)
+    s.fail("current_limit_A", "must be >= 0, is " + num(arm.current_limit_A[k]));
+}
+
+// The gripper's follower-side keys carry the gripper's own unit; returns the family in use.
+const GripperUnitKeys& gripper_units(const Section& s) {
+  const auto uses = [&s](const GripperUnitKeys& u) -> std::string_view {
+    for (const auto key :
+         {u.follower_closed, u.follower_open, u.lower, u.upper, u.max_velocity, u.max_acceleration})
+      if (s.has(key)) return key;
+    return {};
+  };
+  const auto metre = uses(kGripperMetreKeys);
+  const auto radian = uses(kGripperRadianKeys);
+  if (!metre.empty() && !radian.empty())
+    s.fail(radian, "mixes units with " + std::string(metre) +
+                       "; a gripper's follower side is in metres (_m keys) or radians (_rad keys), not both");
+  if (metre.empty() && radian.empty())
+    s.fail(kGripperMetreKeys.follower_closed,
+           "required key is missing (or follower_closed_rad etc. for a revolute gripper)");
+  return metre.empty() ? kGripperRadianKeys : kGripperMetreKeys;
+}
+
+void read_gripper(const Section& s, ArmBridgeConfig& arm) {
+  const int n = arm.mapping.joint_count;
+  const auto channel = static_cast<std::size_t>(n);  // the follower's gripper channel comes after its joints
+  auto& g = arm.mapping.gripper;
+  g.leader_closed = s.required_number("leader_closed_rad");
+  g.leader_open = s.required_number("leader_open_rad");
+  if (g.leader_closed == g.leader_open) s.fail("leader_open_rad", "must differ from leader_closed_rad");
+  constexpr auto kTrigger = static_cast<std::size_t>(link::kLinkJoints - 1);  // the link's gripper slot
+  arm.leader.lower_rad[kTrigger] = s.number("leader_lower_rad", std::min(g.leader_closed, g.leader_open));
+  arm.leader.upper_rad[kTrigger] = s.number("leader_upper_rad", std::max(g.leader_closed, g.leader_open));
+  if (!(arm.leader.lower_rad[kTrigger] < arm.leader.upper_rad[kTrigger]))
+    s.fail("leader_upper_rad",
+           "must be above leader_lower_rad (" + num(arm.leader.lower_rad[kTrigger]) + ")");
+
+  const auto& u = gripper_units(s);
+  g.follower_closed = s.required_number(u.follower_closed);
+  g.follower_open = s.required_number(u.follower_open);
+  if (g.follower_closed == g.follower_open)
+    s.fail(u.follower_open, "must differ from " + std::string(u.follower_closed));
+  auto& limits = arm.safety.joints[channel];
+  limits.lower_rad = s.number(u.lower, std::min(g.follower_closed, g.follower_open));
+  limits.upper_rad = s.number(u.upper, std::max(g.follower_closed, g.follower_open));
+  if (!(limits.lower_rad < limits.upper_rad))
+    s.fail(u.upper, "must be above " + std::string(u.lower) + " (" + num(limits.lower_rad) + ")");
+  for (const auto key : {u.follower_closed, u.follower_open}) {
+    const double v = *s.number(key);
+    if (v < limits.lower_rad || v > limits.upper_rad)
+      s.fail(key, num(v) + " is outside the gripper's limits [" + num(limits.lower_rad) + ", " +
+                      num(limits.upper_rad) + "]: the safety stage would never let it get there");
+  }
+  limits.max_velocity_rad_s = positive(s, u.max_velocity, s.required_number(u.max_velocity));
+  limits.max_acceleration_rad_s2 = positive(s, u.max_acceleration, s.required_number(u.max_acceleration));
+  arm.current_limit_A[channel] = s.required_number("current_limit_A");
+  if (arm.current_limit_A[channel] < 0.0)
+    s.fail("current_limit_A", "must be >= 0, is " + num(arm.current_limit_A[channel]));
+}
+
+void read_actuators(const Section& arm_section, const ArmContext& ctx, ArmBridgeConfig& arm) {
+  const auto actuators = arm_section.table_array("actuator");
+  const int n = arm.mapping.joint_count;
+  if (actuators.size() > static_cast<std::size_t>(core::kMaxActuators))
+    arm_section.fail("actuator", std::to_string(actuators.size()) + " actuators; at most " +
+                                     std::to_string(core::kMaxActuators));
+  // With an ID on some actuators but not others, a later switch to kind = "dynamixel" would fail: all or
+  // none.
+  std::size_t with_id = 0;
+  for (const auto& s : actuators) with_id += s.has("dynamixel_id") ? 1 : 0;
+  if (with_id != 0 && with_id != actuators.size())
+    for (const auto& s : actuators)
+      if (!s.has("dynamixel_id")) s.fail_missing("dynamixel_id");
+  std::array<int, core::kMaxJoints + 1> drivers{};  // actuators per joint, the gripper last
+  for (std::size_t a = 0; a < actuators.size(); ++a) {
+    const Section& s = actuators[a];
+    (void)s.text("name");
+    auto& entry = arm.mapping.actuators[a];
+    const toml::node* joint = s.node("joint");
+    if (joint == nullptr) s.fail_missing("joint");
+    if (const auto* name = joint->as_string()) {
+      if (name->get() != "gripper")
+        s.fail("joint",
+               "\"" + name->get() + "\": a joint index 0.." + std::to_string(n - 1) + " or \"gripper\"");
+      entry.joint = core::kGripperJoint;
+      ++drivers[static_cast<std::size_t>(n)];
+    } else if (const auto* index = joint->as_integer()) {
+      if (index->get() < 0 || index->get() >= n)
+        s.fail("joint", std::to_string(index->get()) + ": the arm has joints 0.." + std::to_string(n - 1) +
+                            " (its [[joint]] tables, in order) and \"gripper\"");
+      entry.joint = static_cast<int>(index->get());
+      ++drivers[static_cast<std::size_t>(entry.joint)];
+    } else {
+      s.fail("joint",
+             std::string("expected a joint index or \"gripper\", found ") + config_detail::type_name(*joint));
+    }
+    entry.sign = sign_of(s, "sign");
+    entry.offset_rad = s.number("offset_rad", 0.0);
+    const auto id = s.integer("dynamixel_id");
+    if (id) {
+      if (*id < 0 || *id > kMaxDynamixelId)
+        s.fail("dynamixel_id",
+               std::to_string(*id) + " is outside 0..252 (253 is reserved, 254 is broadcast)");
+      for (std::size_t b = 0; b < a; ++b)
+        if (arm.dynamixel.ids[b] == *id)
+          s.fail("dynamixel_id",
+                 std::to_string(*id) + " is already actuator[" + std::to_string(b) + "]'s ID");
+      arm.dynamixel.ids[a] = static_cast<std::uint8_t>(*id);
+    } else if (ctx.follower == FollowerKind::kDynamixel) {
+      s.fail_missing("dynamixel_id");
+    }
+  }
+  arm.mapping.actuator_count = static_cast<int>(actuators.size());
+  arm.dynamixel.actuator_count = arm.mapping.actuator_count;
+  if (ctx.follower == FollowerKind::kDynamixel && actuators.empty())
+    arm_section.fail("actuator", "a Dynamixel follower needs one [[" + arm_section.key_path("actuator") +
+                                     "]] table per servo");
+  if (actuators.empty()) return;
+  // A listed set of actuators that leaves a joint undriven is a missing table, not a design.
+  for (int j = 0; j <= n; ++j)
+    if (drivers[static_cast<std::size_t>(j)] == 0)
+      arm_section.fail("actuator", "no actuator drives " +
+                                       (j == n ? std::string("the gripper") : "joint " + std::to_string(j)));
+}
+
+void read_safety(const Section& s, const ArmContext& ctx, ArmBridgeConfig& arm) {
+  auto& c = arm.safety;
+  c.period_s = ctx.period_s;
+  c.engage_speed_rad_s =
+      positive(s, "engage_speed_rad_s", s.number("engage_speed_rad_s", c.engage_speed_rad_s));
+  c.engaged_tolerance_rad =
+      positive(s, "engaged_tolerance_rad", s.number("engaged_tolerance_rad", c.engaged_tolerance_rad));
+  const double stale_ms = s.number("stale_timeout_ms", static_cast<double>(c.stale_timeout_ns) * 1e-6);
+  positive(s, "stale_timeout_ms", stale_ms);
+  if (stale_ms < 2e3 * ctx.period_s)
+    s.fail("stale_timeout_ms", num(stale_ms) + " ms is under two periods (" + num(2e3 * ctx.period_s) +
+                                   " ms): one late frame would already hold the arm");
+  if (stale_ms > kMaxStaleTimeout_ms)
+    s.fail("stale_timeout_ms", num(stale_ms) + " ms is above " + num(kMaxStaleTimeout_ms) +
+                                   " ms: the arm would follow a dead leader's last target that long");
+  c.stale_timeout_ns = static_cast<std::uint64_t>(std::llround(stale_ms * 1e6));
+}
+
+void check_engage_speed(const Section& arm_section, const Section& gripper_section, const Section& safety,
+                        const ArmBridgeConfig& arm) {
+  const double speed = arm.safety.engage_speed_rad_s;
+  for (int j = 0; j < arm.safety.joint_count; ++j) {
+    const double max = arm.safety.joints[static_cast<std::size_t>(j)].max_velocity_rad_s;
+    if (speed <= max) continue;
+    const bool gripper = j == arm.mapping.joint_count;
+    const std::string which =
+        gripper ? gripper_section.key_path(gripper_units(gripper_section).max_velocity)
+                : arm_section.key_path("joint") + "[" + std::to_string(j) + "].max_velocity_rad_s";
+    safety.fail("engage_speed_rad_s", num(speed) + " is above " + which + " (" + num(max) +
+                                          "); the bumpless ramp must be slower than " + "every channel" +
+                                          (gripper ? ", the gripper's too (in its own unit)" : ""));
+  }
+}
+
+void read_dynamixel(const Section& s, const ArmContext& ctx, ArmBridgeConfig& arm) {
+  auto& d = arm.dynamixel;
+  d.device = s.text("device", d.device);
+  if (d.device.empty() || d.device.front() != '/')
+    s.fail("device", "\"" + d.device + "\" is not a serial device path (e.g. /dev/airec-dxl-<serial>)");
+  const std::int64_t baud = s.integer("baud", d.baud);
+  if (!one_of(kDynamixelBauds, baud))
+    s.fail("baud",
+           std::to_string(baud) + " is not a Dynamixel rate the host opens (" + list(kDynamixelBauds) + ")");
+  d.baud = static_cast<int>(baud);
+  const std::int64_t watchdog = s.integer("bus_watchdog_ms", d.bus_watchdog_ms);
+  if (watchdog < kBusWatchdogUnit_ms || watchdog > kBusWatchdogMax_ms || watchdog % kBusWatchdogUnit_ms != 0)
+    s.fail("bus_watchdog_ms",
+           std::to_string(watchdog) +
+               " is not a multiple of 20 in 20..2540 (the servo's Bus Watchdog counts in 20 ms)");
+  if (static_cast<double>(watchdog) < 2e3 * ctx.period_s)
+    s.fail("bus_watchdog_ms", std::to_string(watchdog) + " ms is under two periods (" +
+                                  num(2e3 * ctx.period_s) + " ms): the servos would stop between ticks");
+  d.bus_watchdog_ms = static_cast<int>(watchdog);
+}
+
+// The runtime's own checks, run on what was filled. The checks above are meant to catch everything first,
+// with a better message; if one of these still refuses, it is named at the arm.
+void check_as_runtime(const Section& arm_section, const ArmBridgeConfig& arm) {
+  core::JointMap<double> map;
+  const core::Status status = map.configure(arm.mapping);
+  if (status != core::Status::kOk)
+    arm_section.fail("joint",
+                     std::string("the joint map refuses this arm (") + core::to_string(status) + ")");
+  SafetyFilter filter;
+  if (!filter.configure(arm.safety))
+    arm_section.fail("safety", "the safety filter refuses this arm's limits");
+}
+
+ArmBridgeConfig read_arm(const Section& s, link::Arm side, const ArmContext& ctx) {
+  ArmBridgeConfig arm;
+  arm.arm = side;
+  arm.enabled = s.boolean("enabled", false);
+  const auto joints = s.table_array("joint");
+  // A disabled arm left as a stub (enabled = false, nothing else) is not checked; one with joints is, so that
+  // switching it on later does not reveal old mistakes.
+  if (!arm.enabled && joints.empty()) return arm;
+  if (joints.empty())
+    s.fail("joint", "an enabled arm needs one [[" + s.key_path("joint") + "]] table per joint");
+  if (joints.size() > static_cast<std::size_t>(core::kMaxJoints))
+    s.fail("joint",
+           std::to_string(joints.size()) + " joints; the leader has " + std::to_string(core::kMaxJoints));
+  const int n = static_cast<int>(joints.size());
+  arm.mapping.joint_count = n;
+  arm.leader.joint_count = n;
+  arm.safety.joint_count = n + 1;
+  for (int j = 0; j < n; ++j) read_joint(joints[static_cast<std::size_t>(j)], j, arm);
+  const Section gripper = s.table("gripper");
+  if (!gripper.present())
+    s.fail("gripper", "missing; every arm has a gripper channel ([" + gripper.path() + "])");
+  read_gripper(gripper, arm);
+  read_actuators(s, ctx, arm);
+  const Section safety = s.table("safety");
+  read_safety(safety, ctx, arm);
+  check_engage_speed(s, gripper, safety, arm);
+  read_dynamixel(s.table("dynamixel"), ctx, arm);
+  check_as_runtime(s, arm);
+  return arm;
+}
+
+}  // namespace
+
+BridgeConfig parse_bridge_config(const std::string& toml_text, const std::string& source_name) {
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, source_name);
+  } catch (const toml::parse_error& e) {
+    const auto& where = e.source().begin;
+    std::string location = source_name;
+    if (where.line != 0) location += ":" + std::to_string(where.line) + ":" + std::to_string(where.column);
+    throw BridgeConfigError("", "TOML syntax error: " + std::string(e.description()), location);
+  }
+  config_detail::check_keys(root, kTopKeys, "", source_name);
+  const Section top(&root, "", source_name);
+
+  BridgeConfig c;
+  c.period_s = top.number("period_s", c.period_s);
+  if (!(c.period_s > 0.0 && c.period_s <= kMaxPeriod_s))
+    top.fail("period_s", num(c.period_s) + " is outside (0, 0.1] s");
+  c.engage_on_start = top.boolean("engage_on_start", c.engage_on_start);
+  c.stats_period_s = top.number("stats_period_s", c.stats_period_s);
+  if (!(c.stats_period_s >= c.period_s && c.stats_period_s <= 3600.0))
+    top.fail("stats_period_s", num(c.stats_period_s) + " is outside [period_s, 3600] s");
+  c.leader_bus = read_bus(top.table("leader_bus"), c.leader_bus);
+  c.follower = read_follower_kind(top.table("follower"));
+  const Section follower_bus = top.table("follower_bus");
+  c.follower_bus = read_bus(follower_bus, c.follower_bus);
+  if (c.follower == FollowerKind::kCan && c.follower_bus.interface == c.leader_bus.interface)
+    follower_bus.fail("interface",
+                      "\"" + c.follower_bus.interface +
+                          "\" is the leader bus too; the follower has its own bus (docs/protocol.md)");
+  c.realtime = read_realtime(top.table("realtime"));
+
+  const Section arms = top.table("arm");
+  const ArmContext ctx{c.follower, c.period_s};
+  c.arms[0] = read_arm(arms.table("left"), link::Arm::kLeft, ctx);
+  c.arms[1] = read_arm(arms.table("right"), link::Arm::kRight, ctx);
+  if (!c.arms[0].enabled && !c.arms[1].enabled)
+    top.fail("arm", "no arm is enabled; set arm.left.enabled = true and/or arm.right.enabled = true");
+  if (c.follower == FollowerKind::kDynamixel && c.arms[0].enabled && c.arms[1].enabled &&
+      c.arms[0].dynamixel.device == c.arms[1].dynamixel.device)
+    arms.table("right")
+        .table("dynamixel")
+        .fail("device",
+              "\"" + c.arms[1].dynamixel.device + "\" is the left arm's bus too; each arm has its own");
+  return c;
+}
+
+BridgeConfig load_bridge_config(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw BridgeConfigError("", std::string("cannot open: ") + std::strerror(errno), path);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw BridgeConfigError("", std::string("cannot read: ") + std::strerror(errno), path);
+  return parse_bridge_config(text.str(), path);
+}
+
+}  // namespace airec::host::bridge
