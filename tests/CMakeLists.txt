@@ -75,6 +75,11 @@ set_tests_properties(core_layering PROPERTIES LABELS unit)
 add_test(NAME cli_dxl COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/dxl_cli_test.sh $<TARGET_FILE:airec>)
 set_tests_properties(cli_dxl PROPERTIES LABELS cli)
 
+# The bridge's system files: systemd unit, CAN .network file, udev rules (systemd-analyze verify, offline checks).
+add_test(NAME cli_system_files COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/system_files_test.sh $<TARGET_FILE:airec>
+                                       ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_system_files PROPERTIES LABELS cli)
+
 # The firmware: cross build for the Cortex-M4F, heap/size/stack proofs, the QEMU run (label firmware).
 add_subdirectory(firmware)
 

@@ -338,7 +338,7 @@ TEST(BridgeConfig, InconsistentValuesNameTheKey) {
                "follower_bus.interface", "is the leader bus too");
   expect_error("[follower]\nkind = \"robot\"\n" + kMinimal, "follower.kind", "not a follower kind");
   expect_error("[leader_bus]\nbackend = \"slcan\"\ninterface = \"/dev/ttyACM0\"\n" + kMinimal,
-               "leader_bus.fd", "classic CAN only");
+               "leader_bus.fd", "classic CAN (LAWICEL) only");
   expect_error("[leader_bus]\ninterface = \"/dev/ttyACM0\"\n" + kMinimal, "leader_bus.interface",
                "not a network interface name");
   expect_error("[leader_bus]\nbackend = \"pcan\"\n" + kMinimal, "leader_bus.backend", "not a CAN backend");
