@@ -174,7 +174,8 @@ CanBusConfig read_bus(const Section& s, CanBusConfig bus) {
   bus.fd = s.boolean("fd", bus.fd);
   if (bus.fd && bus.backend == CanBackend::kSlcan)
     s.fail("fd",
-           "the slcan backend speaks classic CAN (LAWICEL) only; set fd = false (or flash the adapter with candleLight "
+           "the slcan backend speaks classic CAN (LAWICEL) only; set fd = false (or flash the adapter with "
+           "candleLight "
            "firmware with backend = \"socketcan\")");
   if (const auto baud = s.integer("slcan_serial_baud")) {
     if (!one_of(kSerialBauds, *baud))

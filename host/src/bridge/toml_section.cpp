@@ -93,8 +93,9 @@ std::string location_of(const toml::source_region& region, const std::string& so
 void check_keys(const toml::table& table, std::span<const KeySchema> schema, const std::string& path,
                 const std::string& source_name) {
   for (const auto& [key, node] : table) {
+    const std::string_view name = key.str();  // clang 14 cannot capture a structured binding
     const auto found =
-        std::find_if(schema.begin(), schema.end(), [&](const KeySchema& k) { return k.name == key.str(); });
+        std::find_if(schema.begin(), schema.end(), [name](const KeySchema& k) { return k.name == name; });
     const std::string key_path = join(path, key.str());
     if (found == schema.end()) {
       std::string why = "unknown key";
