@@ -2,6 +2,7 @@
 # is fine here except on real-time paths.
 find_package(urdfdom REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(tomlplusplus REQUIRED)  # Debian's libtomlplusplus-dev (3.x, shared library)
 
 # One source per line (several people add files here at once).
 add_library(airec_host STATIC
@@ -22,13 +23,17 @@ add_library(airec_host STATIC
   src/bridge/slcan_channel.cpp
   src/bridge/socketcan_channel.cpp
   src/bridge/can_poller.cpp
+  src/bridge/bridge_config.cpp
+  src/bridge/toml_section.cpp
 )
 target_include_directories(airec_host PUBLIC src)
-target_link_libraries(airec_host PUBLIC airec_core ${urdfdom_LIBRARIES} PRIVATE airec_warnings)
+target_link_libraries(airec_host PUBLIC airec_core ${urdfdom_LIBRARIES} PUBLIC tomlplusplus::tomlplusplus PRIVATE
+                                                                                airec_warnings)
 target_include_directories(airec_host SYSTEM PUBLIC ${urdfdom_INCLUDE_DIRS})
 
 add_executable(airec src/main.cpp src/model_command.cpp src/dxl_command.cpp src/dxl_serial_commands.cpp
-                     src/sim_command.cpp src/calib_command.cpp ${PROJECT_SOURCE_DIR}/firmware/app/bench_markers.cpp)
+                     src/sim_command.cpp src/calib_command.cpp src/bridge_command.cpp
+                     ${PROJECT_SOURCE_DIR}/firmware/app/bench_markers.cpp)
 # The simulator runs the leader firmware's application code (firmware/app) against sim_hal.
 target_include_directories(airec PRIVATE ${PROJECT_SOURCE_DIR}/firmware)
 target_link_libraries(airec PRIVATE airec_host airec_sim_hal CLI11::CLI11 airec_warnings)

@@ -4,6 +4,7 @@
 
 #include <iostream>
 
+#include "bridge_command.hpp"
 #include "calib_command.hpp"
 #include "dxl_command.hpp"
 #include "model_command.hpp"
@@ -20,6 +21,7 @@ int main(int argc, char** argv) {
   airec::host::add_dxl_command(app, exit_code);
   airec::host::add_sim_command(app, exit_code);
   airec::host::add_calib_command(app, exit_code);
+  airec::host::add_bridge_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
