@@ -308,7 +308,8 @@ int run_bridge(const BridgeOptions& o) {
     if (o.engage) config.engage_on_start = true;
     BridgePipeline check(config);
   } catch (const BridgeConfigError& e) {
-    std::cerr << "airec bridge: " << o.config_path << ": " << e.what() << "\n";
+    // what() is "file:line: key: why" when the parser knows where; the file alone otherwise.
+    std::cerr << "airec bridge: " << (e.location().empty() ? o.config_path + ": " : "") << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "airec bridge: " << o.config_path << ": " << e.what() << "\n";
