@@ -41,20 +41,6 @@ struct BridgeOptions {
   bool keyboard = true;
 };
 
-// The interface names of the log (docs/bridge-logs.md): what candump and python-can show as the channel.
-std::array<std::string, 3> log_interface_names(const BridgeConfig& c) {
-  auto bus_name = [](const CanBusConfig& b) {
-    if (b.backend == CanBackend::kSocketCan) return b.interface;
-    const auto slash = b.interface.find_last_of('/');  // /dev/ttyACM0 -> ttyACM0
-    std::string name = slash == std::string::npos ? b.interface : b.interface.substr(slash + 1);
-    return name.substr(0, kCandumpMaxInterfaceChars);
-  };
-  std::string follower = c.follower == FollowerKind::kCan         ? bus_name(c.follower_bus)
-                         : c.follower == FollowerKind::kDynamixel ? std::string("dynamixel")
-                                                                  : std::string("simfollower");
-  return {bus_name(c.leader_bus), follower, "raw"};
-}
-
 std::unique_ptr<CanChannel> open_can(const CanBusConfig& b, const std::string& log_name) {
   if (b.backend == CanBackend::kSocketCan) {
     SocketCanOptions o;
@@ -68,18 +54,6 @@ std::unique_ptr<CanChannel> open_can(const CanBusConfig& b, const std::string& l
   o.fd = b.fd;
   return std::make_unique<SlcanChannel>(b.interface, o);
 }
-
-// The log's frames to the candump writer, interface by interface.
-class CandumpRecorder final : public FrameRecorder {
- public:
-  explicit CandumpRecorder(CandumpLogWriter& writer) : writer_(writer) {}
-  void record(std::uint64_t time_ns, int interface, const hal::CanFrame& frame) override {
-    writer_.log(time_ns, interface, frame);
-  }
-
- private:
-  CandumpLogWriter& writer_;
-};
 
 // Keys on a terminal, without Enter: the operator's e-stop and engage. Restores the terminal on exit.
 class Keyboard {
@@ -107,22 +81,6 @@ class Keyboard {
   bool active_ = false;
 };
 
-SimFollowerConfig sim_follower_config(const BridgeConfig& c) {
-  SimFollowerConfig s;
-  s.state_period_ns = static_cast<std::uint64_t>(c.period_s * 1e9);
-  for (std::size_t k = 0; k < 2; ++k) {
-    s.arm_enabled[k] = c.arms[k].enabled;
-    s.channel_count[k] = c.arms[k].mapping.joint_count + 1;
-    // The simulated follower starts at rest in the middle of its range, away from the leader's pose, so a
-    // session shows the bumpless engage.
-    for (int j = 0; j < s.channel_count[k]; ++j) {
-      const auto& l = c.arms[k].safety.joints[static_cast<std::size_t>(j)];
-      s.start_pose_rad[k][static_cast<std::size_t>(j)] = 0.5 * (l.lower_rad + l.upper_rad);
-    }
-  }
-  return s;
-}
-
 int run_replay(const BridgeConfig& config, const BridgeOptions& o) {
   const auto names = log_interface_names(config);
   std::vector<RecordedFrame> log;
@@ -135,8 +93,8 @@ int run_replay(const BridgeConfig& config, const BridgeOptions& o) {
         if (r.interface_name() == names[static_cast<std::size_t>(i)]) interface = i;
       if (interface < 0) {
         std::cerr << "airec bridge: " << o.replay_path << ":" << reader.line_number() << ": interface '"
-                  << r.interface_name() << "' is none of this configuration's (" << names[0] << ", " << names[1]
-                  << ", " << names[2] << "): was the log written with another config?\n";
+                  << r.interface_name() << "' is none of this configuration's (" << names[0] << ", "
+                  << names[1] << ", " << names[2] << "): was the log written with another config?\n";
         return 2;
       }
       if (r.kind != CandumpFrameKind::kData) continue;  // error frames are bus events, not pipeline inputs
@@ -177,7 +135,8 @@ int run_live(const BridgeConfig& config, const BridgeOptions& o) {
         followers.push_back(follower_can.get());
         break;
       case FollowerKind::kSim:
-        follower_sim = std::make_unique<SimFollowerChannel>(sim_follower_config(config), realtime_now_ns, names[1]);
+        follower_sim =
+            std::make_unique<SimFollowerChannel>(sim_follower_config_for(config), realtime_now_ns, names[1]);
         followers.push_back(follower_sim.get());
         break;
       case FollowerKind::kDynamixel:
@@ -188,7 +147,7 @@ int run_live(const BridgeConfig& config, const BridgeOptions& o) {
           if (!port->open(arm.dynamixel.device, static_cast<std::uint32_t>(arm.dynamixel.baud)))
             throw std::runtime_error(port->error());
           auto dxl = std::make_unique<DynamixelFollower<SerialPort, HostClock>>(*port, clock, arm.arm, arm,
-                                                                                 names[1]);
+                                                                                names[1]);
           dxl->open();
           followers.push_back(dxl.get());
           serial_ports.push_back(std::move(port));
@@ -205,7 +164,8 @@ int run_live(const BridgeConfig& config, const BridgeOptions& o) {
   std::unique_ptr<CandumpRecorder> recorder;
   if (!o.log_path.empty()) {
     try {
-      log_writer = std::make_unique<CandumpLogWriter>(o.log_path, std::vector<std::string>(names.begin(), names.end()));
+      log_writer = std::make_unique<CandumpLogWriter>(o.log_path,
+                                                      std::vector<std::string>(names.begin(), names.end()));
     } catch (const std::exception& e) {
       std::cerr << "airec bridge: " << e.what() << "\n";
       return 1;
@@ -234,7 +194,8 @@ int run_live(const BridgeConfig& config, const BridgeOptions& o) {
   if (o.keyboard) {
     keyboard.emplace();
     if (keyboard->active()) {
-      std::cerr << "airec bridge: keys: e or space = E-STOP, r = reset e-stop, g = engage, d = disengage, q = quit\n";
+      std::cerr << "airec bridge: keys: e or space = E-STOP, r = reset e-stop, g = engage, d = disengage, q "
+                   "= quit\n";
       keys = std::thread([&] {
         while (!stop.load()) {
           switch (keyboard->key()) {
@@ -261,11 +222,13 @@ int run_live(const BridgeConfig& config, const BridgeOptions& o) {
       });
     }
   }
-  std::cerr << "airec bridge: running (" << names[0] << " -> " << names[1] << "); SIGUSR2 = e-stop, SIGUSR1 = "
+  std::cerr << "airec bridge: running (" << names[0] << " -> " << names[1]
+            << "); SIGUSR2 = e-stop, SIGUSR1 = "
             << "report now, SIGINT/SIGTERM = stop\n";
 
   const std::array<bool, 2> arms_enabled{config.arms[0].enabled, config.arms[1].enabled};
-  const std::array<std::string, 2> follower_names{names[1], follower_dxl.size() > 1 ? names[1] : std::string()};
+  const std::array<std::string, 2> follower_names{names[1],
+                                                  follower_dxl.size() > 1 ? names[1] : std::string()};
   const auto start = std::chrono::steady_clock::now();
   auto next_report = start + std::chrono::duration<double>(config.stats_period_s);
   auto report = [&] {
@@ -304,7 +267,8 @@ int run_bridge(const BridgeOptions& o) {
   try {
     config = load_bridge_config(o.config_path);
     if (config.follower == FollowerKind::kCan && !config.follower_bus.fd)
-      throw BridgeConfigError("follower_bus.fd", "the follower command frame is CAN FD (48 bytes): set fd = true");
+      throw BridgeConfigError("follower_bus.fd",
+                              "the follower command frame is CAN FD (48 bytes): set fd = true");
     if (o.engage) config.engage_on_start = true;
     BridgePipeline check(config);
   } catch (const BridgeConfigError& e) {
@@ -324,27 +288,35 @@ void add_bridge_command(CLI::App& app, int& exit_code) {
   auto o = std::make_shared<BridgeOptions>();
   CLI::App* cmd = app.add_subcommand(
       "bridge",
-      "Relay the leader arms to the follower: receive -> decode -> validate -> map -> safety -> send, at the\n"
+      "Relay the leader arms to the follower: receive -> decode -> validate -> map -> safety -> send, at "
+      "the\n"
       "leader's rate on a real-time thread. Safety is always on: follower limits, velocity and acceleration\n"
       "limits, a bumpless engage from the follower's own pose, a 20 ms staleness hold, a latched e-stop\n"
-      "(CAN id 0x001, the e key, SIGUSR2) that only a reset clears. The follower does not move until engaged\n"
-      "(g key, a BridgeControl frame on id 0x002, --engage or engage_on_start). docs/bridge.md explains it all;\n"
+      "(CAN id 0x001, the e key, SIGUSR2) that only a reset clears. The follower does not move until "
+      "engaged\n"
+      "(g key, a BridgeControl frame on id 0x002, --engage or engage_on_start). docs/bridge.md explains it "
+      "all;\n"
       "config/bridge.toml is a commented example.\n\n"
       "Examples:\n"
       "  airec bridge --config /etc/airec/bridge.toml --log session.log\n"
-      "  airec bridge --config bridge.toml --replay session.log      # same outputs as recorded? exit 0 if so");
-  cmd->add_option("--config", o->config_path, "TOML configuration (bad key or value: message naming it, exit 2)")
+      "  airec bridge --config bridge.toml --replay session.log      # same outputs as recorded? exit 0 if "
+      "so");
+  cmd->add_option("--config", o->config_path,
+                  "TOML configuration (bad key or value: message naming it, exit 2)")
       ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--log", o->log_path,
-                  "write both buses (and the raw targets) to this candump log (candump, canplayer, python-can "
-                  "read it)");
-  cmd->add_option("--replay", o->replay_path,
-                  "feed this log back through the pipeline instead of running live; exit 0 if the outputs are "
-                  "identical to the recorded ones, 1 with the first difference otherwise")
+  cmd->add_option(
+      "--log", o->log_path,
+      "write both buses (and the raw targets) to this candump log (candump, canplayer, python-can "
+      "read it)");
+  cmd->add_option(
+         "--replay", o->replay_path,
+         "feed this log back through the pipeline instead of running live; exit 0 if the outputs are "
+         "identical to the recorded ones, 1 with the first difference otherwise")
       ->check(CLI::ExistingFile)
       ->excludes("--log");
-  cmd->add_option("--output", o->replay_output_path, "with --replay: write the replayed outputs as a candump log");
+  cmd->add_option("--output", o->replay_output_path,
+                  "with --replay: write the replayed outputs as a candump log");
   cmd->add_option("--duration", o->duration_s, "stop after this many seconds (0: until SIGINT, SIGTERM or q)")
       ->check(CLI::Range(0.0, 1e7));
   cmd->add_flag("--engage", o->engage, "engage each arm as soon as its leader and follower are valid");

@@ -16,3 +16,12 @@ if(NOT AIREC_SANITIZE)
   add_test(NAME bridge_io_allocates_nothing COMMAND bridge_io_alloc_test)
   set_tests_properties(bridge_io_allocates_nothing PROPERTIES LABELS alloc)
 endif()
+
+# `airec bridge` from the command line: usage errors, no CAN, and a session recorded through the real loop
+# (simulated leaders and follower) replayed identically; python-can reads the replay's log.
+add_executable(record_bridge_session record_bridge_session.cpp)
+target_link_libraries(record_bridge_session PRIVATE airec_host airec_warnings)
+add_test(NAME cli_bridge
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bridge_replay_cli_test.sh $<TARGET_FILE:airec>
+                 $<TARGET_FILE:record_bridge_session> ${AIREC_SYSTEM_PYTHON3} ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_bridge PROPERTIES LABELS cli TIMEOUT 120)

@@ -18,6 +18,11 @@
 #include "bridge/memory_can_channel.hpp"
 
 namespace airec::host::bridge {
+namespace {
+// The candump log keeps microseconds: the pipeline is fed times at that resolution, so that the times a
+// replay reads back are exactly the ones the live run used.
+std::uint64_t to_log_resolution(std::uint64_t t_ns) { return t_ns / 1000 * 1000; }
+}  // namespace
 
 void LatencyHistogram::add_ns(std::int64_t latency_ns) {
   const std::int64_t us = std::clamp<std::int64_t>(latency_ns / 1000, 0, kMaxMicros);
@@ -214,7 +219,7 @@ void BridgeLoop::run(const std::atomic<bool>& stop) {
     collect();
     for (std::size_t i = 0; i < event_count_; ++i) {
       Event& e = events_[i];
-      const std::uint64_t t = std::max(e.rx.rx_time_ns, pipeline_time_ns);
+      const std::uint64_t t = std::max(to_log_resolution(e.rx.rx_time_ns), pipeline_time_ns);
       pipeline_time_ns = t;
       pipeline_.advance_to(t, sink);
       const hal::CanFrame& f = e.rx.frame;
@@ -227,9 +232,9 @@ void BridgeLoop::run(const std::atomic<bool>& stop) {
       for (const OutputFrame& o : pipeline_.outputs()) handle_output(o, t);
       pipeline_.clear_outputs();
     }
-    if (now > pipeline_time_ns) {
-      pipeline_time_ns = now;
-      pipeline_.advance_to(now, sink);
+    if (to_log_resolution(now) > pipeline_time_ns) {
+      pipeline_time_ns = to_log_resolution(now);
+      pipeline_.advance_to(pipeline_time_ns, sink);
     }
     if (report_requested_.load(std::memory_order_relaxed)) publish_report(now);
   }

@@ -14,6 +14,19 @@ bool RecordedFrame::operator==(const RecordedFrame& o) const {
          std::memcmp(frame.data.data(), o.frame.data.data(), frame.length_bytes) == 0;
 }
 
+std::array<std::string, 3> log_interface_names(const BridgeConfig& c) {
+  auto bus_name = [](const CanBusConfig& b) {
+    if (b.backend == CanBackend::kSocketCan) return b.interface;
+    const auto slash = b.interface.find_last_of('/');  // /dev/ttyACM0 -> ttyACM0
+    const std::string name = slash == std::string::npos ? b.interface : b.interface.substr(slash + 1);
+    return name.substr(0, 15);  // candump's limit (IFNAMSIZ - 1)
+  };
+  std::string follower = c.follower == FollowerKind::kCan         ? bus_name(c.follower_bus)
+                         : c.follower == FollowerKind::kDynamixel ? std::string("dynamixel")
+                                                                  : std::string("simfollower");
+  return {bus_name(c.leader_bus), follower, "raw"};
+}
+
 bool is_pipeline_input(const RecordedFrame& r) {
   if (r.interface == kLogRaw) return false;
   const auto& f = r.frame;

@@ -6,6 +6,7 @@
 // differs.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -13,6 +14,7 @@
 
 #include "bridge/bridge_config.hpp"
 #include "bridge/bridge_loop.hpp"
+#include "bridge/candump_log.hpp"
 
 namespace airec::host::bridge {
 
@@ -22,6 +24,11 @@ struct RecordedFrame {
   hal::CanFrame frame{};
   bool operator==(const RecordedFrame& o) const;
 };
+
+// The log's interface names for a configuration, indexed by kLogLeader/kLogFollower/kLogRaw: the leader
+// bus's interface (an slcan device's file name), the follower bus's (or "dynamixel" / "simfollower"), "raw".
+// What candump and python-can show as the channel; a replay maps the names back with the same config.
+std::array<std::string, 3> log_interface_names(const BridgeConfig& config);
 
 // Is this recorded frame one of the pipeline's inputs (rather than something it produced)?
 bool is_pipeline_input(const RecordedFrame& r);
@@ -35,6 +42,18 @@ std::vector<RecordedFrame> recorded_outputs(const std::vector<RecordedFrame>& lo
 // Empty if equal; otherwise what differs first ("output 1234: ...").
 std::string compare_outputs(const std::vector<RecordedFrame>& expected,
                             const std::vector<RecordedFrame>& got);
+
+// The loop's frames to a candump log (CandumpLogWriter::log never blocks: a full ring drops and counts).
+class CandumpRecorder final : public FrameRecorder {
+ public:
+  explicit CandumpRecorder(CandumpLogWriter& writer) : writer_(writer) {}
+  void record(std::uint64_t time_ns, int interface, const hal::CanFrame& frame) override {
+    writer_.log(time_ns, interface, frame);
+  }
+
+ private:
+  CandumpLogWriter& writer_;
+};
 
 // A recorder that keeps everything in memory (tests; the replay's own output).
 class MemoryRecorder final : public FrameRecorder {

@@ -5,6 +5,20 @@
 
 namespace airec::host::bridge {
 
+SimFollowerConfig sim_follower_config_for(const BridgeConfig& c) {
+  SimFollowerConfig s;
+  s.state_period_ns = static_cast<std::uint64_t>(c.period_s * 1e9);
+  for (std::size_t k = 0; k < 2; ++k) {
+    s.arm_enabled[k] = c.arms[k].enabled;
+    s.channel_count[k] = c.arms[k].mapping.joint_count + 1;
+    for (int j = 0; j < s.channel_count[k]; ++j) {
+      const auto& l = c.arms[k].safety.joints[static_cast<std::size_t>(j)];
+      s.start_pose_rad[k][static_cast<std::size_t>(j)] = 0.5 * (l.lower_rad + l.upper_rad);
+    }
+  }
+  return s;
+}
+
 SimFollowerChannel::SimFollowerChannel(const SimFollowerConfig& config, std::function<std::uint64_t()> now_ns,
                                        std::string name)
     : config_(config), now_ns_(std::move(now_ns)), name_(std::move(name)) {

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "airec/link/follower_link.hpp"
+#include "bridge/bridge_config.hpp"
 #include "bridge/can_channel.hpp"
 
 namespace airec::host::bridge {
@@ -23,6 +24,10 @@ struct SimFollowerConfig {
   double servo_speed_rad_s = 4.0;
   std::uint64_t state_period_ns = 1'000'000;
 };
+
+// The simulated follower of a bridge configuration: its enabled arms and channels, starting at rest in the
+// middle of each channel's range (away from the leader's pose, so a session shows the bumpless engage).
+SimFollowerConfig sim_follower_config_for(const BridgeConfig& config);
 
 class SimFollowerChannel final : public CanChannel {
  public:
