@@ -89,11 +89,12 @@ endforeach()
 # The Dynamixel bus on UART0 (hal::ServoBus), for images that talk to servos.
 target_sources(airec_board_mps2_an386 INTERFACE ${AIREC_FW_BOARD_DIR}/uart_servo_bus.cpp)
 
-# The closed-loop image: ServoConfigurator and LeaderApp over DxlJointBus on UART0, driven in QEMU against
+# The closed-loop image: ServoConfigurator and LeaderApp over DxlJointBus on UART0, and the host link
+# (HostLink over UartCanPort, the CAN frames in the COBS carrier on UART1, interrupt-driven), driven in QEMU against
 # the simulated servos of tests/firmware/tools/sim_servo_peer.cpp (tests/firmware/closed_loop.sh). Same heap
 # guard, budgets and symbol checks as the self-test image.
 airec_add_mps2_image(airec_leader_mps2_closed_loop
-  SOURCES test/closed_loop_main.cpp
+  SOURCES test/closed_loop_main.cpp ${AIREC_FW_BOARD_DIR}/uart_can_port.cpp
   LINK_OPTIONS ${airec_fw_heap_guard_flags})
 target_include_directories(airec_leader_mps2_closed_loop PRIVATE test)
 target_link_libraries(airec_leader_mps2_closed_loop PRIVATE airec_fw_app)

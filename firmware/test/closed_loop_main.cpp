@@ -5,6 +5,9 @@
 //      Delay 0, current mode, Bus Watchdog, torque on), IDs 1..9: eight joints and the gripper trigger;
 //   2. runs LeaderApp over DxlJointBus<UartServoBus> with SHC on for kLoopTicks SysTick-paced ticks: one Sync
 //      Read of Present Current/Velocity/Position and one Sync Write of Goal Current per tick;
+//   2b. runs the host link after every tick (HostLink over UartCanPort: the CAN frames of docs/protocol.md in
+//      the COBS carrier on UART1, a second QEMU chardev): publishes LeaderState every tick, applies the
+//      host's commands (SHC on/off, e-stop, time sync). The peer plays the host too and checks the frames;
 //   3. reports over semihosting: loop timing, bus statistics (missing replies, CRC errors), the joints'
 //      deviation from neutral as the firmware read them, one PASS/FAIL line per check, and the marker
 //      "AIREC CLOSED LOOP PASS" (or FAIL). main's return value is QEMU's exit status.
@@ -24,9 +27,11 @@
 #include "board.hpp"
 #include "checks.hpp"
 #include "dxl_joint_bus.hpp"
+#include "host_link.hpp"
 #include "leader_app.hpp"
 #include "leader_arm_table.hpp"
 #include "semihosting.hpp"
+#include "uart_can_port.hpp"
 #include "uart_servo_bus.hpp"
 
 namespace {
@@ -36,6 +41,7 @@ namespace sh = airec::board::semihosting;
 namespace core = airec::core;
 namespace dxl = airec::dxl;
 namespace fw = airec::firmware;
+namespace link = airec::link;
 
 using JointBus = fw::DxlJointBus<mps2::UartServoBus, mps2::SysTickClock>;
 using App = fw::LeaderApp<mps2::SysTickClock, mps2::SoftwareWatchdog, JointBus>;
@@ -78,6 +84,8 @@ core::LeaderCoreConfig<float> g_config;
 mps2::UartServoBus g_bus{mps2::board().dynamixel_uart, mps2::board().clock, mps2::kDynamixelBaud};
 JointBus g_joint_bus{g_bus, mps2::board().clock};
 App g_app{mps2::board().clock, mps2::board().watchdog, g_joint_bus};
+fw::HostLink<mps2::UartCanPort, App> g_host_link{mps2::host_link_port(), g_app,
+                                                 fw::HostLinkConfig{link::Arm::kLeft, false, 100}};
 fw::test::Checks g_checks;
 
 void print_kv(const char* key, std::uint64_t value) {
@@ -195,6 +203,7 @@ struct RunRecord {
 
 RunRecord run_loop() {
   RunRecord rec;
+  mps2::host_link_port().start();
   mps2::board().watchdog.start(kWatchdogTimeoutTicks);
   g_app.restart_loop_accounting();
   rec.last_clock_ns = mps2::board().clock.now_ns();
@@ -202,6 +211,7 @@ RunRecord run_loop() {
     mps2::board().clock.wait_for_next_tick();
     rec.watch_clock();  // right after the tick interrupt: where a misread SysTick count shows
     g_app.tick();
+    g_host_link.after_tick(mps2::board().clock.now_ns());
     rec.watch_clock();
     rec.after_tick(t);
     // A latched fault stop (the peer went away, or the bus kept failing) ends the run: it cannot pass any
@@ -216,6 +226,13 @@ RunRecord run_loop() {
     }
   }
   return rec;
+}
+
+// Lets the host link's last frames leave before the emulator exits (bounded: 10 ms of board time).
+void drain_host_link() {
+  const std::uint64_t deadline_ns = mps2::board().clock.now_ns() + 10'000'000u;
+  while (mps2::host_link_port().tx_ring_bytes_used() != 0 && mps2::board().clock.now_ns() < deadline_ns) {
+  }
 }
 
 void report(const RunRecord& rec) {
@@ -267,6 +284,26 @@ void report(const RunRecord& rec) {
   print_kv("bus_write_errors", f.bus_write_errors);
   print_kv("watchdog_kicks", mps2::board().watchdog.kicks());
   print_kv("withheld_kicks", g_app.stage_watchdog().withheld_kicks());
+  const fw::HostLinkStatistics& hl = g_host_link.statistics();
+  const mps2::UartCanPortStats& port = mps2::host_link_port().stats();
+  const link::CarrierStats& carrier = mps2::host_link_port().carrier_stats();
+  sh::write0("\nINFO host link:");
+  print_kv("states_sent", hl.states_sent);
+  print_kv("frames_received", hl.frames_received);
+  print_kv("frames_ignored", hl.frames_ignored);
+  print_kv("frames_rejected", hl.frames_rejected);
+  print_kv("commands_refused", hl.commands_refused);
+  print_kv("send_failures", hl.send_failures);
+  print_kv("estop_latched", g_app.estop_latched() ? 1u : 0u);
+  print_kv("shc_enabled", g_app.leader_core().shc().enabled() ? 1u : 0u);
+  sh::write0("\nINFO host uart1:");
+  print_kv("frames_sent", port.frames_sent);
+  print_kv("frames_refused", port.frames_refused);
+  print_kv("bytes_sent", port.bytes_sent);
+  print_kv("bytes_received", port.bytes_received);
+  print_kv("rx_ring_drops", port.rx_ring_drops);
+  print_kv("rx_overruns", port.rx_overruns);
+  print_kv("carrier_bad", carrier.bad_cobs + carrier.bad_crc + carrier.bad_length + carrier.overflows);
   sh::write0("\nINFO deviation from neutral: first ");
   sh::write_fixed(rec.first_deviation_rad, 4);
   sh::write0(" rad, max ");
@@ -303,6 +340,7 @@ int main() {
     return 1;
   }
   const RunRecord rec = run_loop();
+  drain_host_link();
   report(rec);
 
   const dxl::ArmBusStatistics& arm = g_joint_bus.arm_bus().statistics();
@@ -316,6 +354,18 @@ int main() {
                  "loop: every command finite and every current within its Current Limit");
   g_checks.check(max_deviation_from_neutral_rad() <= kHomedTolerance_rad,
                  "loop: with SHC on every joint ends within 0.06 rad of neutral (as read over the bus)");
+  const fw::HostLinkStatistics& hl = g_host_link.statistics();
+  const mps2::UartCanPortStats& port = mps2::host_link_port().stats();
+  const link::CarrierStats& carrier = mps2::host_link_port().carrier_stats();
+  g_checks.check(hl.states_sent == static_cast<std::uint32_t>(rec.ticks) && hl.send_failures == 0 &&
+                     port.frames_refused == 0,
+                 "host link: a LeaderState queued on UART1 every tick, no frame refused");
+  g_checks.check(hl.frames_received > 0 && hl.frames_rejected == 0 &&
+                     carrier.bad_cobs + carrier.bad_crc + carrier.bad_length + carrier.overflows == 0 &&
+                     port.rx_ring_drops == 0 && port.rx_overruns == 0,
+                 "host link: the host's frames arrived intact over UART1 and decoded");
+  g_checks.check(!g_app.estop_latched() && g_app.leader_core().shc().enabled(),
+                 "host link: at the end the e-stop is released and SHC is on (the host's last commands)");
   g_checks.check(rec.clock_steps_back == 0, "board: the SysTick clock never stepped back over the run");
   g_checks.check(mps2::stack_high_water_bytes() < mps2::stack_reserved_bytes(),
                  "stack: never reached the end of its reserve");

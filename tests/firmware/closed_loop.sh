@@ -5,7 +5,10 @@
 #
 #   1. the image passes the same static proofs as the self-test image: linked with the heap guard, no
 #      allocator / exception / RTTI symbols, flash and RAM within 64 KiB / 16 KiB, worst-case stack within 4 KiB;
-#   2. the peer listens on a Unix socket; QEMU connects UART0 to it and runs the image;
+#   2. the peer listens on two Unix sockets; QEMU connects UART0 (the Dynamixel bus) to the first and UART1
+#      (the host link: CAN frames in the COBS carrier) to the second, and runs the image. On UART1 the peer
+#      plays the host: it checks every LeaderState against the plant and sends SHC off/on, an e-stop latch and
+#      reset, and time-sync requests (tests/firmware/tools/host_link_checker.hpp);
 #   3. PASS only if QEMU exits 0 with "AIREC CLOSED LOOP PASS", the peer exits 0 with "SIM SERVO PEER PASS"
 #      (it saw one Sync Read and one Sync Write per tick, the released arm came back to neutral, every Goal
 #      Current stayed in the SHC band), and the firmware counted CRC errors for the replies the peer corrupted.
@@ -44,6 +47,7 @@ done
 
 work=$(mktemp -d "${TMPDIR:-/tmp}/airec-closed-loop.XXXXXX")
 socket=$work/uart0.sock
+host_socket=$work/uart1.sock
 peer_pid=
 qemu_pid=
 cleanup() {
@@ -74,22 +78,24 @@ AIREC_FW_IMAGE=$image bash "$here/build_and_run.sh" stack "$stack_tool" || fail 
 
 # 2. The peer first (it owns the socket), then QEMU, each under its own timeout.
 timeout $((qemu_timeout + 30)) "$peer" --socket "$socket" --expect-ticks "$ticks" --hold-ticks "$hold_ticks" \
-  --corrupt-every "$corrupt_every" --accept-timeout-s 30 --idle-timeout-s 30 >"$work/peer.log" 2>&1 &
+  --corrupt-every "$corrupt_every" --accept-timeout-s 30 --idle-timeout-s 30 --host-socket "$host_socket" \
+  >"$work/peer.log" 2>&1 &
 peer_pid=$!
 for _ in $(seq 100); do
-  [ -S "$socket" ] && break
+  [ -S "$socket" ] && [ -S "$host_socket" ] && break
   kill -0 "$peer_pid" 2>/dev/null || break
   sleep 0.1
 done
-if [ ! -S "$socket" ]; then
+if [ ! -S "$socket" ] || [ ! -S "$host_socket" ]; then
   cat "$work/peer.log"
-  echo "CLOSED LOOP FAIL: the peer did not open $socket"
+  echo "CLOSED LOOP FAIL: the peer did not open $socket and $host_socket"
   exit 1
 fi
 
 started=$(date +%s.%N)
 timeout "$qemu_timeout" qemu-system-arm -M mps2-an386 -nographic -monitor none \
   -chardev "socket,id=dxl,path=$socket" -serial chardev:dxl \
+  -chardev "socket,id=host,path=$host_socket" -serial chardev:host \
   -semihosting-config enable=on,target=native -icount "$qemu_icount" -kernel "$image" >"$work/qemu.log" 2>&1 &
 qemu_pid=$!
 qemu_rc=0
@@ -107,7 +113,7 @@ wait "$peer_pid" || peer_rc=$?
 peer_pid=
 elapsed=$(awk -v a="$started" -v b="$(date +%s.%N)" 'BEGIN {printf "%.1f", b - a}')
 
-echo "--- firmware (QEMU UART0 <-> sim_servo_peer), qemu exit $qemu_rc"
+echo "--- firmware (QEMU UART0 and UART1 <-> sim_servo_peer), qemu exit $qemu_rc"
 cat "$work/qemu.log"
 echo "--- sim_servo_peer, exit $peer_rc"
 cat "$work/peer.log"
@@ -119,6 +125,7 @@ grep -q '^AIREC CLOSED LOOP PASS$' "$work/qemu.log" || fail "no AIREC CLOSED LOO
 ! grep -q '^FAIL ' "$work/qemu.log" || fail "a firmware check failed"
 [ "$peer_rc" -eq 0 ] || fail "peer exit status $peer_rc (124: timeout)"
 grep -q '^SIM SERVO PEER PASS$' "$work/peer.log" || fail "no SIM SERVO PEER PASS marker"
+grep -q '^PEER host link: states=' "$work/peer.log" || fail "the peer did not check the host link"
 crc_errors=$(sed -nE 's/^INFO bus:.* crc_errors=([0-9]+).*/\1/p' "$work/qemu.log")
 missing=$(sed -nE 's/^INFO bus:.* missing_replies=([0-9]+).*/\1/p' "$work/qemu.log")
 corrupted=$(sed -nE 's/^PEER faults: corrupted=([0-9]+) .*/\1/p' "$work/peer.log")

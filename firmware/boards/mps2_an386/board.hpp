@@ -13,7 +13,10 @@ namespace airec::board::mps2_an386 {
 
 // Rates. The Dynamixel bus is 4 Mbit/s on the real leader; see cmsdk_uart.hpp for why 1 Mbit/s here.
 inline constexpr std::uint32_t kDynamixelBaud = 1'000'000;
-inline constexpr std::uint32_t kHostLinkBaud = 115'200;
+// The host link's UART (uart_can_port.hpp) at the CMSDK UART's fastest rate, BAUDDIV = 16: one LeaderState is
+// ~75 carrier bytes per 1 ms tick, 750 kbit/s at 10 bits a byte, which 115200 Bd could not carry (QEMU
+// ignores the rate; a real CMSDK UART at 25 MHz would not).
+inline constexpr std::uint32_t kHostLinkBaud = 1'562'500;
 
 // Stack reserved by the linker script (mps2_an386.ld) and painted at reset so that its high-water mark can be
 // measured (stack_high_water_bytes()).

@@ -33,6 +33,15 @@ bool CmsdkUart::rx_ready() const {
   return (reg(R::kState) & R::kStateRxFull) != 0u;
 }
 
+void CmsdkUart::set_interrupts(bool rx, bool tx) {
+  const std::uint32_t keep = reg(R::kCtrl) & ~(R::kCtrlRxIntEnable | R::kCtrlTxIntEnable);
+  reg(R::kCtrl) = keep | (rx ? R::kCtrlRxIntEnable : 0u) | (tx ? R::kCtrlTxIntEnable : 0u);
+}
+
+void CmsdkUart::clear_interrupts(std::uint32_t int_mask) {
+  reg(R::kIntStatus) = int_mask;
+}
+
 std::uint32_t CmsdkUart::baud_divider() const {
   return reg(R::kBaudDiv) & 0xF'FFFFu;
 }

@@ -71,6 +71,13 @@ class CmsdkUart {
 
   bool tx_busy() const;
   bool rx_ready() const;  // a received byte waits in the data register
+
+  // Interrupt-driven use (UartCanPort): which of the RX / TX interrupts the UART raises. The CMSDK UART
+  // latches an interrupt status bit only while its enable bit is set (a byte received, a byte moved out of
+  // the TX buffer), and holds its interrupt line while the bit stays set: the handler clears it with
+  // clear_interrupts(). Safe from ISR context (single register accesses).
+  void set_interrupts(bool rx, bool tx);
+  void clear_interrupts(std::uint32_t int_mask);
   std::uint32_t baud_divider() const;
   std::uintptr_t base() const { return base_; }
 

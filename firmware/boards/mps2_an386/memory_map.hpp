@@ -25,11 +25,19 @@ inline constexpr std::uintptr_t kUart0Base =
     0x4000'4000u;  // Dynamixel bus (a QEMU chardev in the next issue)
 inline constexpr std::uintptr_t kUart1Base = 0x4000'5000u;  // host link (CAN frames over UART)
 inline constexpr std::uintptr_t kUart2Base = 0x4000'6000u;
+// External interrupt numbers of UART1 (QEMU 7.2 hw/arm/mps2.c, as AN386's interrupt map: UARTn RX = 2n, TX =
+// 2n + 1 for n = 0..2).
+inline constexpr int kUart1RxIrq = 2;
+inline constexpr int kUart1TxIrq = 3;
 
 // --- System Control Space (ARMv7-M).
 inline constexpr std::uintptr_t kSysTickCsr = 0xE000'E010u;  // control and status
 inline constexpr std::uintptr_t kSysTickRvr = 0xE000'E014u;  // reload value (24 bits)
 inline constexpr std::uintptr_t kSysTickCvr = 0xE000'E018u;  // current value (counts down)
+inline constexpr std::uintptr_t kNvicIser0 = 0xE000'E100u;   // set-enable, IRQ 0..31 (ARMv7-M B3.4)
+inline constexpr std::uintptr_t kNvicIcer0 = 0xE000'E180u;   // clear-enable
+inline constexpr std::uintptr_t kNvicIcpr0 = 0xE000'E280u;   // clear-pending
+inline constexpr std::uintptr_t kNvicIpr0 = 0xE000'E400u;    // one priority byte per IRQ
 inline constexpr std::uintptr_t kScbIcsr = 0xE000'ED04u;
 inline constexpr std::uintptr_t kScbVtor = 0xE000'ED08u;
 inline constexpr std::uintptr_t kScbCcr = 0xE000'ED14u;

@@ -23,6 +23,10 @@ void Default_Handler();
 void NMI_Handler();
 void HardFault_Handler();
 [[noreturn]] void hard_fault_report(const std::uint32_t* exception_frame);
+// UART1's interrupt handlers (the host link, uart_can_port.cpp). Weak aliases of Default_Handler, so an image
+// without the host link links, and an interrupt nobody enabled still ends in the unexpected-exception report.
+void ISR_Uart1Rx_Handler() __attribute__((weak, alias("Default_Handler")));
+void ISR_Uart1Tx_Handler() __attribute__((weak, alias("Default_Handler")));
 }
 
 namespace mps2 = airec::board::mps2_an386;
@@ -110,8 +114,8 @@ extern "C" void hard_fault_report(const std::uint32_t* exception_frame) {
   sh::exit(mps2::kExitHardFault);
 }
 
-// The vector table: 16 system exceptions and the AN386's first 32 external interrupts (UARTs, timers; none
-// enabled yet, so they all land in Default_Handler).
+// The vector table: 16 system exceptions and the AN386's first 32 external interrupts. Only UART1's RX and TX
+// (2, 3: the host link) have handlers; the others are never enabled and land in Default_Handler.
 using Vector = void (*)();
 extern "C" __attribute__((section(".isr_vector"), used)) const Vector g_vector_table[16 + 32] = {
     reinterpret_cast<Vector>(&__stack_end__),  // initial main stack pointer
@@ -131,10 +135,10 @@ extern "C" __attribute__((section(".isr_vector"), used)) const Vector g_vector_t
     Default_Handler,  // PendSV
     mps2::ISR_SysTick_Handler,
     // External interrupts 0..31.
-    Default_Handler,
-    Default_Handler,
-    Default_Handler,
-    Default_Handler,
+    Default_Handler,      // 0 UART0 RX
+    Default_Handler,      // 1 UART0 TX
+    ISR_Uart1Rx_Handler,  // 2 UART1 RX
+    ISR_Uart1Tx_Handler,  // 3 UART1 TX
     Default_Handler,
     Default_Handler,
     Default_Handler,

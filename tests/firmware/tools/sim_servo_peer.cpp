@@ -20,12 +20,16 @@
 //     SHC band: |torque - gravity torque| <= L + 2 current LSB per joint;
 //   - corrupts every --corrupt-every'th read reply (one byte, via SimServoBus's fault injection, so the
 //     firmware's CRC check must catch it) and reports how many it corrupted;
-//   - counts Sync Reads and Sync Writes against --expect-ticks.
+//   - counts Sync Reads and Sync Writes against --expect-ticks;
+//   - with --host-socket, plays the host on the firmware's UART1 too (host_link_checker.hpp): decodes every
+//     LeaderState and checks it against the plant, sends SHC off/on, an e-stop latch and reset, and time-sync
+//     requests; the Goal Currents written in an e-stop tick must then all be 0, and such ticks are exempt
+//     from the SHC band.
 // Prints "PEER ..." summary lines and "SIM SERVO PEER PASS" or "SIM SERVO PEER FAIL"; exit 0 only on PASS.
 //
 //   sim_servo_peer --socket PATH [--expect-ticks N] [--hold-ticks N] [--corrupt-every N] [--check-from-tick
 //   N]
-//                  [--accept-timeout-s S] [--idle-timeout-s S]
+//                  [--accept-timeout-s S] [--idle-timeout-s S] [--host-socket PATH]
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -44,6 +48,7 @@
 #include "airec/sim/servo.hpp"
 #include "airec/sim/servo_bus.hpp"
 #include "airec/sim/world.hpp"
+#include "host_link_checker.hpp"
 #include "leader_arm_table.hpp"
 #include "unix_socket.hpp"
 
@@ -56,7 +61,8 @@ constexpr std::uint64_t kTickPeriod_ns = 1'000'000;
 
 struct PeerOptions {
   std::string socket_path;
-  int expect_ticks = -1;  // -1: do not check the count
+  std::string host_socket_path;  // empty: no host link
+  int expect_ticks = -1;         // -1: do not check the count
   int hold_ticks = 200;
   std::uint32_t corrupt_every = 0;  // 0: no corruption
   // The core's switching ramps last >= 50 ticks (min_ramp_time_s); the band holds once they are done.
@@ -69,13 +75,15 @@ struct PeerOptions {
   // As the firmware's own check: Coulomb friction (0.08 N.m in the MJCF) against Kp = L / 0.1 rad stops a
   // joint up to 0.039 rad short of neutral.
   double homed_tolerance_rad = 0.06;
+  bool host_link = false;  // set when --host-socket is given
 };
 
 [[noreturn]] void usage(const char* why) {
   std::fprintf(
       stderr,
       "sim_servo_peer: %s\nusage: sim_servo_peer --socket PATH [--expect-ticks N] [--hold-ticks N]\n"
-      "         [--corrupt-every N] [--check-from-tick N] [--accept-timeout-s S] [--idle-timeout-s S]\n",
+      "         [--corrupt-every N] [--check-from-tick N] [--accept-timeout-s S] [--idle-timeout-s S]\n"
+      "         [--host-socket PATH]\n",
       why);
   std::exit(2);
 }
@@ -89,8 +97,8 @@ PeerOptions parse_options(int argc, char** argv) {
     char* end = nullptr;
     const long number = std::strtol(value.c_str(), &end, 10);
     const bool numeric = end != value.c_str() && *end == '\0' && number >= 0;
-    if (arg == "--socket") {
-      o.socket_path = value;
+    if (arg == "--socket" || arg == "--host-socket") {
+      (arg == "--socket" ? o.socket_path : o.host_socket_path) = value;
       continue;
     }
     if (!numeric) usage(("not a non-negative number: " + arg + " " + value).c_str());
@@ -110,13 +118,15 @@ PeerOptions parse_options(int argc, char** argv) {
       usage(("unknown option " + arg).c_str());
   }
   if (o.socket_path.empty()) usage("--socket is required");
+  o.host_link = !o.host_socket_path.empty();
   return o;
 }
 
 // The servos and the arm, and what was seen of the firmware's traffic.
 class ServoPeer {
  public:
-  explicit ServoPeer(const PeerOptions& options) : options_(options), world_(plant_), bus_(world_, {}) {
+  explicit ServoPeer(const PeerOptions& options)
+      : options_(options), world_(plant_), bus_(world_, {}), host_(HostScript{}) {
     firmware::fill_leader_core_config(firmware_config_);
     for (std::size_t i = 0; i < kServos; ++i) {
       sim::SimServoConfig c;
@@ -135,9 +145,30 @@ class ServoPeer {
     });
   }
 
+  // Bytes from the firmware's host link (UART1); the host's frames are appended to `answers`.
+  void hear_host(std::span<const std::uint8_t> bytes, std::vector<std::uint8_t>& answers) {
+    host_.hear(bytes, answers);
+  }
+
   // The summary and the verdict, once the firmware has gone (QEMU exited).
   bool report(double wall_s) const {
     std::vector<std::string> failures;
+    // The SHC band, over the ticks after the ramps that did not run under the host's e-stop; in those every
+    // Goal Current must be 0 instead.
+    double worst_homing_Nm = 0.0, worst_over_limit_Nm = -1e9;
+    int checked_ticks = 0, estop_ticks = 0, estop_nonzero_ticks = 0;
+    for (int k = 0; k < static_cast<int>(tick_over_limit_Nm_.size()); ++k) {
+      const auto i = static_cast<std::size_t>(k);
+      if (options_.host_link && host_.latched_after_tick(k - 1)) {
+        ++estop_ticks;
+        if (tick_max_abs_current_lsb_[i] != 0) ++estop_nonzero_ticks;
+        continue;
+      }
+      if (k < options_.check_from_tick) continue;
+      ++checked_ticks;
+      worst_homing_Nm = std::max(worst_homing_Nm, tick_homing_Nm_[i]);
+      worst_over_limit_Nm = std::max(worst_over_limit_Nm, tick_over_limit_Nm_[i]);
+    }
     const sim::FaultCounters faults = bus_.total_fault_counters();
     std::printf("PEER traffic: requests=%u set-up=%u sync_reads=%d sync_writes=%d other=%u undecodable=%u\n",
                 requests_, setup_requests_, sync_reads_, sync_writes_, other_requests_,
@@ -155,7 +186,14 @@ class ServoPeer {
     std::printf(
         "\nPEER goal currents: %d ticks checked, worst |torque - gravity| %.4f N.m against L %.4f N.m "
         "(over L by %.4f, tolerance %.4f)\n",
-        checked_ticks_, worst_homing_Nm_, limit_Nm(0), worst_over_limit_Nm_, current_tolerance_Nm());
+        checked_ticks, worst_homing_Nm, limit_Nm(0), worst_over_limit_Nm, current_tolerance_Nm());
+    if (options_.host_link) {
+      std::printf("PEER e-stop on the bus: %d ticks latched, %d of them with a Goal Current not 0\n",
+                  estop_ticks, estop_nonzero_ticks);
+      host_.report(options_.expect_ticks, failures);
+      if (estop_ticks == 0 || estop_nonzero_ticks != 0)
+        failures.push_back("the Goal Currents written under the e-stop were not all 0");
+    }
 
     if (options_.expect_ticks >= 0 &&
         (sync_reads_ != options_.expect_ticks || sync_writes_ != options_.expect_ticks))
@@ -167,8 +205,8 @@ class ServoPeer {
     if (release_tick_ >= 0 && !(deviation_from_neutral_rad() <= options_.homed_tolerance_rad &&
                                 deviation_from_neutral_rad() < 0.2 * released_deviation_rad_))
       failures.push_back("the arm did not return to neutral (within tolerance and 20 % of its displacement)");
-    if (checked_ticks_ == 0) failures.push_back("no Goal Current was checked");
-    if (worst_over_limit_Nm_ > current_tolerance_Nm()) failures.push_back("a Goal Current left the SHC band");
+    if (checked_ticks == 0) failures.push_back("no Goal Current was checked");
+    if (worst_over_limit_Nm > current_tolerance_Nm()) failures.push_back("a Goal Current left the SHC band");
     if (options_.corrupt_every != 0 && faults.corrupted == 0) failures.push_back("no reply was corrupted");
     for (const std::string& f : failures) std::printf("PEER FAIL: %s\n", f.c_str());
     std::printf(failures.empty() ? "SIM SERVO PEER PASS\n" : "SIM SERVO PEER FAIL\n");
@@ -213,6 +251,9 @@ class ServoPeer {
     if (world_.now_ns() > tick_start_ns) ++late_tick_starts_;
     if (sync_reads_ < options_.hold_ticks) hold_posture();
     world_.advance_to(tick_start_ns);
+    std::array<double, HostLinkChecker::kJoints> q{};
+    for (int i = 0; i < kJoints; ++i) q[static_cast<std::size_t>(i)] = joint_rad(i);
+    host_.record_plant(sync_reads_, q);
     if (sync_reads_ == options_.hold_ticks) {
       release_tick_ = sync_reads_;
       released_deviation_rad_ = deviation_from_neutral_rad();
@@ -248,17 +289,30 @@ class ServoPeer {
   // The firmware's command against the band it must stay in: Goal Current as torque, minus the gravity
   // torque at the arm's posture (the firmware's feed-forward, from its own copy of the model), at most L.
   void check_goal_currents() {
-    if (sync_reads_ <= options_.check_from_tick) return;
+    if (sync_reads_ == 0) return;  // set-up traffic
     const std::vector<double> gravity_Nm = plant_.port_gravity_torque_Nm();
+    double homing = 0.0, over = -1e9;
+    int max_abs_lsb = 0;
     for (int i = 0; i < kJoints; ++i) {
       const auto k = static_cast<std::size_t>(i);
       const auto lsb = servos_[k]->register_signed(dxl::xm::kGoalCurrent);
       const double torque_Nm = core::goal_current_lsb_to_torque_Nm<double>(core::kXm430W350, lsb);
       const double homing_Nm = std::fabs(torque_Nm - gravity_Nm[k]);
-      worst_homing_Nm_ = std::max(worst_homing_Nm_, homing_Nm);
-      worst_over_limit_Nm_ = std::max(worst_over_limit_Nm_, homing_Nm - limit_Nm(i));
+      homing = std::max(homing, homing_Nm);
+      over = std::max(over, homing_Nm - limit_Nm(i));
+      max_abs_lsb = std::max(max_abs_lsb, static_cast<int>(lsb < 0 ? -lsb : lsb));
     }
-    ++checked_ticks_;
+    // Tick k = sync_reads_ - 1 (the write follows its read); judged in report(), once the host link has said
+    // which ticks ran under the e-stop.
+    const auto tick = static_cast<std::size_t>(sync_reads_ - 1);
+    if (tick_homing_Nm_.size() <= tick) {
+      tick_homing_Nm_.resize(tick + 1, 0.0);
+      tick_over_limit_Nm_.resize(tick + 1, -1e9);
+      tick_max_abs_current_lsb_.resize(tick + 1, 0);
+    }
+    tick_homing_Nm_[tick] = homing;
+    tick_over_limit_Nm_[tick] = over;
+    tick_max_abs_current_lsb_[tick] = max_abs_lsb;
   }
 
   void hold_posture() {
@@ -310,17 +364,23 @@ class ServoPeer {
   std::uint64_t t0_ns_ = 0;
   int release_tick_ = -1;
   double released_deviation_rad_ = 0.0;
-  int checked_ticks_ = 0;
-  double worst_homing_Nm_ = 0.0;
-  double worst_over_limit_Nm_ = -1e9;
+  std::vector<double> tick_homing_Nm_;
+  std::vector<double> tick_over_limit_Nm_;
+  std::vector<int> tick_max_abs_current_lsb_;
+  HostLinkChecker host_;
 };
 
 int run(const PeerOptions& options) {
   ServoPeer peer(options);
   UnixSocketServer server(options.socket_path);
-  std::printf("PEER listening on %s\n", options.socket_path.c_str());
+  std::unique_ptr<UnixSocketServer> host;
+  if (options.host_link) host = std::make_unique<UnixSocketServer>(options.host_socket_path);
+  std::printf("PEER listening on %s%s%s\n", options.socket_path.c_str(), options.host_link ? " and " : "",
+              options.host_socket_path.c_str());
   std::fflush(stdout);
-  if (!server.accept_client(options.accept_timeout_s * 1000)) {
+  // QEMU connects its chardevs in the order of its command line: UART0's first, then UART1's.
+  if (!server.accept_client(options.accept_timeout_s * 1000) ||
+      (host && !host->accept_client(options.accept_timeout_s * 1000))) {
     std::printf("PEER FAIL: nobody connected within %d s\nSIM SERVO PEER FAIL\n", options.accept_timeout_s);
     return 1;
   }
@@ -328,18 +388,34 @@ int run(const PeerOptions& options) {
   std::array<std::uint8_t, 4096> buffer{};
   std::vector<std::uint8_t> answers;
   answers.reserve(4096);
-  for (;;) {
-    std::size_t n = 0;
-    const auto status = server.read_some(buffer, n, options.idle_timeout_s * 1000);
-    if (status == UnixSocketServer::ReadStatus::kClosed) break;
-    if (status == UnixSocketServer::ReadStatus::kTimeout) {
+  bool servo_open = true, host_open = host != nullptr;
+  while (servo_open || host_open) {
+    std::array<pollfd, 2> fds{};
+    fds[0] = {servo_open ? server.connection_fd() : -1, POLLIN, 0};
+    fds[1] = {host_open ? host->connection_fd() : -1, POLLIN, 0};
+    const int r = ::poll(fds.data(), fds.size(), options.idle_timeout_s * 1000);
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) {
       std::printf("PEER FAIL: the firmware sent nothing for %d s\nSIM SERVO PEER FAIL\n",
                   options.idle_timeout_s);
       return 1;
     }
-    answers.clear();
-    peer.hear(std::span<const std::uint8_t>(buffer.data(), n), answers);
-    if (!answers.empty() && !server.write_all(answers)) break;
+    for (int side = 0; side < 2; ++side) {
+      if (fds[static_cast<std::size_t>(side)].revents == 0) continue;
+      UnixSocketServer& s = side == 0 ? server : *host;
+      std::size_t n = 0;
+      if (s.read_some(buffer, n, 0) != UnixSocketServer::ReadStatus::kData) {
+        (side == 0 ? servo_open : host_open) = false;
+        continue;
+      }
+      answers.clear();
+      const std::span<const std::uint8_t> bytes(buffer.data(), n);
+      if (side == 0)
+        peer.hear(bytes, answers);
+      else
+        peer.hear_host(bytes, answers);
+      if (!answers.empty() && !s.write_all(answers)) (side == 0 ? servo_open : host_open) = false;
+    }
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return peer.report(wall_s) ? 0 : 1;

@@ -15,7 +15,8 @@
 //            + for each exception priority level that can preempt it: the exception frame (26 words with the
 //            FPU
 //              context, plus 4 bytes of alignment) + that level's deepest handler path.
-// On this board the levels are SysTick (the lowest priority) and the fixed-priority faults / NMI above it.
+// On this board the levels are SysTick with the UART1 host-link interrupts (all at the lowest priority, 0xFF)
+// and the fixed-priority faults / NMI above it.
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
@@ -338,7 +339,11 @@ int main(int argc, char** argv) {
       a.errors.push_back("vector " + std::to_string(i) + " points at no function");
       continue;
     }
-    (i == 15 ? systick_handlers : fault_handlers).insert(h);  // IRQs are disabled: Default_Handler only
+    // SysTick and every enabled IRQ run at the lowest priority (0xFF), so they never preempt each other: one
+    // level, its deepest handler. An IRQ vector left at Default_Handler is never enabled; that handler is
+    // counted with the faults, whose level it shares if it ever runs.
+    const bool lowest_level = i == 15 || (i >= 16 && h != "Default_Handler");
+    (lowest_level ? systick_handlers : fault_handlers).insert(h);
   }
 
   std::map<std::string, PathResult> memo;
@@ -367,7 +372,7 @@ int main(int argc, char** argv) {
             << " library functions framed from their prologue; " << mismatches
             << " where the prologue and the compiler disagree)\n";
   print_path("deepest thread-mode path (Reset_Handler)", thread, a, cxxfilt);
-  print_path("deepest SysTick path", systick, a, cxxfilt);
+  print_path("deepest SysTick / IRQ path", systick, a, cxxfilt);
   print_path("deepest fault/NMI path", fault, a, cxxfilt);
   for (const std::string& pattern : extra_roots) {
     for (const auto& [name, f] : a.functions) {

@@ -47,6 +47,9 @@ class UnixSocketServer {
     return true;
   }
 
+  // The accepted connection, for a caller that polls several sockets at once (-1 before accept_client()).
+  int connection_fd() const { return conn_fd_; }
+
   enum class ReadStatus { kData, kTimeout, kClosed };
   // Waits up to timeout_ms for bytes; on kData, `count` of them are in `buffer`.
   ReadStatus read_some(std::span<std::uint8_t> buffer, std::size_t& count, int timeout_ms) {
