@@ -66,6 +66,14 @@ airec_add_mps2_image(airec_leader_selftest
 target_include_directories(airec_leader_selftest PRIVATE test)
 target_link_libraries(airec_leader_selftest PRIVATE airec_fw_app)
 
+# The tick-bench image: one whole control tick (Dynamixel codec, validation, core step, host-link encode) per
+# period against the in-image plant, for the instruction count (tests/firmware/build_and_run.sh bench).
+airec_add_mps2_image(airec_leader_tick_bench
+  SOURCES test/tick_bench_main.cpp
+  LINK_OPTIONS ${airec_fw_heap_guard_flags})
+target_include_directories(airec_leader_tick_bench PRIVATE test)
+target_link_libraries(airec_leader_tick_bench PRIVATE airec_fw_app)
+
 # Canaries that prove the guards work (built only by tests/firmware, never by `all`).
 airec_add_mps2_image(airec_fw_heap_canary
   SOURCES test/heap_canary.cpp

@@ -16,3 +16,12 @@ extern "C" AIREC_BENCH_MARKER void bench_tick_begin() {
 extern "C" AIREC_BENCH_MARKER void bench_tick_end() {
   asm volatile("nop" ::: "memory");
 }
+
+// The whole tick (firmware/test/tick_bench.hpp): the Dynamixel codec, validation, the core step and the host
+// link's encode. Distinct bodies again, so that nothing folds the four markers into one.
+extern "C" AIREC_BENCH_MARKER void bench_full_tick_begin() {
+  asm volatile("nop\n\tnop" ::: "memory");
+}
+extern "C" AIREC_BENCH_MARKER void bench_full_tick_end() {
+  asm volatile("nop\n\tnop\n\tnop" ::: "memory");
+}

@@ -6,4 +6,8 @@
 extern "C" {
 void bench_tick_begin();
 void bench_tick_end();
+// Around one whole control tick in the self-test image's tick bench (firmware/test/tick_bench.hpp): codec,
+// validation, core step and host-link encode. Contains one pair of the core-only markers above.
+void bench_full_tick_begin();
+void bench_full_tick_end();
 }

@@ -400,7 +400,7 @@ Result unstuff(std::span<const std::uint8_t> stuffed, std::span<std::uint8_t> ou
   return Result::kOk;
 }
 
-Result parse_frame(std::span<const std::uint8_t> packet, Frame& frame) {
+Result parse_frame(std::span<const std::uint8_t> packet, Frame& frame, CrcCheck crc) {
   // Header first, on as many bytes as there are, so a foreign packet is called that rather than "truncated".
   const std::size_t header_bytes = std::min(packet.size(), kHeaderBytes);
   for (std::size_t i = 0; i < header_bytes; ++i) {
@@ -415,7 +415,8 @@ Result parse_frame(std::span<const std::uint8_t> packet, Frame& frame) {
   if (packet.size() < total) return Result::kTruncated;
   if (packet.size() > total) return Result::kLengthMismatch;
   const std::uint16_t received_crc = load_u16_le(packet.subspan(total - kCrcBytes).first<2>());
-  if (crc16(packet.first(total - kCrcBytes)) != received_crc) return Result::kCrcMismatch;
+  if (crc == CrcCheck::kVerify && crc16(packet.first(total - kCrcBytes)) != received_crc)
+    return Result::kCrcMismatch;
   frame.id = packet[kIdIndex];
   frame.instruction = packet[kInstructionIndex];
   frame.body = packet.subspan(kInstructionIndex + 1, length - kMinInstructionLength);
@@ -423,16 +424,18 @@ Result parse_frame(std::span<const std::uint8_t> packet, Frame& frame) {
 }
 
 Result decode_status(std::span<const std::uint8_t> packet, std::span<std::uint8_t> params_buffer,
-                     StatusPacket& status) {
+                     StatusPacket& status, CrcCheck crc) {
   Frame frame;
-  const Result framing = parse_frame(packet, frame);
+  const Result framing = parse_frame(packet, frame, crc);
   if (framing != Result::kOk) return framing;
   if (frame.instruction != static_cast<std::uint8_t>(Instruction::kStatus)) return Result::kNotStatus;
   if (frame.body.empty()) return Result::kLengthTooShort;  // LEN 3: no room for the ERR byte
 
   std::size_t params_size = 0;
-  if (frame.id == kBroadcastId) {
-    const std::span<const std::uint8_t> raw = frame.body.subspan(1);
+  const std::span<const std::uint8_t> raw = frame.body.subspan(1);
+  // Only an FD can be a stuffed byte: a body without one (nearly every status reply) is copied as it is.
+  const bool may_be_stuffed = std::find(frame.body.begin(), frame.body.end(), 0xFD) != frame.body.end();
+  if (frame.id == kBroadcastId || (!may_be_stuffed && raw.size() <= params_buffer.size())) {
     if (raw.size() > params_buffer.size()) return Result::kBufferTooSmall;
     std::copy(raw.begin(), raw.end(), params_buffer.begin());
     params_size = raw.size();

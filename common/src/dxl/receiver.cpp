@@ -29,6 +29,37 @@ std::size_t Receiver::push_bytes(std::span<const std::uint8_t> bytes, RxEvent& e
   event = RxEvent::kNone;
   std::size_t taken = 0;
   while (taken < bytes.size()) {
+    // Fastest path: nothing held and a whole packet at the front of the bytes. Checked exactly as step()
+    // would check it byte by byte (header, ID, LEN, INST, CRC), then taken in one piece, so the outcome is
+    // the same kPacketReady with the same bytes in buf_. Anything else (a partial packet, a CRC mismatch,
+    // noise) goes the byte-by-byte way below, which also does the re-scan a failure needs. At nine status
+    // replies a tick this halves the receiver's instructions (2026-12-12).
+    if (held_ == 0 && !packet_pending_ && stale_end_ == 0) {
+      const std::span<const std::uint8_t> rest = bytes.subspan(taken);
+      const std::size_t size = whole_packet_size(rest);
+      if (size != 0) {
+        // Copied while the CRC runs: one pass over the bytes (a failed candidate's copy is harmless, held_
+        // stays 0).
+        std::uint16_t crc = 0;
+        const std::uint8_t* src = rest.data();
+        std::uint8_t* dst = buf_.data();
+        for (const std::uint8_t* const end = src + (size - kCrcBytes); src != end;) {
+          const std::uint8_t b = *src++;
+          *dst++ = b;
+          crc = crc16_update(crc, b);
+        }
+        buf_[size - 2] = rest[size - 2];
+        buf_[size - 1] = rest[size - 1];
+        if (crc == static_cast<std::uint16_t>(rest[size - 2] | (rest[size - 1] << 8))) {
+          held_ = scanned_ = expected_size_ = packet_size_ = size;
+          crc_ = crc;
+          packet_pending_ = true;
+          ++stats_.packets;
+          event = RxEvent::kPacketReady;
+          return taken + size;
+        }
+      }
+    }
     // Fast path: inside a candidate's body, every byte up to the CRC field only extends the CRC (see step()).
     // It applies when nothing is left to re-scan, no packet is being handed out and no gap is pending.
     const bool in_body =
@@ -52,6 +83,20 @@ std::size_t Receiver::push_bytes(std::span<const std::uint8_t> bytes, RxEvent& e
     if (event != RxEvent::kNone) return taken;
   }
   return taken;
+}
+
+// The size of the packet at the front of `bytes` if all of it is there and its header, ID, LEN and INST pass
+// step()'s checks; 0 otherwise.
+std::size_t Receiver::whole_packet_size(std::span<const std::uint8_t> bytes) {
+  if (bytes.size() < kPreambleBytes + kMinInstructionLength) return 0;
+  for (std::size_t i = 0; i < kHeaderBytes; ++i)
+    if (bytes[i] != kHeader[i]) return 0;
+  if (!is_packet_id(bytes[kIdIndex])) return 0;
+  const auto length = static_cast<std::uint16_t>(bytes[kLengthLowIndex] | (bytes[kLengthHighIndex] << 8));
+  if (length < kMinInstructionLength || length > kMaxLengthField) return 0;
+  const std::size_t size = kPreambleBytes + length;
+  if (size > bytes.size() || !is_known_instruction(bytes[kInstructionIndex])) return 0;
+  return size;
 }
 
 RxEvent Receiver::poll() {
@@ -199,8 +244,9 @@ void Receiver::drop_candidate() {
 
 void Receiver::remove_front(std::size_t count) {
   if (count == 0) return;
-  std::copy(buf_.begin() + static_cast<std::ptrdiff_t>(count),
-            buf_.begin() + static_cast<std::ptrdiff_t>(held_), buf_.begin());
+  if (count < held_)  // a whole packet handed out usually leaves nothing behind it to move
+    std::copy(buf_.begin() + static_cast<std::ptrdiff_t>(count),
+              buf_.begin() + static_cast<std::ptrdiff_t>(held_), buf_.begin());
   held_ -= count;
   stale_end_ = stale_end_ > count ? stale_end_ - count : 0;
   scanned_ = 0;

@@ -7,7 +7,11 @@
  * (firmware/app/bench_markers.hpp); tests/firmware/build_and_run.sh looks their addresses up with nm.
  * Instructions, not cycles: QEMU does not model the Cortex-M4's pipeline, flash wait states or FPU latencies.
  * Interrupt handlers that run inside the bracket are counted too (under -icount their timing is
- * deterministic). */
+ * deterministic).
+ *
+ * profile=1 also counts, per instruction address, what runs inside the bracket, and prints one line
+ * "fcount-pc: 0xADDR N" per address at exit, for tests/firmware/profile_ticks.sh to sum per function (where
+ * the instructions of a tick go). Only for images in the low 64 KiB (the budget's flash). */
 #include <inttypes.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -26,6 +30,14 @@ static uint64_t g_passes;
 static uint64_t g_total;
 static uint64_t g_min = UINT64_MAX;
 static uint64_t g_max;
+static int g_profile;
+#define FCOUNT_PROFILE_SLOTS (65536 / 2) /* one per Thumb halfword of the 64 KiB flash budget */
+static uint64_t g_pc_counts[FCOUNT_PROFILE_SLOTS];
+
+static void on_insn_profiled(unsigned int vcpu, void* userdata) {
+  (void)vcpu;
+  if (g_inside) ++*(uint64_t*)userdata;
+}
 
 static void on_begin(unsigned int vcpu, void* userdata) {
   (void)vcpu;
@@ -57,6 +69,9 @@ static void on_translate(qemu_plugin_id_t id, struct qemu_plugin_tb* tb) {
       qemu_plugin_register_vcpu_insn_exec_cb(insn, on_begin, QEMU_PLUGIN_CB_NO_REGS, NULL);
     if (pc == g_end_addr) qemu_plugin_register_vcpu_insn_exec_cb(insn, on_end, QEMU_PLUGIN_CB_NO_REGS, NULL);
     qemu_plugin_register_vcpu_insn_exec_inline(insn, QEMU_PLUGIN_INLINE_ADD_U64, &g_executed, 1);
+    if (g_profile && pc < 65536)
+      qemu_plugin_register_vcpu_insn_exec_cb(insn, on_insn_profiled, QEMU_PLUGIN_CB_NO_REGS,
+                                             &g_pc_counts[pc / 2]);
   }
 }
 
@@ -69,6 +84,11 @@ static void on_exit(qemu_plugin_id_t id, void* userdata) {
            "\n",
            g_executed, g_passes, g_passes ? g_min : 0, g_passes ? g_total / g_passes : 0, g_max);
   qemu_plugin_outs(line);
+  for (size_t i = 0; g_profile && i < FCOUNT_PROFILE_SLOTS; ++i) {
+    if (g_pc_counts[i] == 0) continue;
+    snprintf(line, sizeof line, "fcount-pc: 0x%zx %" PRIu64 "\n", i * 2, g_pc_counts[i]);
+    qemu_plugin_outs(line);
+  }
 }
 
 QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const qemu_info_t* info, int argc,
@@ -78,6 +98,7 @@ QEMU_PLUGIN_EXPORT int qemu_plugin_install(qemu_plugin_id_t id, const qemu_info_
     /* Thumb function addresses from nm may carry bit 0; instruction addresses never do. */
     if (strncmp(argv[i], "begin=", 6) == 0) g_begin_addr = strtoull(argv[i] + 6, NULL, 0) & ~(uint64_t)1;
     if (strncmp(argv[i], "end=", 4) == 0) g_end_addr = strtoull(argv[i] + 4, NULL, 0) & ~(uint64_t)1;
+    if (strcmp(argv[i], "profile=1") == 0) g_profile = 1;
   }
   if (g_begin_addr == 0 || g_end_addr == 0 || g_begin_addr == g_end_addr) {
     qemu_plugin_outs("fcount: need distinct begin=ADDR and end=ADDR\n");

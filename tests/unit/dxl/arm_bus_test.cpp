@@ -135,6 +135,27 @@ TEST(ArmBus, StuffedRepliesLongerThanExpectedAreStillRead) {
   EXPECT_EQ(fb.servos[2].position_ticks, 0x00FDFFFF);
 }
 
+// An FD in the data that is no stuffing (not after FF FF FD) sends the reply down the full decode; replies in
+// another order than the request still land in their servos' slots (the in-place path looks for the next
+// servo first, then everywhere).
+TEST(ArmBus, RepliesWithALoneFdAndOutOfOrderAreRead) {
+  ScriptedBus bus;
+  StepClock clock;
+  ArmBus<ScriptedBus, StepClock> arm(bus, clock);
+  ASSERT_EQ(arm.configure({kIds, ReadMode::kSyncRead, 800'000, 0, 3}), Result::kOk);
+  std::array<std::uint8_t, 10> lone_fd = feedback_bytes(0, 0, 0);
+  lone_fd[0] = 0xFD;  // Present Current 0x00FD
+  append_status(bus.reply, kIds[2], feedback_bytes(7, -7, 1234));
+  append_status(bus.reply, kIds[0], lone_fd);
+  append_status(bus.reply, kIds[1], feedback_bytes(-3, 3, -1234));
+  ArmFeedback fb;
+  ASSERT_TRUE(arm.read_feedback(fb));
+  EXPECT_EQ(fb.servos[0].current_lsb, 0xFD);
+  EXPECT_EQ(fb.servos[1].position_ticks, -1234);
+  EXPECT_EQ(fb.servos[2].position_ticks, 1234);
+  EXPECT_EQ(fb.servos[2].velocity_lsb, -7);
+}
+
 TEST(ArmBus, WritesGoalCurrentsInOneSyncWrite) {
   ScriptedBus bus;
   StepClock clock;

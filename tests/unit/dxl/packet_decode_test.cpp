@@ -171,6 +171,18 @@ TEST_F(DxlDecode, CrcMismatch) {
   EXPECT_EQ(decode(packet), Result::kCrcMismatch);
 }
 
+// For a packet a Receiver already CRC-checked the CRC is not computed again; every other check still holds.
+TEST_F(DxlDecode, AlreadyVerifiedSkipsOnlyTheCrc) {
+  Bytes packet = kReadStatus;
+  packet.back() ^= 0x01;
+  EXPECT_EQ(decode_status(packet, params_, status_, CrcCheck::kAlreadyVerified), Result::kOk);
+  Bytes bad_header = kReadStatus;
+  bad_header[0] = 0x00;
+  EXPECT_EQ(decode_status(bad_header, params_, status_, CrcCheck::kAlreadyVerified), Result::kBadHeader);
+  const Bytes truncated(kReadStatus.begin(), kReadStatus.end() - 1);
+  EXPECT_EQ(decode_status(truncated, params_, status_, CrcCheck::kAlreadyVerified), Result::kTruncated);
+}
+
 TEST_F(DxlDecode, EverySingleBitFlipIsRejected) {
   for (std::size_t byte = 0; byte < kReadStatus.size(); ++byte) {
     for (int bit = 0; bit < 8; ++bit) {

@@ -10,6 +10,7 @@
 // vanished.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -120,6 +121,7 @@ class ArmBus {
     for (std::size_t i = 0; i < count_; ++i) out.servos[i].valid = false;
     ++stats_.reads;
     rx_.reset();
+    next_reply_ = 0;
     const std::uint64_t start = clock_.now_ns();
     if (!bus_.send(std::span<const std::uint8_t>(read_request_.data(), read_request_size_))) {
       ++stats_.send_failures;
@@ -193,10 +195,33 @@ class ArmBus {
       for (std::size_t i = 0; i < count_; ++i) n += store(i, entries[i].error, entries[i].data, out);
       return n;
     }
+    // The common case, read in place: a reply of exactly the block's size with no FD in its body, so nothing
+    // in it was stuffed. The receiver has checked its header, ID, LEN and CRC; the fields sit at fixed
+    // offsets. Anything else (stuffing, an error reply with no data, another length) is decoded in full
+    // below. At nine replies a tick this saves ~2000 instructions (2026-12-12).
+    const std::span<const std::uint8_t> p = r.packet();
+    constexpr std::size_t kErrIndex = kInstructionIndex + 1;
+    if (p.size() == kErrIndex + 1 + data_bytes + kCrcBytes &&
+        p[kInstructionIndex] == static_cast<std::uint8_t>(Instruction::kStatus) &&
+        p[kIdIndex] != kBroadcastId &&
+        std::find(p.begin() + kErrIndex, p.end() - kCrcBytes, 0xFD) == p.end() - kCrcBytes) {
+      return store_reply(p[kIdIndex], p[kErrIndex], p.subspan(kErrIndex + 1, data_bytes), out);
+    }
     StatusPacket status;
-    if (decode_status(r.packet(), params_, status) != Result::kOk) return 0;
-    for (std::size_t i = 0; i < count_; ++i) {
-      if (ids_[i] == status.id && !out.servos[i].valid) return store(i, status.error, status.params, out);
+    // The receiver checked this packet's CRC as it arrived.
+    if (decode_status(p, params_, status, CrcCheck::kAlreadyVerified) != Result::kOk) return 0;
+    return store_reply(status.id, status.error, status.params, out);
+  }
+
+  // The status of servo `id` into its slot.
+  std::size_t store_reply(std::uint8_t id, std::uint8_t error, std::span<const std::uint8_t> data,
+                          ArmFeedback& out) {
+    // The servos answer in the order of the request: look where the last answer's successor is first.
+    for (std::size_t k = 0, i = next_reply_; k < count_; ++k, i = i + 1 == count_ ? 0 : i + 1) {
+      if (ids_[i] == id && !out.servos[i].valid) {
+        next_reply_ = i + 1 == count_ ? 0 : i + 1;
+        return store(i, error, data, out);
+      }
     }
     return 0;  // a servo we did not ask, or an answer twice (a duplicated reply is ignored)
   }
@@ -205,10 +230,10 @@ class ArmBus {
     if (data.size() != xm::kPresentFeedbackBlock.size_bytes || error_number(error) != ErrorNumber::kNone)
       return 0;
     if (out.servos[i].valid) return 0;
-    std::uint32_t c = 0, v = 0, p = 0;
-    read_le(data, 0, 2, c);
-    read_le(data, 2, 4, v);
-    read_le(data, 6, 4, p);
+    // Present Current (2), Velocity (4), Position (4): the size was checked above.
+    const std::uint32_t c = load_u16_le(data.subspan<0, 2>());
+    const std::uint32_t v = load_u32_le(data.subspan<2, 4>());
+    const std::uint32_t p = load_u32_le(data.subspan<6, 4>());
     ServoFeedback& s = out.servos[i];
     s.current_lsb = static_cast<std::int16_t>(sign_extend(c, 2));
     s.velocity_lsb = sign_extend(v, 4);
@@ -222,6 +247,7 @@ class ArmBus {
   Clock& clock_;
   std::array<std::uint8_t, kMaxArmServos> ids_{};
   std::size_t count_ = 0;
+  std::size_t next_reply_ = 0;  // where on_event() looks first for the servo that answered
   ReadMode mode_ = ReadMode::kFastSyncRead;
   std::uint32_t timeout_ns_ = 0;
   std::uint32_t vanish_after_ = 5;

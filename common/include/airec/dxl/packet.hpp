@@ -151,7 +151,11 @@ struct Frame {
   std::uint8_t instruction = 0;
   std::span<const std::uint8_t> body;
 };
-Result parse_frame(std::span<const std::uint8_t> packet, Frame& frame);
+// kAlreadyVerified: the packet is one a Receiver handed out (RxEvent::kPacketReady), which computed its CRC
+// as the bytes came in and compared it. The framing is checked as always; the CRC is not computed twice (at
+// nine status replies per tick that second pass was ~1900 of the firmware's instructions, 2026-12-12).
+enum class CrcCheck : std::uint8_t { kVerify, kAlreadyVerified };
+Result parse_frame(std::span<const std::uint8_t> packet, Frame& frame, CrcCheck crc = CrcCheck::kVerify);
 
 struct StatusPacket {
   std::uint8_t id = 0;
@@ -162,7 +166,7 @@ struct StatusPacket {
 // from ID 0xFE is a Fast Sync/Bulk Read reply: its bytes are copied as sent (they never were stuffed); use
 // decode_fast_*_read_reply to split it per servo.
 Result decode_status(std::span<const std::uint8_t> packet, std::span<std::uint8_t> params_buffer,
-                     StatusPacket& status);
+                     StatusPacket& status, CrcCheck crc = CrcCheck::kVerify);
 
 struct InstructionPacket {
   std::uint8_t id = 0;

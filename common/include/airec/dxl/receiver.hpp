@@ -151,6 +151,7 @@ class Receiver {
   }
 
  private:
+  static std::size_t whole_packet_size(std::span<const std::uint8_t> bytes);
   RxEvent process();
   RxEvent step();
   RxEvent fail(RxEvent event);
