@@ -141,3 +141,15 @@ add_custom_target(flash_stm32g474
   DEPENDS airec_leader_stm32g474
   USES_TERMINAL
   VERBATIM)
+# The calibration blob into its own page, 0x08010000 (stm32g474.ld; docs/firmware.md "Calibration in flash"):
+#   airec calib blob --urdf models/leader_arm.urdf --neutral ... --out leader.blob
+#   cmake --build --preset firmware-m4 --target flash_calibration_stm32g474   (-DAIREC_CALIBRATION_BLOB=path)
+# OpenOCD takes a file that is neither ELF nor Intel HEX nor S-record as raw binary at the given address and
+# erases only the pages it writes. Never run by tests.
+set(AIREC_CALIBRATION_BLOB ${CMAKE_BINARY_DIR}/leader.blob CACHE FILEPATH "Blob that flash_calibration_stm32g474 writes")
+set(AIREC_CALIBRATION_FLASH_ADDRESS 0x08010000)
+add_custom_target(flash_calibration_stm32g474
+  COMMAND openocd -f interface/stlink.cfg -f target/stm32g4x.cfg
+          -c "program ${AIREC_CALIBRATION_BLOB} ${AIREC_CALIBRATION_FLASH_ADDRESS} verify reset exit"
+  USES_TERMINAL
+  VERBATIM)

@@ -14,6 +14,7 @@
 
 #include "airec/hal/can_port.hpp"
 #include "airec/link/leader_link.hpp"
+#include "boot.hpp"
 #include "leader_app.hpp"
 
 namespace airec::firmware {
@@ -47,6 +48,12 @@ class HostLink {
   }
 
   const HostLinkStatistics& statistics() const { return stats_; }
+
+  // What boot() decided: the Fault frame carries it (boot fault, detail, joint) while the application is in
+  // the safe state, so the host sees why the leader does not run (docs/protocol.md).
+  void set_boot_report(const BootDecision& d) { boot_ = d; }
+  // Which arm's identifiers to use (the STM32 board reads it from a strap pin at boot, after construction).
+  void set_arm(link::Arm arm) { config_.arm = arm; }
 
  private:
   void handle(const hal::CanFrame& f, std::uint64_t now_ns) {
@@ -156,10 +163,15 @@ class HostLink {
     }
     const std::uint16_t fresh = static_cast<std::uint16_t>(s.fault_flags & ~reported_faults_);
     if (fresh != 0) {
-      link::encode(config_.arm,
-                   link::FaultReport{s.fault_flags, app_.faults().rejected_joint_mask, s.leader_time_us},
-                   frame);
-      send(frame);
+      link::FaultReport r{s.fault_flags, app_.faults().rejected_joint_mask, s.leader_time_us};
+      if ((s.fault_flags & link::kFaultCalibrationInvalid) != 0) {
+        r.joint_mask = 0;  // no joint is read in the safe state; the field carries the boot report
+        r.boot_fault = static_cast<std::uint8_t>(boot_.fault);
+        r.boot_detail = boot_.fault_detail;
+        r.boot_joint = static_cast<std::int8_t>(
+            boot_.fault_joint >= -1 && boot_.fault_joint <= 14 ? boot_.fault_joint : -1);
+      }
+      if (link::encode(config_.arm, r, frame) == link::LinkStatus::kOk) send(frame);
     }
     reported_faults_ = s.fault_flags;
   }
@@ -169,6 +181,7 @@ class HostLink {
     std::uint16_t flags = 0;
     if (f.rejected_joint_mask) flags |= link::kFaultJointReadingRejected;
     if (f.bus_read_errors) flags |= link::kFaultBusRead;
+    if (app_.no_servos()) flags |= link::kFaultServoVanished;  // the bus stopped answering (latched)
     if (app_.loop_statistics().overruns) flags |= link::kFaultLoopOverrun;
     if (app_.estop_latched()) flags |= link::kFaultEstopLatched;
     if (app_.state() == AppState::kFaultStop) flags |= link::kFaultStop;
@@ -211,6 +224,7 @@ class HostLink {
   HostLinkStatistics stats_{};
   std::uint16_t sequence_ = 0;
   std::uint16_t reported_faults_ = 0;
+  BootDecision boot_{};
 };
 
 }  // namespace airec::firmware

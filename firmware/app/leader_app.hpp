@@ -10,6 +10,12 @@
 // joint (or the bus) bad for more than max_consecutive_bad_ticks in a row latches the fault stop, in which
 // every Goal Current is 0 (the servos go limp; the leader is a 1 kg handle the operator holds). The loop
 // keeps running, reporting and kicking the watchdog in fault stop: the watchdog is for a loop that hangs.
+//
+// A dead servo bus (servo power off, a cable out) is a latched "no servos" state, not a watchdog reset loop:
+// after max_consecutive_bad_ticks failed reads in a row the loop stops reading every tick, writes zero
+// currents, keeps kicking (nothing hangs: the sense stage checks in having decided not to read), and retries
+// one read every no_servos_retry_every_ticks. When a retry is answered, servos_answered_again() tells the
+// board's main loop to set the servos up again (they lost their settings with their power) and configure().
 #pragma once
 
 #include <algorithm>
@@ -48,6 +54,10 @@ struct AppSettings {
   // 10 ticks (10 ms) of bad data in a row: long enough to ride out a corrupt packet or two, short enough that
   // the arm cannot move far on a stale reading (at 2.5 rad/s, 0.025 rad).
   std::uint32_t max_consecutive_bad_ticks = 10;
+  // No servos: one read attempt every 100 ms. Each attempt on a dead bus costs one reply timeout (~1 ms on
+  // the STM32's 4 Mbit/s bus, an overrun the loop counts), so 10 Hz keeps the loop's timing nearly clean and
+  // still notices returning servo power within a tenth of a second. 2026-12-12.
+  std::uint32_t no_servos_retry_every_ticks = 100;
 };
 
 struct AppFaults {
@@ -57,6 +67,7 @@ struct AppFaults {
   std::uint32_t bus_write_errors = 0;
   std::uint32_t nonfinite_commands = 0;     // joint-ticks where the core's command was not finite (stays 0)
   std::uint32_t out_of_range_currents = 0;  // joint-ticks where a current exceeded its limit (stays 0)
+  std::uint32_t no_servos_retries = 0;      // reads attempted in the no-servos state
   FaultStopReason stop_reason = FaultStopReason::kNone;
   int stop_joint = -1;  // for kJointReadingsBad: the first joint that exceeded the count
 };
@@ -87,6 +98,9 @@ class LeaderApp {
     dq_rad_s_.setZero();
     currents_.fill(0);
     consecutive_bus_errors_ = 0;
+    no_servos_ = false;
+    servos_answered_ = false;
+    ticks_since_retry_ = 0;
     faults_ = AppFaults{};
     state_ = AppState::kWaitingForReadings;
     return core::Status::kOk;
@@ -99,6 +113,9 @@ class LeaderApp {
   // kicking the watchdog and reporting. Neither bad readings nor bus errors turn it into a fault stop.
   void enter_safe_state() {
     state_ = AppState::kSafeState;
+    no_servos_ = false;
+    servos_answered_ = false;
+    consecutive_bus_errors_ = 0;
     joint_count_ = 0;
     currents_.fill(0);
   }
@@ -108,6 +125,11 @@ class LeaderApp {
   void set_estop(bool latched) { estop_latched_ = latched; }
   bool estop_latched() const { return estop_latched_; }
   const JointReadings& raw_readings() const { return raw_; }
+
+  // The bus stopped answering (latched until configure() or enter_safe_state()): see the header comment.
+  bool no_servos() const { return no_servos_; }
+  // In the no-servos state, a retry read was answered: set the servos up again, then configure().
+  bool servos_answered_again() const { return servos_answered_; }
 
   // One control tick. Call once per period, from thread mode.
   void tick() {
@@ -142,13 +164,17 @@ class LeaderApp {
 
  private:
   void sense() {
+    if (no_servos_) return sense_without_servos();
     const BusStatus read = bus_.read_joints(raw_);
     if (read != BusStatus::kOk) {
       ++faults_.bus_read_errors;
       // Hold every joint at its last good position, at rest.
       dq_rad_s_.setZero();
-      if (++consecutive_bus_errors_ > settings_.max_consecutive_bad_ticks)
-        fault_stop(FaultStopReason::kBusReadsFailing, -1);
+      if (++consecutive_bus_errors_ > settings_.max_consecutive_bad_ticks) {
+        fault_stop(FaultStopReason::kBusReadsFailing, -1);  // not in the safe state, which stays what it is
+        no_servos_ = true;
+        ticks_since_retry_ = 0;
+      }
       return;
     }
     consecutive_bus_errors_ = 0;
@@ -175,6 +201,20 @@ class LeaderApp {
         fault_stop(FaultStopReason::kJointReadingsBad, i);
     }
     if (state_ == AppState::kWaitingForReadings && all_valid) state_ = AppState::kRunning;
+  }
+
+  // The loop is alive and has decided not to read: that is a check-in. The watchdog still catches a loop
+  // that hangs, which this one does not.
+  void sense_without_servos() {
+    dq_rad_s_.setZero();
+    stages_.check_in(kStageSense);
+    if (servos_answered_ || ++ticks_since_retry_ < settings_.no_servos_retry_every_ticks) return;
+    ticks_since_retry_ = 0;
+    ++faults_.no_servos_retries;
+    if (bus_.read_joints(raw_) == BusStatus::kOk)
+      servos_answered_ = true;
+    else
+      ++faults_.bus_read_errors;
   }
 
   void control() {
@@ -234,6 +274,9 @@ class LeaderApp {
   std::array<std::int16_t, core::kMaxJoints> current_limit_lsb_{};
   std::array<std::uint32_t, core::kMaxJoints> consecutive_bad_{};
   std::uint32_t consecutive_bus_errors_ = 0;
+  bool no_servos_ = false;
+  bool servos_answered_ = false;
+  std::uint32_t ticks_since_retry_ = 0;
   GoalCurrents currents_{};
   bool estop_latched_ = false;
 };

@@ -36,6 +36,13 @@ target_compile_definitions(airec_fw_boot_test PRIVATE AIREC_MODELS_DIR="${PROJEC
                                                       AIREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(airec_fw_boot_test TEST_PREFIX firmware_ PROPERTIES LABELS firmware DISCOVERY_TIMEOUT 60)
 
+# A dead servo bus (the no-servos state), the boot report on the link, torque off in the safe state: LeaderApp,
+# HostLink and the torque-off helper on the host, the last against sim_hal's simulated servos.
+add_executable(airec_fw_dead_bus_test dead_bus_test.cpp ${PROJECT_SOURCE_DIR}/firmware/app/bench_markers.cpp)
+target_include_directories(airec_fw_dead_bus_test PRIVATE ${PROJECT_SOURCE_DIR}/firmware/app)
+target_link_libraries(airec_fw_dead_bus_test PRIVATE airec_core airec_sim_hal GTest::gtest_main airec_warnings)
+gtest_discover_tests(airec_fw_dead_bus_test TEST_PREFIX firmware_ PROPERTIES LABELS firmware DISCOVERY_TIMEOUT 60)
+
 # The cross build first (a fixture), then the checks of its image. They share build/firmware-m4, so they do
 # not run concurrently with each other.
 add_test(NAME firmware_build COMMAND bash ${airec_fw_script} build)

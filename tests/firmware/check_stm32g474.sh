@@ -92,6 +92,20 @@ printf 'RAM:   %d bytes of %d (%d %%), of which %d are the stack (and 32 its MPU
 bin_bytes=$(stat -c %s "$binary")
 [ "$bin_bytes" -eq "$flash" ] || fail "the BIN ($bin_bytes bytes) is not the flash image ($flash bytes)"
 
+# 4b. The calibration page (stm32g474.ld): at 0x08010000, 4 KiB, and no loadable byte of the image in it,
+#     so programming the ELF or the BIN never erases the blob.
+calib_start=$((16#$(sym_addr __calibration_start__)))
+calib_end=$((16#$(sym_addr __calibration_end__)))
+[ $calib_start -eq $((0x08010000)) ] && [ $((calib_end - calib_start)) -eq 4096 ] ||
+  fail "the calibration page is not 0x08010000 + 4 KiB"
+image_end=$(awk -v r=$ram_base '$3 < r && $3 + $2 > e {e = $3 + $2} END {print e + 0}' <<<"$table")
+data_load=$((16#$(sym_addr __data_load__)))
+data_bytes=$(awk '$1 == ".data" {print $2}' <<<"$table")
+last_flash_byte=$(( image_end > data_load + data_bytes ? image_end : data_load + data_bytes ))
+[ $last_flash_byte -le $calib_start ] || fail "the image reaches into the calibration page"
+printf 'calibration page: 0x%08x, %d bytes; the image ends at 0x%08x\n' $calib_start $((calib_end - calib_start)) \
+  $last_flash_byte
+
 # 5. Worst-case stack.
 if [ -z "$tool" ]; then
   tool=$build/host-tools/airec_fw_stack_report

@@ -1,6 +1,7 @@
 // Fuzz target: arbitrary CAN frames (id, flags, length, data from the input) through every leader-link
 // decoder. Invariants: no crash; a frame a decoder accepts re-encodes to a frame that decodes to the same
 // values; decoded floats are finite or the explicit NaN of "not available".
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -60,7 +61,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     Heartbeat h;
     (void)decode(arm, f, h);
     FaultReport r;
-    (void)decode(arm, f, r);
+    if (decode(arm, f, r) == LinkStatus::kOk) {
+      hal::CanFrame g;
+      require(encode(arm, r, g) == LinkStatus::kOk, "fault report re-encodes");
+      require(std::equal(f.data.begin(), f.data.begin() + 8, g.data.begin()), "fault report round-trips");
+    }
     TimeSyncRequest t;
     (void)decode(arm, f, t);
     TimeSyncReply t2;

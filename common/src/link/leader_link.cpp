@@ -161,20 +161,40 @@ LinkStatus decode(Arm arm, const CanFrame& f, Heartbeat& h) {
 }
 
 // Fault, 8 bytes: 0-1 fault flags | 2-3 joint mask | 4-7 leader time us.
+// Fault, 8 bytes: 0-1 fault flags | 2-3 joint mask (bits 0-8), or with kFaultCalibrationInvalid the boot
+// report: bits 0-3 boot fault, bits 4-7 joint at fault + 1 (0: none), bits 8-15 detail | 4-7 leader time.
 LinkStatus encode(Arm arm, const FaultReport& r, CanFrame& f) {
+  const bool boot_report = (r.fault_flags & kFaultCalibrationInvalid) != 0;
+  std::uint16_t field = r.joint_mask;
+  if (boot_report) {
+    if (r.joint_mask != 0 || r.boot_fault > 0xF || r.boot_joint < -1 || r.boot_joint > 14)
+      return LinkStatus::kBadValue;
+    field = static_cast<std::uint16_t>(r.boot_fault | ((r.boot_joint + 1) << 4) | (r.boot_detail << 8));
+  } else if ((r.joint_mask >> kLinkJoints) != 0) {
+    return LinkStatus::kBadValue;
+  }
   start(f, frame_id(arm, Message::kFault), false, 8);
   put_u16(f, 0, r.fault_flags);
-  put_u16(f, 2, r.joint_mask);
+  put_u16(f, 2, field);
   put_u32(f, 4, r.leader_time_us);
   return LinkStatus::kOk;
 }
 LinkStatus decode(Arm arm, const CanFrame& f, FaultReport& r) {
   const LinkStatus c = check(f, frame_id(arm, Message::kFault), false, 8);
   if (c != LinkStatus::kOk) return c;
-  r.fault_flags = get_u16(f, 0);
-  r.joint_mask = get_u16(f, 2);
-  if (r.joint_mask >> kLinkJoints) return LinkStatus::kBadValue;
-  r.leader_time_us = get_u32(f, 4);
+  FaultReport out;
+  out.fault_flags = get_u16(f, 0);
+  const std::uint16_t field = get_u16(f, 2);
+  if ((out.fault_flags & kFaultCalibrationInvalid) != 0) {
+    out.boot_fault = static_cast<std::uint8_t>(field & 0xFu);
+    out.boot_joint = static_cast<std::int8_t>(((field >> 4) & 0xFu) - 1);
+    out.boot_detail = static_cast<std::uint8_t>(field >> 8);
+  } else {
+    out.joint_mask = field;
+    if (out.joint_mask >> kLinkJoints) return LinkStatus::kBadValue;
+  }
+  out.leader_time_us = get_u32(f, 4);
+  r = out;
   return LinkStatus::kOk;
 }
 

@@ -17,6 +17,8 @@
 //   PA12  FDCAN1_TX  AF9
 //   PF0/PF1 OSC_IN/OSC_OUT: the 24 MHz crystal (HSE), no alternate function to select
 //   PA13/PA14 SWDIO/SWCLK: left as after reset, for the debugger (OpenOCD, ST-LINK)
+//   PA0   input, pull-up: the arm-side strap. Open (high) = left arm, tied to GND = right arm. It picks the
+//         host link's identifiers (docs/protocol.md); the two controllers run the same image and blob format.
 // Not PB8/PB9 for FDCAN1: PB8 is also BOOT0, sampled at reset while the factory option bytes have
 // nSWBOOT0 = 1, and a CAN transceiver's RXD idles high, which would start the system bootloader instead.
 #pragma once
@@ -37,6 +39,8 @@ inline constexpr AlternateFunctionPin kDynamixelDataPin{
     kGpioABase, 9, 7, OutputType::kPushPull, Pull::kUp, Speed::kVeryHigh};
 inline constexpr AlternateFunctionPin kHostCanRxPin{
     kGpioABase, 11, 9, OutputType::kPushPull, Pull::kNone, Speed::kVeryHigh};
+inline constexpr std::uintptr_t kArmSideStrapPort = kGpioABase;
+inline constexpr std::uint8_t kArmSideStrapPin = 0;
 inline constexpr AlternateFunctionPin kHostCanTxPin{
     kGpioABase, 12, 9, OutputType::kPushPull, Pull::kNone, Speed::kVeryHigh};
 

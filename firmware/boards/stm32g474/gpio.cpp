@@ -11,6 +11,7 @@ constexpr std::uintptr_t kModer = 0x00;
 constexpr std::uintptr_t kOtyper = 0x04;
 constexpr std::uintptr_t kOspeedr = 0x08;
 constexpr std::uintptr_t kPupdr = 0x0C;
+constexpr std::uintptr_t kIdr = 0x10;
 constexpr std::uintptr_t kAfrl = 0x20;
 constexpr std::uintptr_t kAfrh = 0x24;
 constexpr std::uint32_t kModeAlternate = 0x2u;
@@ -50,6 +51,15 @@ bool alternate_function_matches(const AlternateFunctionPin& p) {
          read_field(b + kOtyper, p.pin, 0x1u) == static_cast<std::uint32_t>(p.output) &&
          read_field(b + kOspeedr, two, 0x3u) == static_cast<std::uint32_t>(p.speed) &&
          read_field(b + kPupdr, two, 0x3u) == static_cast<std::uint32_t>(p.pull);
+}
+
+void configure_input(std::uintptr_t port_base, std::uint8_t pin, Pull pull) {
+  write_field(port_base + kPupdr, 2u * pin, 0x3u, static_cast<std::uint32_t>(pull));
+  write_field(port_base + kModer, 2u * pin, 0x3u, 0x0u);
+}
+
+bool input_is_high(std::uintptr_t port_base, std::uint8_t pin) {
+  return read_field(port_base + kIdr, pin, 0x1u) != 0u;
 }
 
 }  // namespace airec::board::stm32g474

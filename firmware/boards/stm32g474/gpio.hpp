@@ -25,4 +25,8 @@ void configure_alternate_function(const AlternateFunctionPin& p);
 // The pin's configuration as read back from the registers equals `p` (for board_init's self-check).
 bool alternate_function_matches(const AlternateFunctionPin& p);
 
+// A plain input with its pull resistor (MODER = 00, PUPDR), and its level (IDR, RM0440 §9.4.5).
+void configure_input(std::uintptr_t port_base, std::uint8_t pin, Pull pull);
+bool input_is_high(std::uintptr_t port_base, std::uint8_t pin);
+
 }  // namespace airec::board::stm32g474

@@ -1,32 +1,42 @@
 // The leader controller's firmware on the STM32G474: the application's real shape on the real board.
 //
-//   boot   board_init (170 MHz, SysTick, USART1 + DMA, FDCAN1); the arm table and controller settings
-//          (firmware/app/leader_arm_table.hpp); every servo brought up over the bus with
-//          dxl::ServoConfigurator (ping + model check, torque off, Return Delay 0, current mode, Bus Watchdog
-//          100 ms, torque on);
+//   boot   board_init (170 MHz, SysTick, USART1 + DMA, FDCAN1); the arm side from the PA0 strap; the
+//          calibration blob from its flash page (0x08010000, stm32g474.ld) through boot(): the arm, the
+//          controller settings, and each joint's servo ID, model and angle map. Every servo is then brought
+//          up over the bus with dxl::ServoConfigurator (ping + model check, torque off, Return Delay 0,
+//          current mode, Bus Watchdog 100 ms, torque on). A refused blob is the safe state: Torque Enable 0
+//          to every servo that answers, Goal Current 0 from the loop, the boot fault reported on the host
+//          link;
 //   loop   once per SysTick (1 kHz): LeaderApp::tick() over DxlJointBus<Usart1HalfDuplex> (one Sync Read of
 //          Present Current/Velocity/Position and one Sync Write of Goal Current), which kicks the IWDG only
 //          if sense, control and actuate all checked in; then the host link (firmware/app/host_link.hpp) on
-//          FDCAN1: the host's commands applied, the leader state published.
+//          FDCAN1: the host's commands applied, the leader state published. A dead servo bus is LeaderApp's
+//          no-servos state (reported, the link alive, a read retried every 100 ms); when the servos answer
+//          again they are set up again and the loop configured again.
 //
 // NOT RUN ON SILICON (2026-12-12). Built, linked, sized and stack-checked by
 // tests/firmware/check_stm32g474.sh.
 //
-// TODO(calibration): load the calibration blob (core/calibration_blob.hpp) from flash instead of the
-// hand-copied arm table; until then every servo uses ServoAngleMap{} (tick 2048 = 0 rad) and the table's
-// neutral posture.
-// TODO(arm identity): which arm this controller drives (left/right: the host link's identifiers) is a
-// constant below; it belongs in the calibration blob or on a strap pin.
+#include <algorithm>
 #include <array>
 #include <cstdint>
+#include <span>
 
+#include "airec/core/calibration_blob.hpp"
 #include "airec/core/leader_core.hpp"
 #include "airec/dxl/servo_setup.hpp"
 #include "board.hpp"
+#include "boot.hpp"
 #include "dxl_joint_bus.hpp"
 #include "host_link.hpp"
 #include "leader_app.hpp"
-#include "leader_arm_table.hpp"
+#include "servo_torque_off.hpp"
+
+extern "C" {
+// The calibration page (stm32g474.ld).
+extern const std::uint8_t __calibration_start__[];
+extern const std::uint8_t __calibration_end__[];
+}
 
 namespace {
 
@@ -40,27 +50,36 @@ using JointBus = fw::DxlJointBus<g474::Usart1HalfDuplex, g474::SysTickClock>;
 using App = fw::LeaderApp<g474::SysTickClock, g474::Iwdg, JointBus>;
 using HostLink = fw::HostLink<g474::Fdcan1, App>;
 
-constexpr link::Arm kArm = link::Arm::kLeft;
+static_assert(core::kCalibrationBlobMaxBytes <= 4096, "the blob must fit its 4 KiB page (stm32g474.ld)");
 
-constexpr std::size_t kServoCount = 9;  // joints 1..8, then the gripper trigger
-constexpr std::array<std::uint8_t, kServoCount> kServoIds = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+// The gripper trigger's servo is not in the blob (format v1, docs/calibration.md): ID 9, after the joints.
+constexpr std::uint8_t kGripperServoId = 9;
+// In the safe state the blob's IDs are not trusted: torque off is confirmed from the factory layout's IDs
+// (after a broadcast that reaches every servo whatever its ID).
+constexpr std::array<std::uint8_t, 9> kDefaultServoIds = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+constexpr std::uint32_t kTorqueOffReplyTimeout_ns = 3'000'000;  // covers the factory Return Delay (500 us)
 // 100 ms: if the loop dies (or the IWDG resets the MCU), each servo drops its Goal Current on its own.
 constexpr std::uint8_t kBusWatchdog_20ms = 5;
 // A servo that does not come up is retried this many rounds; then the loop runs anyway, reads NaN for it and
 // latches the fault stop (every Goal Current 0) after 10 ticks, which the host sees.
 constexpr int kServoSetupRounds = 3;
 
-core::ArmModel<float> g_arm;
-core::LeaderCoreConfig<float> g_config;
+fw::BootCalibration g_calibration;
+fw::BootDecision g_boot_decision;
+std::array<std::uint8_t, dxl::kMaxArmServos> g_servo_ids{};
+std::size_t g_servo_count = 0;
 JointBus g_joint_bus{g474::board().dynamixel, g474::board().clock};
 App g_app{g474::board().clock, g474::board().watchdog, g_joint_bus};
-HostLink g_host_link{g474::board().host_can, g_app, fw::HostLinkConfig{kArm}};
+HostLink g_host_link{g474::board().host_can, g_app};
 
 // What the boot found, for a debugger to read (the host link's protocol has no boot-report message yet).
 struct BootReport {
   g474::BoardStatus board;
   g474::FaultRecord last_fault;
-  std::uint16_t servos_not_set_up = 0;  // bit i: servo i failed every setup round
+  link::Arm arm = link::Arm::kLeft;
+  std::uint16_t servos_not_set_up = 0;     // bit i: servo i failed every setup round
+  std::uint16_t torque_off_confirmed = 0;  // safe state: bit i, kDefaultServoIds[i] confirmed torque off
+  std::uint32_t servo_setups = 0;          // 1 at boot, +1 each time the servos came back
 };
 BootReport g_boot;
 
@@ -70,38 +89,89 @@ BootReport g_boot;
   for (;;) asm volatile("wfi");
 }
 
-// Brings every servo into the loop's state over the bus; each step is confirmed by the servo's reply.
-// noinline: the configurator (and its receiver) lives on the stack only during boot, not under the loop.
+// The arm side from the PA0 strap (board.hpp): open = left, tied to GND = right. Three reads after the
+// pull-up has settled (~1 us against the pin's few pF; we wait ~10 us) must agree, else left, the default.
+link::Arm read_arm_side_strap() {
+  g474::configure_input(g474::kArmSideStrapPort, g474::kArmSideStrapPin, g474::Pull::kUp);
+  const std::uint64_t until_ns = g474::board().clock.now_ns() + 10'000;
+  while (g474::board().clock.now_ns() < until_ns) {
+  }
+  int low = 0;
+  for (int i = 0; i < 3; ++i)
+    low += g474::input_is_high(g474::kArmSideStrapPort, g474::kArmSideStrapPin) ? 0 : 1;
+  return low == 3 ? link::Arm::kRight : link::Arm::kLeft;
+}
+
+// The blob in its flash page: as many bytes as its header says, bounded by the page and the largest blob.
+// Erased flash (all 0xFF) says 4 GiB: the bound is passed, and the decoder refuses it (magic, size).
+std::span<const std::uint8_t> calibration_in_flash() {
+  const auto page = static_cast<std::size_t>(__calibration_end__ - __calibration_start__);
+  const std::size_t bound = std::min(page, core::kCalibrationBlobMaxBytes);
+  const std::uint8_t* p = __calibration_start__;
+  const std::uint32_t total = static_cast<std::uint32_t>(p[8]) | (static_cast<std::uint32_t>(p[9]) << 8) |
+                              (static_cast<std::uint32_t>(p[10]) << 16) |
+                              (static_cast<std::uint32_t>(p[11]) << 24);
+  return std::span<const std::uint8_t>(p, std::min<std::size_t>(total, bound));
+}
+
+// The servo list of the joint bus: each joint's servo from the blob, then the gripper trigger (unless the
+// blob gave a joint its ID). In the safe state, the default IDs.
+void choose_servo_ids() {
+  g_servo_count = 0;
+  if (!g_boot_decision.running()) {
+    for (const std::uint8_t id : kDefaultServoIds) g_servo_ids[g_servo_count++] = id;
+    return;
+  }
+  bool gripper_free = true;
+  for (int j = 0; j < g_calibration.data.arm.joint_count; ++j) {
+    const std::uint8_t id = g_calibration.data.servos[static_cast<std::size_t>(j)].id;
+    g_servo_ids[g_servo_count++] = id;
+    gripper_free = gripper_free && id != kGripperServoId;
+  }
+  if (gripper_free) g_servo_ids[g_servo_count++] = kGripperServoId;
+}
+
+// Brings every servo into the loop's state over the bus; each step is confirmed by the servo's reply. The
+// IWDG is kicked after each servo: the set-up makes progress servo by servo (at most 3 rounds x 9 servos x
+// one reply timeout each), and it also runs from the loop when the servos come back.
+// noinline: the configurator (and its receiver) lives on the stack only here, not under the loop.
 __attribute__((noinline)) std::uint16_t set_up_servos() {
   dxl::ServoConfigurator<g474::Usart1HalfDuplex, g474::SysTickClock> setup(g474::board().dynamixel,
                                                                            g474::board().clock);
-  std::uint16_t pending = static_cast<std::uint16_t>((1u << kServoCount) - 1u);
+  std::uint16_t pending = static_cast<std::uint16_t>((1u << g_servo_count) - 1u);
   for (int round = 0; round < kServoSetupRounds && pending != 0; ++round) {
-    for (std::size_t i = 0; i < kServoCount; ++i) {
+    for (std::size_t i = 0; i < g_servo_count; ++i) {
       const auto bit = static_cast<std::uint16_t>(1u << i);
       if ((pending & bit) == 0) continue;
       dxl::ServoSetup s;
-      s.id = kServoIds[i];
-      s.expected_model = dxl::xm::kModelXm430W350;
+      s.id = g_servo_ids[i];
+      const bool joint = static_cast<int>(i) < g_calibration.data.arm.joint_count;
+      s.expected_model = joint ? g_calibration.data.servos[i].model_number : dxl::xm::kModelXm430W350;
       s.return_delay_2us = 0;
       s.mode = dxl::xm::OperatingMode::kCurrent;
       s.bus_watchdog_20ms = kBusWatchdog_20ms;
       if (setup.configure(s).ok) pending = static_cast<std::uint16_t>(pending & ~bit);
+      g474::board().watchdog.kick();
     }
   }
+  ++g_boot.servo_setups;
   return pending;
 }
 
+// The joint bus on the chosen IDs and the blob's angle maps, then (when booted) the application on the blob.
 bool configure_loop() {
-  fw::fill_leader_arm_model(g_arm);
-  fw::fill_leader_core_config(g_config);
   fw::DxlJointBusConfig jb;
-  jb.joint_count = fw::kLeaderJointCount;
-  jb.ids = kServoIds;
+  const bool running = g_boot_decision.running();
+  jb.joint_count = running ? g_calibration.data.arm.joint_count : 8;
+  jb.ids = std::span<const std::uint8_t>(g_servo_ids.data(), g_servo_count);
+  for (int j = 0; running && j < jb.joint_count; ++j)
+    jb.angle_maps[static_cast<std::size_t>(j)] =
+        g_calibration.data.servos[static_cast<std::size_t>(j)].angle_map;
   jb.read_mode = dxl::ReadMode::kSyncRead;  // a corrupted reply then costs one joint for one tick, not all
   jb.return_delay_us = 0;                   // reply timeout computed by ArmBus from 4 Mbit/s
   if (g_joint_bus.configure(jb) != dxl::Result::kOk) return false;
-  if (g_app.configure(g_arm, g_config) != core::Status::kOk) return false;
+  if (!running) return true;  // the safe state: read (for the host), never drive
+  if (g_app.configure(g_calibration.data.arm, g_calibration.config) != core::Status::kOk) return false;
   g_app.set_shc_enabled(true);
   return true;
 }
@@ -122,18 +192,39 @@ __attribute__((noinline)) void control_period() {
   host_link_tick();
 }
 
+// The servos came back after a dead bus (LeaderApp's no-servos state): their power was off, so they lost
+// their settings. Set them up again and start the loop afresh (configure() clears the latch).
+__attribute__((noinline)) void servos_came_back() {
+  g_boot.servos_not_set_up = set_up_servos();
+  if (!configure_loop()) stay_safe();
+  g_app.restart_loop_accounting();
+}
+
 }  // namespace
 
 int main() {
   g_boot.last_fault = g474::take_fault_record();
   g_boot.board = g474::board_init();
   if (!g_boot.board.loop_can_run()) stay_safe();
+  g_boot.arm = read_arm_side_strap();
+  g_host_link.set_arm(g_boot.arm);
+  g_boot_decision = fw::boot(calibration_in_flash(), g_calibration, g_app);
+  g_host_link.set_boot_report(g_boot_decision);
+  choose_servo_ids();
   if (!configure_loop()) stay_safe();
-  g_boot.servos_not_set_up = set_up_servos();
+  // The IWDG runs from here on (set_up_servos() kicks it servo by servo).
   g474::board().watchdog.start(g474::Iwdg::kDefaultTimeoutMs);
+  if (g_boot_decision.running()) {
+    g_boot.servos_not_set_up = set_up_servos();
+  } else {
+    g_boot.torque_off_confirmed = fw::torque_off_servos(g474::board().dynamixel, g474::board().clock,
+                                                        kDefaultServoIds, kTorqueOffReplyTimeout_ns);
+    g474::board().watchdog.kick();
+  }
   g_app.restart_loop_accounting();
   for (;;) {
     g474::board().clock.wait_for_next_tick();
     control_period();
+    if (g_boot_decision.running() && g_app.servos_answered_again()) servos_came_back();
   }
 }

@@ -3,7 +3,8 @@
  *
  * The regions are the firmware's BUDGET, not the device's memories (512 KiB flash, 80 KiB SRAM1): 64 KiB of
  * flash and 16 KiB of RAM, the same budget as the emulated board, so an image over budget fails to link
- * ("region FLASH overflowed"). The rest of the flash is for the calibration blob and a bootloader; the rest of
+ * ("region FLASH overflowed"). The calibration blob has its page at 0x08010000 (CALIB below); the rest of the
+ * flash is for a bootloader; the rest of
  * SRAM1, SRAM2 and CCM SRAM are unused. (2026-12-12)
  *
  * RAM layout, lowest address first: [stack guard 32 B][stack][.data][.bss][.noinit][unused]. The stack grows
@@ -14,8 +15,18 @@
 MEMORY
 {
   FLASH (rx)  : ORIGIN = 0x08000000, LENGTH = 64K
+  /* The calibration blob (docs/calibration.md), flashed on its own (`flash_calibration_stm32g474`, OpenOCD) and
+   * never by the image: nothing is linked here, so programming the ELF does not erase it. 4 KiB right after
+   * the image's budget: one page in single-bank mode (4 KiB pages), two in the factory dual-bank mode (2 KiB
+   * pages), aligned either way (RM0440 §5.3.1). The largest blob (kCalibrationBlobMaxBytes, 8 joints) is
+   * 1676 bytes. (2026-12-12) */
+  CALIB (r)   : ORIGIN = 0x08010000, LENGTH = 4K
   RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 16K
 }
+
+/* leader_main.cpp reads the blob between these two. */
+__calibration_start__ = ORIGIN(CALIB);
+__calibration_end__ = ORIGIN(CALIB) + LENGTH(CALIB);
 
 /* The stack reserve; tests/firmware checks the worst-case stack figure against it. */
 AIREC_STACK_BYTES = DEFINED(AIREC_STACK_BYTES) ? AIREC_STACK_BYTES : 4K;
@@ -111,3 +122,4 @@ SECTIONS
 ASSERT(__stack_guard_start__ == ORIGIN(RAM), "the stack must sit at the bottom of RAM, under .data")
 ASSERT(__stack_end__ - __stack_start__ >= 1K, "stack reserve too small")
 ASSERT(ADDR(.isr_vector) == ORIGIN(FLASH), "the vector table must start the flash (VTOR and the boot alias)")
+ASSERT(ORIGIN(CALIB) >= ORIGIN(FLASH) + LENGTH(FLASH), "the calibration page must lie beyond the image")

@@ -145,6 +145,51 @@ TEST(LeaderLink, TimeSyncAndHeartbeatAndFault) {
   EXPECT_EQ(decode(Arm::kLeft, f, fr2), LinkStatus::kBadValue);
 }
 
+// In the safe state the Fault frame's bytes 2-3 carry the boot report instead of a joint mask.
+TEST(LeaderLink, FaultFrameCarriesTheBootReportInTheSafeState) {
+  hal::CanFrame f;
+  FaultReport r;
+  r.fault_flags = kFaultCalibrationInvalid;
+  r.leader_time_us = 7;
+  r.boot_fault = 1;
+  r.boot_detail = 9;  // e.g. BlobStatus::kNeutralOutsideLimits
+  r.boot_joint = 3;
+  ASSERT_EQ(encode(Arm::kLeft, r, f), LinkStatus::kOk);
+  EXPECT_EQ(f.length_bytes, 8);
+  EXPECT_EQ(f.data[2], 0x41);  // fault 1, joint 3 + 1
+  EXPECT_EQ(f.data[3], 9);
+  FaultReport d;
+  ASSERT_EQ(decode(Arm::kLeft, f, d), LinkStatus::kOk);
+  EXPECT_EQ(d.boot_fault, 1);
+  EXPECT_EQ(d.boot_detail, 9);
+  EXPECT_EQ(d.boot_joint, 3);
+  EXPECT_EQ(d.joint_mask, 0);
+  EXPECT_EQ(d.leader_time_us, 7u);
+  r.boot_joint = -1;
+  r.boot_fault = 2;
+  ASSERT_EQ(encode(Arm::kLeft, r, f), LinkStatus::kOk);
+  ASSERT_EQ(decode(Arm::kLeft, f, d), LinkStatus::kOk);
+  EXPECT_EQ(d.boot_joint, -1);
+  EXPECT_EQ(d.boot_fault, 2);
+  // Refused: a joint mask together with the boot report, a joint or fault that does not fit its nibble.
+  r.joint_mask = 1;
+  EXPECT_EQ(encode(Arm::kLeft, r, f), LinkStatus::kBadValue);
+  r.joint_mask = 0;
+  r.boot_joint = 15;
+  EXPECT_EQ(encode(Arm::kLeft, r, f), LinkStatus::kBadValue);
+  r.boot_joint = 0;
+  r.boot_fault = 16;
+  EXPECT_EQ(encode(Arm::kLeft, r, f), LinkStatus::kBadValue);
+  // Without the flag the same bytes are a joint mask, and bits above the ninth joint are refused as before.
+  FaultReport plain{kFaultBusRead, 0x1FF, 1};
+  ASSERT_EQ(encode(Arm::kLeft, plain, f), LinkStatus::kOk);
+  ASSERT_EQ(decode(Arm::kLeft, f, d), LinkStatus::kOk);
+  EXPECT_EQ(d.joint_mask, 0x1FF);
+  EXPECT_EQ(d.boot_joint, -1);
+  plain.joint_mask = 0x200;
+  EXPECT_EQ(encode(Arm::kLeft, plain, f), LinkStatus::kBadValue);
+}
+
 TEST(LeaderLink, ClassicFallbackCarriesPositionsInThreeFrames) {
   LeaderState s = sample_state();
   std::array<hal::CanFrame, 3> frames;

@@ -86,10 +86,18 @@ struct Heartbeat {
   std::uint32_t uptime_ms = 0;
 };
 
+// Bytes 2-3 say which joints, or, when kFaultCalibrationInvalid is set (the leader is in its safe state and
+// reads no joint, so there is no mask to give), why the boot refused: the boot report below. The encoder
+// refuses a joint mask together with that flag; the decoder fills one or the other (docs/protocol.md).
 struct FaultReport {
   std::uint16_t fault_flags = 0;
-  std::uint16_t joint_mask = 0;
+  std::uint16_t joint_mask = 0;  // bits 0-8; 0 when kFaultCalibrationInvalid is set
   std::uint32_t leader_time_us = 0;
+  // Only with kFaultCalibrationInvalid: the firmware's BootFault (1 blob rejected, 2 refused by the core; 0
+  // none given), its detail (the core::BlobStatus or core::Status value) and the joint at fault (-1: none).
+  std::uint8_t boot_fault = 0;   // 0..15
+  std::uint8_t boot_detail = 0;  // 0..255
+  std::int8_t boot_joint = -1;   // -1..14
 };
 
 // E-stop: latch = true stops every arm; latch = false is the explicit reset request, honoured only by a
