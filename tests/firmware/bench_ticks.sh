@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# For `make bench`: builds the firmware image if needed and prints the instructions of one control tick's
-# LeaderCore<float>::step on the emulated Cortex-M4F, counted by a QEMU TCG plugin (not cycles):
+# For `make bench`: builds the firmware images if needed and prints, on the emulated Cortex-M4F, counted by a
+# QEMU TCG plugin (not cycles), the instructions of one control tick's LeaderCore<float>::step and of one whole
+# tick (Dynamixel codec, validation, core, host-link encode; docs/firmware.md "Instructions per tick"):
 #   instructions per tick: N (target ≤ 5000)
+#   instructions per whole tick: N (target ≤ 5000: ...)
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 "$here/build_and_run.sh" build >/dev/null
