@@ -66,6 +66,14 @@ airec_add_mps2_image(airec_leader_selftest
 target_include_directories(airec_leader_selftest PRIVATE test)
 target_link_libraries(airec_leader_selftest PRIVATE airec_fw_app)
 
+# The tick-bench image: one whole control tick (Dynamixel codec, validation, core step, host-link encode) per
+# period against the in-image plant, for the instruction count (tests/firmware/build_and_run.sh bench).
+airec_add_mps2_image(airec_leader_tick_bench
+  SOURCES test/tick_bench_main.cpp
+  LINK_OPTIONS ${airec_fw_heap_guard_flags})
+target_include_directories(airec_leader_tick_bench PRIVATE test)
+target_link_libraries(airec_leader_tick_bench PRIVATE airec_fw_app)
+
 # Canaries that prove the guards work (built only by tests/firmware, never by `all`).
 airec_add_mps2_image(airec_fw_heap_canary
   SOURCES test/heap_canary.cpp
@@ -89,11 +97,12 @@ endforeach()
 # The Dynamixel bus on UART0 (hal::ServoBus), for images that talk to servos.
 target_sources(airec_board_mps2_an386 INTERFACE ${AIREC_FW_BOARD_DIR}/uart_servo_bus.cpp)
 
-# The closed-loop image: ServoConfigurator and LeaderApp over DxlJointBus on UART0, driven in QEMU against
+# The closed-loop image: ServoConfigurator and LeaderApp over DxlJointBus on UART0, and the host link
+# (HostLink over UartCanPort, the CAN frames in the COBS carrier on UART1, interrupt-driven), driven in QEMU against
 # the simulated servos of tests/firmware/tools/sim_servo_peer.cpp (tests/firmware/closed_loop.sh). Same heap
 # guard, budgets and symbol checks as the self-test image.
 airec_add_mps2_image(airec_leader_mps2_closed_loop
-  SOURCES test/closed_loop_main.cpp
+  SOURCES test/closed_loop_main.cpp ${AIREC_FW_BOARD_DIR}/uart_can_port.cpp
   LINK_OPTIONS ${airec_fw_heap_guard_flags})
 target_include_directories(airec_leader_mps2_closed_loop PRIVATE test)
 target_link_libraries(airec_leader_mps2_closed_loop PRIVATE airec_fw_app)
@@ -130,5 +139,17 @@ add_custom_target(flash_stm32g474
   COMMAND openocd -f interface/stlink.cfg -f target/stm32g4x.cfg
           -c "program $<TARGET_FILE:airec_leader_stm32g474> verify reset exit"
   DEPENDS airec_leader_stm32g474
+  USES_TERMINAL
+  VERBATIM)
+# The calibration blob into its own page, 0x08010000 (stm32g474.ld; docs/firmware.md "Calibration in flash"):
+#   airec calib blob --urdf models/leader_arm.urdf --neutral ... --out leader.blob
+#   cmake --build --preset firmware-m4 --target flash_calibration_stm32g474   (-DAIREC_CALIBRATION_BLOB=path)
+# OpenOCD takes a file that is neither ELF nor Intel HEX nor S-record as raw binary at the given address and
+# erases only the pages it writes. Never run by tests.
+set(AIREC_CALIBRATION_BLOB ${CMAKE_BINARY_DIR}/leader.blob CACHE FILEPATH "Blob that flash_calibration_stm32g474 writes")
+set(AIREC_CALIBRATION_FLASH_ADDRESS 0x08010000)
+add_custom_target(flash_calibration_stm32g474
+  COMMAND openocd -f interface/stlink.cfg -f target/stm32g4x.cfg
+          -c "program ${AIREC_CALIBRATION_BLOB} ${AIREC_CALIBRATION_FLASH_ADDRESS} verify reset exit"
   USES_TERMINAL
   VERBATIM)
