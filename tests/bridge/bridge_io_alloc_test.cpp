@@ -7,14 +7,19 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <new>
 #include <string>
 #include <thread>
 
+#include "bridge/bridge_pipeline.hpp"
 #include "bridge/candump_log.hpp"
+#include "bridge/memory_can_channel.hpp"
+#include "bridge/sim_follower.hpp"
 #include "bridge/slcan_channel.hpp"
+#include "bridge_test_config.hpp"
 
 // The replacement operators below pair with malloc/free on purpose.
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
@@ -191,6 +196,46 @@ int main() {
   std::printf("SlcanChannel::receive: %ld frames, %llu malformed lines, %ld allocations\n", received,
               static_cast<unsigned long long>(channel.counters().malformed), in_receive);
   failures += in_receive != 0 || received != 4'000;
+  {
+    // The pipeline itself, per frame and per deadline, with the in-memory link and the simulated follower
+    // as its I/O: 10^5 leader states through decode, validate, map, safety, encode, and their sends.
+    BridgeConfig config = testing::test_bridge_config();
+    config.engage_on_start = true;
+    BridgePipeline pipeline(config);
+    MemoryCanLink link("can0", "leader");
+    std::uint64_t now = 1'000'000'000;
+    SimFollowerChannel follower(sim_follower_config_for(config), [&now] { return now; });
+    hal::CanFrame state_frame;
+    link::LeaderState s;
+    s.app_state = link::LeaderAppState::kRunning;
+    long commands = 0;
+    auto sink = [&](const OutputFrame& o, std::uint64_t) { commands += follower.send(o.frame) ? 1 : 0; };
+    const long in_pipeline = count([&] {
+      ReceivedCanFrame rx;
+      for (int i = 0; i < 100'000; ++i) {
+        now += 1'000'000;
+        while (follower.receive(rx)) pipeline.on_frame(Bus::kFollower, rx.frame, rx.rx_time_ns);
+        s.sequence = static_cast<std::uint16_t>(i + 1);
+        s.leader_time_us = static_cast<std::uint32_t>(i);
+        s.position_rad.fill(static_cast<float>(0.3 * std::sin(i * 1e-3)));
+        s.position_rad[8] = 0.5f;
+        link::encode(i % 2 ? link::Arm::kRight : link::Arm::kLeft, s, state_frame);
+        link.b().send(state_frame);
+        while (link.a().receive(rx)) {
+          pipeline.advance_to(now, sink);
+          pipeline.on_frame(Bus::kLeader, rx.frame, now);
+          for (const OutputFrame& o : pipeline.outputs()) sink(o, now);
+          pipeline.clear_outputs();
+        }
+      }
+    });
+    std::printf(
+        "BridgePipeline (on_frame, advance_to) + in-memory CAN + simulated follower: %ld leader states, "
+        "%ld outputs, %ld allocations\n",
+        static_cast<long>(pipeline.stats().arms[0].leader_frames + pipeline.stats().arms[1].leader_frames),
+        commands, in_pipeline);
+    failures += in_pipeline != 0 || commands < 90'000;
+  }
   if (failures) {
     std::fprintf(stderr, "FAIL: a real-time bridge I/O call allocated or lost frames\n");
     return 1;
