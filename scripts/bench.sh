@@ -9,6 +9,8 @@ echo "== core (Google Benchmark, 5 repetitions, median reported by the summary)"
 "$build/bench/airec_core_bench" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true || status=1
 echo "== Dynamixel codec (Google Benchmark, 5 repetitions)"
 "$build/bench/airec_dxl_bench" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true || status=1
+echo "== bridge (pipeline cost per frame: Google Benchmark, 5 repetitions; then the in-process relay: threads, wall clock)"
+"$build/bench/airec_bridge_bench" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true || status=1
 echo "== firmware: instructions per control tick (emulated Cortex-M4F, QEMU TCG plugin)"
 "$(dirname "$0")/../tests/firmware/bench_ticks.sh" || status=1
 exit $status
