@@ -96,7 +96,7 @@ struct RelayResult {
 };
 
 // paced: one state per arm per millisecond for `seconds`; else as fast as the link accepts.
-RelayResult run_relay(double seconds, bool paced) {
+RelayResult run_relay(double seconds, bool paced, bool busy_poll) {
   BridgeConfig config = testing::test_bridge_config();
   config.follower = FollowerKind::kSim;
   config.engage_on_start = true;
@@ -111,7 +111,7 @@ RelayResult run_relay(double seconds, bool paced) {
   }
   SimFollowerChannel follower(sim, realtime_now_ns);
   CanChannel* followers[] = {&follower};
-  BridgeLoop loop(pipeline, link.a(), followers, nullptr, config.period_s);
+  BridgeLoop loop(pipeline, link.a(), followers, nullptr, config.period_s, busy_poll);
   std::atomic<bool> stop{false};
   RelayResult result;
   std::atomic<bool> rt_ok{false};
@@ -159,24 +159,31 @@ int main(int argc, char** argv) {
   for (const auto& [name, t] : reporter.ns_per_iteration)
     std::printf("  %-44s %8.1f ns per frame (CPU cost inside the pipeline)\n", name.c_str(), t);
 
-  const RelayResult paced = run_relay(3.0, true);
-  const auto& a = paced.report.arms;
-  double p50 = 0, p99 = 0, max = 0;
-  std::uint64_t n = 0;
-  for (const auto& arm : a) {
-    p50 = std::max(p50, arm.bridge_latency.percentile_us(0.5));
-    p99 = std::max(p99, arm.bridge_latency.percentile_us(0.99));
-    max = std::max(max, arm.bridge_latency.max_us());
-    n += arm.bridge_latency.count();
+  // The latency target is judged on the busy-poll configuration (realtime.busy_poll, a core for the
+  // bridge); the sleeping one is printed next to it because it is the default.
+  bool met = false;
+  for (const bool busy : {false, true}) {
+    const RelayResult paced = run_relay(3.0, true, busy);
+    double p50 = 0, p99 = 0, max = 0;
+    std::uint64_t n = 0;
+    for (const auto& arm : paced.report.arms) {
+      p50 = std::max(p50, arm.bridge_latency.percentile_us(0.5));
+      p99 = std::max(p99, arm.bridge_latency.percentile_us(0.99));
+      max = std::max(max, arm.bridge_latency.max_us());
+      n += arm.bridge_latency.count();
+    }
+    if (busy) met = p99 <= 20.0;
+    std::printf(
+        "  relay in-process, 2 arms x 1 kHz for 3 s, %s (%s): %llu commands, rx->tx p50 %.0f us, p99 %.0f "
+        "us, "
+        "max %.0f us%s\n",
+        busy ? "busy_poll" : "sleeping on epoll",
+        paced.realtime ? "SCHED_FIFO 80, mlockall" : "ordinary scheduling: not permitted here",
+        static_cast<unsigned long long>(n), p50, p99, max,
+        busy ? (met ? "   target p99 <= 20 us   met" : "   target p99 <= 20 us   MISSED") : "");
   }
-  const bool met = p99 <= 20.0;
-  std::printf(
-      "  relay in-process, 2 arms x 1 kHz for 3 s (%s): %llu commands, rx->tx p50 %.0f us, p99 %.0f us, "
-      "max %.0f us   target p99 <= 20 us   %s\n",
-      paced.realtime ? "SCHED_FIFO 80, mlockall" : "ordinary scheduling: not permitted here",
-      static_cast<unsigned long long>(n), p50, p99, max, met ? "met" : "MISSED");
 
-  const RelayResult burst = run_relay(1.0, false);
+  const RelayResult burst = run_relay(1.0, false, false);
   std::uint64_t consumed =
       burst.report.pipeline.arms[0].leader_frames + burst.report.pipeline.arms[1].leader_frames;
   const bool lossless = consumed == burst.sent && burst.report.leader_bus.rx_dropped == 0;

@@ -179,7 +179,7 @@ int run_live(const BridgeConfig& config, const BridgeOptions& o) {
   for (int s : {SIGINT, SIGTERM, SIGUSR1, SIGUSR2}) sigaddset(&signals, s);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
-  BridgeLoop loop(pipeline, *leader, followers, recorder.get(), config.period_s);
+  BridgeLoop loop(pipeline, *leader, followers, recorder.get(), config.period_s, config.realtime.busy_poll);
   std::atomic<bool> stop{false};
   std::thread rt([&] {
     for (const std::string& w : make_thread_realtime(config.realtime.fifo_priority, config.realtime.cpu,

@@ -29,7 +29,7 @@ constexpr KeySchema kBusKeys[] = {
     {"backend"}, {"interface"}, {"fd"}, {"slcan_serial_baud"}, {"slcan_bitrate_kbit"},
 };
 constexpr KeySchema kFollowerKeys[] = {{"kind"}};
-constexpr KeySchema kRealtimeKeys[] = {{"fifo_priority"}, {"cpu"}, {"lock_memory"}};
+constexpr KeySchema kRealtimeKeys[] = {{"fifo_priority"}, {"cpu"}, {"lock_memory"}, {"busy_poll"}};
 constexpr KeySchema kJointKeys[] = {
     {"name"},
     {"leader_lower_rad"},
@@ -205,6 +205,7 @@ RealtimeConfig read_realtime(const Section& s) {
   rt.fifo_priority = static_cast<int>(integer_in(s, "fifo_priority", rt.fifo_priority, 0, 99));
   rt.cpu = static_cast<int>(integer_in(s, "cpu", rt.cpu, -1, 1023));  // CPU_SETSIZE
   rt.lock_memory = s.boolean("lock_memory", rt.lock_memory);
+  rt.busy_poll = s.boolean("busy_poll", rt.busy_poll);
   return rt;
 }
 

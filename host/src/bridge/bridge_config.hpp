@@ -50,6 +50,9 @@ struct RealtimeConfig {
   int fifo_priority = 80;   // SCHED_FIFO priority of the pipeline thread; 0: ordinary scheduling
   int cpu = -1;             // pin the pipeline thread to this CPU; -1: no pinning
   bool lock_memory = true;  // mlockall(MCL_CURRENT | MCL_FUTURE)
+  // Spin on the channels instead of sleeping between frames: removes the wake-up latency (tens of us on a
+  // loaded machine) at the price of one CPU at 100 %. For a core reserved for the bridge (isolcpus + cpu).
+  bool busy_poll = false;
 };
 
 struct BridgeConfig {

@@ -21,7 +21,11 @@ namespace airec::host::bridge {
 namespace {
 // The candump log keeps microseconds: the pipeline is fed times at that resolution, so that the times a
 // replay reads back are exactly the ones the live run used.
-std::uint64_t to_log_resolution(std::uint64_t t_ns) { return t_ns / 1000 * 1000; }
+std::uint64_t to_log_resolution(std::uint64_t t_ns) {
+  return t_ns / 1000 * 1000;
+}
+// busy_poll: how long before the next leader state is due the loop starts spinning (covers the leader's jitter).
+constexpr std::uint64_t kSpinAhead_ns = 100'000;
 }  // namespace
 
 void LatencyHistogram::add_ns(std::int64_t latency_ns) {
@@ -59,11 +63,12 @@ double IntervalStats::stddev_us() const {
 }
 
 BridgeLoop::BridgeLoop(BridgePipeline& pipeline, CanChannel& leader, std::span<CanChannel* const> follower,
-                       FrameRecorder* recorder, double period_s)
+                       FrameRecorder* recorder, double period_s, bool busy_poll)
     : pipeline_(pipeline),
       leader_(leader),
       recorder_(recorder),
-      period_ns_(static_cast<std::uint64_t>(std::llround(period_s * 1e9))) {
+      period_ns_(static_cast<std::uint64_t>(std::llround(period_s * 1e9))),
+      busy_poll_(busy_poll) {
   follower_count_ = static_cast<int>(std::min<std::size_t>(follower.size(), follower_.size()));
   for (int i = 0; i < follower_count_; ++i)
     follower_[static_cast<std::size_t>(i)] = follower[static_cast<std::size_t>(i)];
@@ -207,7 +212,16 @@ void BridgeLoop::run(const std::atomic<bool>& stop) {
     if (deadline != std::numeric_limits<std::uint64_t>::max())
       wait_ns = std::min(wait_ns, deadline > now ? deadline - now : 0);
     if (any_polled_channel_) wait_ns = std::min(wait_ns, period_ns_ / 4);
-    if (poller.size() > 0)
+    if (busy_poll_) {
+      // Spin only around the moment the next leader state is due (a period after the last one): sleep until
+      // kSpinAhead_ns before it, then look continuously. The wake-up latency is gone, the CPU is busy ~10 %
+      // of the time, and a SCHED_FIFO thread that spins is never throttled by the kernel for hogging a core.
+      const std::uint64_t last = std::max(last_leader_rx_ns_[0], last_leader_rx_ns_[1]);
+      const std::uint64_t spin_from =
+          last + period_ns_ > kSpinAhead_ns ? last + period_ns_ - kSpinAhead_ns : 0;
+      if (now < spin_from && last != 0 && spin_from - now < wait_ns) wait_ns = spin_from - now;
+      poller.wait(now >= spin_from || last == 0 ? 0 : static_cast<std::int64_t>(wait_ns));
+    } else if (poller.size() > 0)
       poller.wait(static_cast<std::int64_t>(wait_ns));
     else
       std::this_thread::sleep_for(std::chrono::nanoseconds(wait_ns));

@@ -87,8 +87,9 @@ struct LoopReport {
 class BridgeLoop {
  public:
   // follower: one channel (a CAN bus, the simulated follower) or one per arm (Dynamixel buses).
+  // busy_poll: look at the channels continuously instead of sleeping (RealtimeConfig::busy_poll).
   BridgeLoop(BridgePipeline& pipeline, CanChannel& leader, std::span<CanChannel* const> follower,
-             FrameRecorder* recorder, double period_s);
+             FrameRecorder* recorder, double period_s, bool busy_poll = false);
 
   // The loop; returns when stop becomes true (checked at least every 10 ms).
   void run(const std::atomic<bool>& stop);
@@ -121,7 +122,8 @@ class BridgeLoop {
   int follower_count_ = 0;
   FrameRecorder* recorder_;
   std::uint64_t period_ns_;
-  bool any_polled_channel_ = false;  // a channel without a file descriptor: wake every period to poll it
+  bool any_polled_channel_ = false;
+  bool busy_poll_ = false;  // a channel without a file descriptor: wake every period to poll it
 
   static constexpr std::size_t kMaxEventsPerWake = 256;
   std::array<Event, kMaxEventsPerWake> events_{};
