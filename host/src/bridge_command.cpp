@@ -41,10 +41,29 @@ struct BridgeOptions {
   bool keyboard = true;
 };
 
-std::unique_ptr<CanChannel> open_can(const CanBusConfig& b, const std::string& log_name) {
+// Kernel receive filters: only the identifiers the pipeline takes reach the socket (the other nodes' traffic
+// on a shared bus costs the real-time thread nothing).
+std::vector<CanReceiveFilter> leader_bus_filters(const BridgeConfig& c) {
+  std::vector<CanReceiveFilter> f{{link::kEstopId, 0x7FF, false}, {link::kBridgeControlId, 0x7FF, false}};
+  for (const ArmBridgeConfig& arm : c.arms)
+    if (arm.enabled)  // the arm's 64 identifiers: base + 0x00 .. base + 0x3F
+      f.push_back({link::kArmBaseId[static_cast<int>(arm.arm)], 0x7C0, false});
+  return f;
+}
+std::vector<CanReceiveFilter> follower_bus_filters(const BridgeConfig& c) {
+  std::vector<CanReceiveFilter> f;
+  for (const ArmBridgeConfig& arm : c.arms)
+    if (arm.enabled)
+      f.push_back({link::follower_frame_id(arm.arm, link::FollowerMessage::kState), 0x7FF, false});
+  return f;
+}
+
+std::unique_ptr<CanChannel> open_can(const CanBusConfig& b, const std::string& log_name,
+                                     std::vector<CanReceiveFilter> filters) {
   if (b.backend == CanBackend::kSocketCan) {
     SocketCanOptions o;
     o.fd = b.fd;
+    o.filters = std::move(filters);
     return SocketCanChannel::open(b.interface, o);
   }
   SlcanOptions o;
@@ -128,10 +147,10 @@ int run_live(const BridgeConfig& config, const BridgeOptions& o) {
   std::vector<std::unique_ptr<DynamixelFollower<SerialPort, HostClock>>> follower_dxl;
   std::vector<CanChannel*> followers;
   try {
-    leader = open_can(config.leader_bus, names[0]);
+    leader = open_can(config.leader_bus, names[0], leader_bus_filters(config));
     switch (config.follower) {
       case FollowerKind::kCan:
-        follower_can = open_can(config.follower_bus, names[1]);
+        follower_can = open_can(config.follower_bus, names[1], follower_bus_filters(config));
         followers.push_back(follower_can.get());
         break;
       case FollowerKind::kSim:
