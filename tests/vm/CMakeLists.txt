@@ -11,6 +11,9 @@ target_link_libraries(airec_socketcan_vm_test PRIVATE airec_host GTest::gtest_ma
 add_executable(can_relay_probe tools/can_relay_probe.cpp)
 target_link_libraries(can_relay_probe PRIVATE airec_host airec_warnings)
 
+add_executable(bridge_probe tools/bridge_probe.cpp)
+target_link_libraries(bridge_probe PRIVATE airec_host airec_warnings)
+
 add_executable(vm_exit tools/vm_exit.cpp)
 target_link_libraries(vm_exit PRIVATE airec_warnings)
 
@@ -31,6 +34,18 @@ add_test(NAME vm_relay_probe
          COMMAND ${vm_run} --work-dir ${CMAKE_CURRENT_BINARY_DIR}/relay_probe
                  --script ${CMAKE_CURRENT_SOURCE_DIR}/scripts/relay_probe.sh
                  --binary $<TARGET_FILE:can_relay_probe> --timeout 150)
+# One boot: `airec bridge` on vcan0 -> vcan1 played and checked by bridge_probe and can-utils
+# (docs/vm-tests.md, "The bridge").
+set(vm_bridge_args --binary $<TARGET_FILE:airec> --binary $<TARGET_FILE:bridge_probe>
+                   --file ${CMAKE_CURRENT_SOURCE_DIR}/bridge_vm.toml)
+add_test(NAME vm_bridge
+         COMMAND ${vm_run} --work-dir ${CMAKE_CURRENT_BINARY_DIR}/bridge
+                 --script ${CMAKE_CURRENT_SOURCE_DIR}/scripts/bridge.sh ${vm_bridge_args} --timeout 150)
+# One boot: the bridge against cangw on the same traffic, and the full CAN FD bus rate (tests/vm/bench_bridge.sh
+# runs it for `make bench`).
+add_test(NAME vm_bridge_bench
+         COMMAND ${vm_run} --work-dir ${CMAKE_CURRENT_BINARY_DIR}/bridge_bench
+                 --script ${CMAKE_CURRENT_SOURCE_DIR}/scripts/bridge_bench.sh ${vm_bridge_args} --timeout 150)
 # The boots run one at a time (each is one emulated CPU on a shared machine; the probe's figures need it).
-set_tests_properties(vm_socketcan vm_relay_probe PROPERTIES LABELS vm FIXTURES_REQUIRED vm_kernel
+set_tests_properties(vm_socketcan vm_relay_probe vm_bridge vm_bridge_bench PROPERTIES LABELS vm FIXTURES_REQUIRED vm_kernel
                                                             RESOURCE_LOCK vm_qemu TIMEOUT 180)

@@ -7,10 +7,11 @@
 #   --work-dir    scratch space for the initramfs and the serial log (recreated)
 #   --script      the test script run as /test.sh inside the VM (sh, busybox); it sources /vm_lib.sh
 #   --binary      a host executable copied to /usr/bin with every library `ldd` lists (repeatable)
+#   --file        a data file (a config) copied to /etc/ under its own name (repeatable)
 #   --timeout     wall-clock limit for the whole boot (default 120)
 #
 # Inside the VM: the CAN modules are loaded; vcan0 and vcan1 are CAN FD virtual buses (MTU 72), vcan2 is classic
-# (MTU 16); cansend, candump, cangen, cangw are on the PATH. The script passes by exiting 0.
+# (MTU 16); cansend, candump, cangen, cangw, canplayer, log2asc are on the PATH. The script passes by exiting 0.
 # Pass = QEMU's exit status is 33 (isa-debug-exit written with 16 by /init after the script exited 0) AND the
 # serial log has the PASS marker. A kernel panic or an /init that dies makes QEMU exit 0 or time out: a failure.
 set -euo pipefail
@@ -18,12 +19,14 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 kernel_dir="" work_dir="" script="" timeout_s=120
 binaries=()
+files=()
 while [ $# -gt 0 ]; do
   case $1 in
     --kernel-dir) kernel_dir=$2; shift 2 ;;
     --work-dir) work_dir=$2; shift 2 ;;
     --script) script=$2; shift 2 ;;
     --binary) binaries+=("$2"); shift 2 ;;
+    --file) files+=("$2"); shift 2 ;;
     --timeout) timeout_s=$2; shift 2 ;;
     *) echo "run_in_vm: unknown argument $1" >&2; exit 2 ;;
   esac
@@ -66,11 +69,16 @@ copy_with_libraries() {
     cp -L "$lib" "$root$lib"
   done
 }
-for tool in cansend candump cangen cangw; do
+for tool in cansend candump cangen cangw canplayer log2asc; do
   path=$(command -v $tool) || fail "$tool is not installed (can-utils)"
   copy_with_libraries "$path"
 done
 for b in "${binaries[@]}"; do copy_with_libraries "$b"; done
+mkdir -p "$root/etc"
+for f in "${files[@]}"; do
+  [ -f "$f" ] || fail "cannot copy $f into the VM: no such file"
+  cp "$f" "$root/etc/"
+done
 
 cp "$script" "$root/test.sh"
 cp "$here/vm_lib.sh" "$root/vm_lib.sh"

@@ -42,3 +42,50 @@ probe_relay() {
   if can_relay_probe --label "$label" "$@"; then pass "relay $label"; else fail "relay $label"; fi
   eval "$stop"
 }
+
+# --- airec bridge (scripts/bridge.sh, scripts/bridge_bench.sh) -------------------------------------------------
+cfg=/etc/bridge_vm.toml
+# field FILE NAME: the value of NAME=... on the probe's line in FILE.
+field() { sed -n "s/^bridge_probe:.* $2=\([^ ]*\).*/\1/p" "$1" | head -n 1; }
+# The last statistics report's line for one arm or bus: report_line left | report_line vcan0
+report_line() {
+  case $1 in
+    left | right) grep "^bridge $1 " /tmp/bridge.err | tail -n 1 ;;
+    *) grep "^bus    $1 " /tmp/bridge.err | tail -n 1 ;;
+  esac
+}
+# The number after a word on a report line: word_after "refused" "$line"
+word_after() { echo "$2" | sed -n "s/.* $1 \([0-9]*\).*/\1/p"; }
+
+start_bridge() {
+  airec bridge --config $cfg --no-keyboard "$@" 2>/tmp/bridge.err &
+  bridge_pid=$!
+  sleep 0.5  # sockets open, thread running
+  if ! kill -0 $bridge_pid 2>/dev/null; then
+    fail "the bridge did not start: $(cat /tmp/bridge.err)"
+    return 1
+  fi
+}
+stop_bridge() {
+  kill -INT $bridge_pid
+  wait $bridge_pid
+  bridge_rc=$?
+  [ $bridge_rc -eq 0 ] || fail "the bridge exited $bridge_rc: $(tail -n 5 /tmp/bridge.err)"
+}
+# A report now (SIGUSR1), written to /tmp/bridge.err.
+take_report() {
+  kill -USR1 $bridge_pid
+  sleep 0.3
+}
+# probe LABEL ARGS...: runs bridge_probe, output in /tmp/LABEL.log; its exit status.
+probe() {
+  label=$1
+  shift
+  bridge_probe --config $cfg --label "$label" "$@" >/tmp/$label.log 2>&1
+  rc=$?
+  cat /tmp/$label.log
+  return $rc
+}
+ge() { [ -n "$1" ] && awk -v a="$1" -v b="$2" 'BEGIN { exit !(a + 0 >= b + 0) }'; }
+le() { [ -n "$1" ] && awk -v a="$1" -v b="$2" 'BEGIN { exit !(a + 0 <= b + 0) }'; }
+
