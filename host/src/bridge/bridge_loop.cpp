@@ -206,7 +206,9 @@ void BridgeLoop::run(const std::atomic<bool>& stop) {
       poller.wait(static_cast<std::int64_t>(wait_ns));
     else
       std::this_thread::sleep_for(std::chrono::nanoseconds(wait_ns));
-    now = realtime_now_ns();
+    // Whole microseconds, the log's resolution (candump), for the pipeline's times: so that a replay of the
+    // log takes exactly the same steps (with nanoseconds, its dt differed and the targets with it).
+    now = realtime_now_ns() / 1000 * 1000;
     if (deadline != std::numeric_limits<std::uint64_t>::max() && now > deadline + period_ns_) ++late_wakeups_;
 
     event_count_ = 0;
@@ -214,7 +216,7 @@ void BridgeLoop::run(const std::atomic<bool>& stop) {
     collect();
     for (std::size_t i = 0; i < event_count_; ++i) {
       Event& e = events_[i];
-      const std::uint64_t t = std::max(e.rx.rx_time_ns, pipeline_time_ns);
+      const std::uint64_t t = std::max(e.rx.rx_time_ns / 1000 * 1000, pipeline_time_ns);
       pipeline_time_ns = t;
       pipeline_.advance_to(t, sink);
       const hal::CanFrame& f = e.rx.frame;
