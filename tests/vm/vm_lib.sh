@@ -81,6 +81,8 @@ take_report() {
 probe() {
   label=$1
   shift
+  # Ordinary scheduling, like the bridge (bridge_vm.toml): with --fifo the probe's own receive work starved the
+  # bridge by seconds under TCG.
   bridge_probe --config $cfg --label "$label" "$@" >/tmp/$label.log 2>&1
   rc=$?
   cat /tmp/$label.log

@@ -20,6 +20,7 @@
 // follower limits, and between consecutive commands of an arm a move of at most max_velocity x period (plus
 // one wire LSB of rounding). Exit 0 when lost <= --max-lost, no violation, no injected bad state got a
 // command, and the probe's own sockets dropped nothing; 1 otherwise; 2 on bad arguments.
+#include <sched.h>
 #include <time.h>
 
 #include <algorithm>
@@ -77,6 +78,7 @@ struct Options {
   double bad_at_ms = -1;              // inject, per arm, a wrong-version state and a duplicate sequence
   long max_lost = 0;
   std::string label = "bridge";
+  int fifo_priority = 0;  // > 0: SCHED_FIFO, so the probe keeps its schedule on a CPU the bridge fills
 };
 
 std::int64_t monotonic_ns() {
@@ -104,6 +106,11 @@ struct ArmProbe {
   std::uint16_t sequence = 0;
   std::uint16_t follower_sequence = 0;
 
+  // The trajectory, encoded before the run (the arm's k-th slot): under TCG the floating point of computing
+  // it live would take the CPU the bridge needs. Sequence and leader time are patched in when sent.
+  std::vector<CanFrame> frames;
+  std::vector<std::array<double, link::kFollowerChannels>> frames_mapped_rad;
+  std::size_t next_frame = 0;
   std::vector<StateRecord> states;
   std::unordered_map<std::uint32_t, std::uint32_t> index_of_time;  // leader_time_us -> states index
 
@@ -158,6 +165,8 @@ bool parse(int argc, char** argv, Options& o) {
       o.max_lost = std::strtol(argv[++i], nullptr, 10);
     else if (a == "--label" && v)
       o.label = argv[++i];
+    else if (a == "--fifo" && v)
+      o.fifo_priority = static_cast<int>(std::strtol(argv[++i], nullptr, 10));
     else
       return false;
   }
@@ -170,7 +179,7 @@ void usage() {
       "usage: bridge_probe --config BRIDGE.toml [--leader IF] [--follower IF] [--mirror] [--rate HZ] "
       "[--duration-ms MS] [--lead-in-ms MS] [--drain-ms MS] [--follower-pose start|echo] "
       "[--pose-offset RAD] [--amplitude RAD] [--gap-at-ms MS --gap-ms MS] [--bad-at-ms MS] "
-      "[--max-lost N] [--label NAME]\n");
+      "[--max-lost N] [--label NAME] [--fifo PRIORITY]\n");
 }
 
 void setup_arm(ArmProbe& p, const airec::host::bridge::ArmBridgeConfig& c, const BridgeConfig& config,
@@ -205,7 +214,8 @@ void setup_arm(ArmProbe& p, const airec::host::bridge::ArmBridgeConfig& c, const
   }
 }
 
-link::LeaderState leader_state(ArmProbe& p, const Options& o, double t_s, std::uint32_t leader_time_us) {
+link::LeaderState leader_state(ArmProbe& p, const Options& o, double t_s, std::uint32_t leader_time_us,
+                               std::array<double, link::kFollowerChannels>& mapped_rad) {
   link::LeaderState s;
   s.sequence = ++p.sequence;
   s.leader_time_us = leader_time_us;
@@ -227,8 +237,8 @@ link::LeaderState leader_state(ArmProbe& p, const Options& o, double t_s, std::u
     leader[j] = static_cast<double>(s.position_rad[static_cast<std::size_t>(j)]);
   core::FollowerTargets<double> mapped;
   p.map.map(leader, static_cast<double>(s.position_rad[link::kLinkJoints - 1]), mapped);
-  for (int j = 0; j < p.joints; ++j) p.last_mapped_rad[static_cast<std::size_t>(j)] = mapped.joint_rad[j];
-  p.last_mapped_rad[static_cast<std::size_t>(p.joints)] = mapped.gripper;
+  for (int j = 0; j < p.joints; ++j) mapped_rad[static_cast<std::size_t>(j)] = mapped.joint_rad[j];
+  mapped_rad[static_cast<std::size_t>(p.joints)] = mapped.gripper;
   return s;
 }
 
@@ -273,7 +283,12 @@ void on_command(ArmProbe& p, const link::FollowerCommand& c, std::uint64_t rx_ns
     const auto k = static_cast<std::size_t>(j);
     const double t = c.target_rad[k];
     bool bad = t < p.lower_rad[k] - kWireTolerance_rad || t > p.upper_rad[k] + kWireTolerance_rad;
-    if (p.have_command && std::fabs(t - p.last.target_rad[k]) > p.max_step_rad[k]) bad = true;
+    // The slew bound holds for the commands a follower moves on (docs/protocol.md: states 1-3; it holds on 0
+    // and 4, whose targets are the follower's own pose).
+    const bool moves = c.state == link::FollowerCommandState::kEngaging ||
+                       c.state == link::FollowerCommandState::kEngaged ||
+                       c.state == link::FollowerCommandState::kStaleHold;
+    if (moves && p.have_command && std::fabs(t - p.last.target_rad[k]) > p.max_step_rad[k]) bad = true;
     if (bad) ++p.violations;
     if (holding) {
       if (entering_hold) p.hold_anchor_rad[k] = t;
@@ -309,14 +324,31 @@ int run(const Options& o) {
   if (!o.mirror) follower_tx = SocketCanChannel::open(follower_if, tx);
   if (!o.mirror) rx.filters = {{0x200, 0x7C0, false}, {link::kEstopId, 0x7FF, false}};
   auto output_rx = SocketCanChannel::open(follower_if, rx);
+  if (o.fifo_priority > 0) {
+    sched_param param{};
+    param.sched_priority = o.fifo_priority;
+    if (sched_setscheduler(0, SCHED_FIFO, &param) != 0)
+      throw std::runtime_error("SCHED_FIFO " + std::to_string(o.fifo_priority) + " refused (run as root)");
+  }
   CanPoller poller;
   poller.add(*leader_rx);
   poller.add(*output_rx);
 
   const std::size_t expected = static_cast<std::size_t>(o.rate_hz * o.duration_ms / 1000.0) + 16;
-  for (ArmProbe& p : arms) {
+  const double slot_s = 1.0 / (o.rate_hz * static_cast<double>(arms.size()));
+  for (std::size_t a = 0; a < arms.size(); ++a) {
+    ArmProbe& p = arms[a];
     p.states.reserve(expected);
     p.index_of_time.reserve(expected * 2);
+    p.frames.resize(expected);
+    p.frames_mapped_rad.resize(expected);
+    for (std::size_t k = 0; k < expected; ++k) {
+      const double t_s = static_cast<double>(k * arms.size() + a) * slot_s;
+      const link::LeaderState s = leader_state(p, o, t_s, 1, p.frames_mapped_rad[k]);
+      if (link::encode(p.arm, s, p.frames[k]) != link::LinkStatus::kOk)
+        throw std::runtime_error("LeaderState does not encode");
+    }
+    p.sequence = 0;
   }
 
   std::uint64_t estop_frames_out = 0, foreign = 0, time_sync_replies = 0, send_refusals = 0;
@@ -406,7 +438,8 @@ int run(const Options& o) {
   auto send_bad = [&](ArmProbe& p, double t_s) {
     for (int kind = 0; kind < 2; ++kind) {
       const std::uint32_t t = next_leader_time();
-      link::LeaderState s = leader_state(p, o, t_s, t);
+      std::array<double, link::kFollowerChannels> unused{};
+      link::LeaderState s = leader_state(p, o, t_s, t, unused);
       if (kind == 1) s.sequence = --p.sequence;  // the sequence of the state before: a duplicate
       CanFrame f;
       if (link::encode(p.arm, s, f) != link::LinkStatus::kOk)
@@ -435,6 +468,7 @@ int run(const Options& o) {
   bool bad_done = bad_at_ns < 0;
   std::int64_t next_state_ns = states_start_ns, next_follower_ns = start_ns;
   std::int64_t first_send_ns = 0, last_send_ns = 0;
+  std::int64_t max_lag_ns = 0;  // how late the probe sent a state after its slot (it is starved: a burst)
   std::uint64_t slot = 0, sent = 0;
   auto all_matched = [&] {
     for (const ArmProbe& p : arms)
@@ -457,17 +491,23 @@ int run(const Options& o) {
         for (ArmProbe& q : arms) send_bad(q, t_s);
         bad_done = true;
       }
-      if (next_state_ns >= gap_from_ns && next_state_ns < gap_to_ns) {
-        ++slot;  // the leader is silent: no frame, the trajectory's clock runs on
+      if (now >= gap_from_ns && now < gap_to_ns) {
+        ++slot;  // the leader is silent (wall clock): no frame, the trajectory's clock runs on
+        ++p.next_frame;
         next_state_ns += period_ns;
       } else {
         const std::uint32_t t = next_leader_time();
-        const link::LeaderState s = leader_state(p, o, t_s, t);
-        CanFrame f;
-        if (link::encode(p.arm, s, f) != link::LinkStatus::kOk)
-          throw std::runtime_error("LeaderState does not encode");
+        CanFrame f = p.frames[std::min(p.next_frame, p.frames.size() - 1)];
+        p.last_mapped_rad = p.frames_mapped_rad[std::min(p.next_frame, p.frames.size() - 1)];
+        ++p.next_frame;
+        const std::uint16_t seq = ++p.sequence;
+        f.data[2] = static_cast<std::uint8_t>(seq);
+        f.data[3] = static_cast<std::uint8_t>(seq >> 8);
+        for (int b = 0; b < 4; ++b)
+          f.data[static_cast<std::size_t>(4 + b)] = static_cast<std::uint8_t>(t >> (8 * b));
         p.index_of_time[t] = static_cast<std::uint32_t>(p.states.size());
         p.states.push_back(StateRecord{});
+        max_lag_ns = std::max(max_lag_ns, now - next_state_ns);
         while (!leader_tx->send(f)) {  // the interface's queue is full: let it drain, the same frame again
           ++send_refusals;
           drain();
@@ -535,7 +575,8 @@ int run(const Options& o) {
       "max_us=%.1f rate_fps=%.0f violations=%llu all_commands=%llu hold_commands=%llu duplicated=%llu "
       "unmatched=%llu seq_gaps=%llu transitions=%s ramp_start_offset_rad=%.4f final_error_rad=%.4f "
       "hold_motion_rad=%.4f estop_motion_rad=%.4f estop_frames_out=%llu bad_sent=%llu bad_commanded=%llu "
-      "time_sync_replies=%llu unseen_input=%llu foreign=%llu probe_drops=%llu send_refusals=%llu\n",
+      "time_sync_replies=%llu unseen_input=%llu foreign=%llu probe_drops=%llu send_refusals=%llu "
+      "max_send_lag_us=%.0f\n",
       o.label.c_str(), o.mirror ? "mirror" : "bridge", arms.size(), static_cast<unsigned long long>(sent),
       static_cast<unsigned long long>(commands), static_cast<unsigned long long>(lost),
       percentile_us(latency_ns, 0.5), percentile_us(latency_ns, 0.99),
@@ -547,7 +588,7 @@ int run(const Options& o) {
       static_cast<unsigned long long>(bad_sent), static_cast<unsigned long long>(bad_commanded),
       static_cast<unsigned long long>(time_sync_replies), static_cast<unsigned long long>(unseen_input),
       static_cast<unsigned long long>(foreign), static_cast<unsigned long long>(probe_drops),
-      static_cast<unsigned long long>(send_refusals));
+      static_cast<unsigned long long>(send_refusals), static_cast<double>(max_lag_ns) / 1000.0);
   std::fflush(stdout);
 
   bool ok = true;
