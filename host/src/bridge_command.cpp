@@ -64,6 +64,9 @@ std::unique_ptr<CanChannel> open_can(const CanBusConfig& b, const std::string& l
     SocketCanOptions o;
     o.fd = b.fd;
     o.filters = std::move(filters);
+    // Room for ~100 ms of both arms' states at full rate should the thread ever stall, instead of the
+    // kernel's default (a few dozen FD frames).
+    o.receive_buffer_bytes = 1 << 20;
     return SocketCanChannel::open(b.interface, o);
   }
   SlcanOptions o;

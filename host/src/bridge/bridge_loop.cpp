@@ -24,7 +24,8 @@ namespace {
 std::uint64_t to_log_resolution(std::uint64_t t_ns) {
   return t_ns / 1000 * 1000;
 }
-// busy_poll: how long before the next leader state is due the loop starts spinning (covers the leader's jitter).
+// busy_poll: how long before the next leader state is due the loop starts spinning (covers the leader's
+// jitter).
 constexpr std::uint64_t kSpinAhead_ns = 100'000;
 }  // namespace
 
@@ -298,15 +299,16 @@ std::string format_report(const LoopReport& r, const std::array<bool, 2>& arms_e
     std::snprintf(
         line, sizeof line,
         "bridge %-5s %-10s cmd %6.0f/s  latency rx->tx p50 %4.0f p99 %4.0f max %5.0f us  "
-        "e2e p50 %4.0f p99 %4.0f us  interval %6.1f+-%5.1f us  missed %llu refused %llu clips %llu "
-        "stale %llu estops %llu%s\n",
+        "e2e p50 %4.0f p99 %4.0f us  interval %6.1f+-%5.1f us  missed %llu refused %llu undecodable %llu "
+        "clips %llu stale %llu estops %llu%s\n",
         k == 0 ? "left" : "right", to_string(p.state), static_cast<double>(a.command_interval.n) / w,
         a.bridge_latency.percentile_us(0.5), a.bridge_latency.percentile_us(0.99), a.bridge_latency.max_us(),
         a.end_to_end_latency.percentile_us(0.5), a.end_to_end_latency.percentile_us(0.99),
         a.command_interval.mean_us, a.command_interval.stddev_us(),
         static_cast<unsigned long long>(r.validator[k].missed_frames),
-        static_cast<unsigned long long>(r.validator[k].refused), static_cast<unsigned long long>(clips),
-        static_cast<unsigned long long>(r.safety[k].stale_events),
+        static_cast<unsigned long long>(r.validator[k].refused),
+        static_cast<unsigned long long>(p.leader_decode_errors + p.mapped_invalid),
+        static_cast<unsigned long long>(clips), static_cast<unsigned long long>(r.safety[k].stale_events),
         static_cast<unsigned long long>(r.safety[k].estops),
         p.follower_pose_known ? "" : "  (follower pose unknown: not commanding)");
     out += line;
@@ -315,11 +317,12 @@ std::string format_report(const LoopReport& r, const std::array<bool, 2>& arms_e
     std::snprintf(
         line, sizeof line,
         "bus    %-12s %-13s rx %llu tx %llu tx-dropped %llu rx-dropped %llu error-frames %llu bus-off %llu "
-        "malformed %llu\n",
+        "restarts %llu malformed %llu\n",
         name.c_str(), to_string(s), static_cast<unsigned long long>(c.rx_frames),
         static_cast<unsigned long long>(c.tx_frames), static_cast<unsigned long long>(c.tx_dropped),
         static_cast<unsigned long long>(c.rx_dropped), static_cast<unsigned long long>(c.error_frames),
-        static_cast<unsigned long long>(c.bus_off_events), static_cast<unsigned long long>(c.malformed));
+        static_cast<unsigned long long>(c.bus_off_events), static_cast<unsigned long long>(c.restarts),
+        static_cast<unsigned long long>(c.malformed));
     out += line;
   };
   bus_line(leader_name, r.leader_bus_state, r.leader_bus);

@@ -1,5 +1,6 @@
 #include "bridge/bridge_replay.hpp"
 
+#include <cstdio>
 #include <cstring>
 
 #include "airec/link/follower_link.hpp"
@@ -76,12 +77,31 @@ std::vector<RecordedFrame> replay(const BridgeConfig& config, const std::vector<
 
 std::string compare_outputs(const std::vector<RecordedFrame>& expected,
                             const std::vector<RecordedFrame>& got) {
+  auto describe = [](const RecordedFrame& r) {
+    char text[96];
+    std::snprintf(text, sizeof text, "id 0x%03X on %s at %llu.%06llu s", static_cast<unsigned>(r.frame.id),
+                  r.interface == kLogLeader     ? "the leader bus"
+                  : r.interface == kLogFollower ? "the follower bus"
+                                                : "raw",
+                  static_cast<unsigned long long>(r.time_ns / 1'000'000'000),
+                  static_cast<unsigned long long>(r.time_ns / 1000 % 1'000'000));
+    return std::string(text);
+  };
   const std::size_t n = std::min(expected.size(), got.size());
   for (std::size_t i = 0; i < n; ++i) {
-    if (expected[i] == got[i]) continue;
-    return "output " + std::to_string(i) + ": recorded id 0x" + std::to_string(expected[i].frame.id) +
-           " at " + std::to_string(expected[i].time_ns) + " ns, replayed id 0x" +
-           std::to_string(got[i].frame.id) + " at " + std::to_string(got[i].time_ns) + " ns";
+    const RecordedFrame& e = expected[i];
+    const RecordedFrame& g = got[i];
+    if (e == g) continue;
+    std::string what =
+        "output " + std::to_string(i) + ": recorded " + describe(e) + ", replayed " + describe(g);
+    if (e.frame.id == g.frame.id && e.interface == g.interface && e.time_ns == g.time_ns) {
+      std::size_t byte = 0;
+      while (byte < e.frame.length_bytes && byte < g.frame.length_bytes &&
+             e.frame.data[byte] == g.frame.data[byte])
+        ++byte;
+      what += ": data differ from byte " + std::to_string(byte);
+    }
+    return what;
   }
   if (expected.size() != got.size())
     return "recorded " + std::to_string(expected.size()) + " outputs, replay produced " +

@@ -45,7 +45,10 @@ bool SafetyFilter::configure(const SafetyConfig& c) {
 }
 
 void SafetyFilter::set_follower_pose(const std::array<double, kMaxBridgeJoints>& pose) {
-  if (state_ == BridgeState::kEngaged || state_ == BridgeState::kEngaging) return;  // the command is ours now
+  // Only a disengaged arm's command follows the follower (so an engage starts from where it is). Engaged or
+  // engaging the command is ours; in stale hold and e-stop it holds the last safe command: taking a lagging
+  // follower's pose there would make the command jump.
+  if (state_ != BridgeState::kDisengaged) return;
   for (int j = 0; j < config_.joint_count; ++j) {
     const auto k = static_cast<std::size_t>(j);
     const auto& l = config_.joints[k];

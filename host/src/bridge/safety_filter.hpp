@@ -64,7 +64,8 @@ class SafetyFilter {
   // above a joint's max velocity).
   bool configure(const SafetyConfig& config);
 
-  // The follower's measured pose: where the command starts from (before engage, and after stale or e-stop).
+  // The follower's measured pose: what a disengaged arm's command tracks, so that an engage starts from it.
+  // Ignored in every other state (engaging, engaged, stale hold, e-stop: the command holds or is ours).
   void set_follower_pose(const std::array<double, kMaxBridgeJoints>& pose_rad);
   void engage();     // start the bumpless ramp toward the leader
   void disengage();  // hold the current command

@@ -148,6 +148,34 @@ TEST(BridgePipeline, StaleLeaderHoldsAndReturnsOnlyThroughTheRamp) {
   for (const auto& [arm, c] : cmds) EXPECT_LE(c.target_rad[0], 0.3e-3 + 1e-4);
 }
 
+TEST(BridgePipeline, HoldAndEstopKeepTheLastCommandWhateverTheFollowerReports) {
+  // A follower that lags (or is pushed) reports a pose away from the command: in stale hold and in e-stop the
+  // command must stay where it was, not jump to that pose (found by the VM tests: 0.15 rad in one step).
+  BridgeConfig config = testing::test_bridge_config();
+  config.arms[1].enabled = false;
+  config.engage_on_start = true;
+  BridgePipeline p(config);
+  std::uint64_t t = 0;
+  feed(p, Bus::kFollower, follower_frame(Arm::kLeft, 0.0), t);
+  std::uint16_t seq = 0;
+  for (int i = 0; i < 200; ++i) feed(p, Bus::kLeader, leader_frame(Arm::kLeft, ++seq, 0.0), t += kMs);
+  ASSERT_EQ(p.stats().arms[0].state, BridgeState::kEngaged);
+  advance(p, t += 30 * kMs);
+  ASSERT_EQ(p.stats().arms[0].state, BridgeState::kStaleHold);
+  take_commands(p);
+  for (int i = 0; i < 20; ++i) {
+    feed(p, Bus::kFollower, follower_frame(Arm::kLeft, 0.15), t += kMs);
+    for (const auto& [arm, c] : take_commands(p)) EXPECT_NEAR(c.target_rad[0], 0.0, 1e-4) << "stale hold";
+  }
+  hal::CanFrame stop;
+  ASSERT_EQ(link::encode(link::Estop{true, 1}, stop), link::LinkStatus::kOk);
+  feed(p, Bus::kLeader, stop, t += kMs);
+  for (int i = 0; i < 20; ++i) {
+    feed(p, Bus::kFollower, follower_frame(Arm::kLeft, -0.2), t += kMs);
+    for (const auto& [arm, c] : take_commands(p)) EXPECT_NEAR(c.target_rad[0], 0.0, 1e-4) << "e-stop";
+  }
+}
+
 TEST(BridgePipeline, EstopLatchesEveryArmIsForwardedAndOnlyAResetClearsIt) {
   BridgeConfig config = testing::test_bridge_config();
   config.engage_on_start = true;
