@@ -255,7 +255,8 @@ int run_live(const BridgeConfig& config, const BridgeOptions& o) {
   auto next_report = start + std::chrono::duration<double>(config.stats_period_s);
   auto report = [&] {
     LoopReport r;
-    if (loop.take_report(r)) std::cerr << format_report(r, arms_enabled, names[0], follower_names);
+    // A generous wait: under emulation (the VM tests) the loop may take a while to answer.
+    if (loop.take_report(r, 1000)) std::cerr << format_report(r, arms_enabled, names[0], follower_names);
   };
   while (!stop.load()) {
     const timespec wait{0, 100'000'000};

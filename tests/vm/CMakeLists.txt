@@ -46,6 +46,8 @@ add_test(NAME vm_bridge
 add_test(NAME vm_bridge_bench
          COMMAND ${vm_run} --work-dir ${CMAKE_CURRENT_BINARY_DIR}/bridge_bench
                  --script ${CMAKE_CURRENT_SOURCE_DIR}/scripts/bridge_bench.sh ${vm_bridge_args} --timeout 150)
-# The boots run one at a time (each is one emulated CPU on a shared machine; the probe's figures need it).
+# The boots run alone (RUN_SERIAL: no other test of a parallel ctest beside them). Each is one emulated CPU on a
+# small machine; the bridge's timing checks (the staleness watchdog, the report) and the probe's figures need
+# it: beside a parallel ctest the emulated leaders fell tens of ms behind and tripped the watchdog.
 set_tests_properties(vm_socketcan vm_relay_probe vm_bridge vm_bridge_bench PROPERTIES LABELS vm FIXTURES_REQUIRED vm_kernel
-                                                            RESOURCE_LOCK vm_qemu TIMEOUT 180)
+                                                            RUN_SERIAL TRUE TIMEOUT 180)

@@ -110,6 +110,9 @@ for arm in left right; do
   check "b: $arm refused counts the duplicate (1)" test "$(word_after refused "$line")" -eq 1
   check "b: $arm missed 0" test "$(word_after missed "$line")" -eq 0
 done
+# The wrong-version frames (the probe's, and cansend's for the left arm) are counted as undecodable.
+check "b: left undecodable counts both version-2 frames" test "$(word_after undecodable "$(report_line left)")" -eq 2
+check "b: right undecodable counts its version-2 frame" test "$(word_after undecodable "$(report_line right)")" -eq 1
 # c. Error frames (vcan carries them to every socket whose error mask matches, docs/vm-tests.md): an RX
 # warning, then passive, from the controller (CAN_ERR_CRTL, data[1]); then bus-off; then restarted.
 cansend vcan0 20000004#0004000000000000
@@ -134,6 +137,7 @@ line=$(report_line vcan0)
 echo "vm: report: $line"
 check "c: restarted: bus state error-active again" sh -c "echo '$line' | grep -q ' error-active '"
 check "c: 4 error frames" test "$(word_after error-frames "$line")" -eq 4
+check "c: 1 restart counted" test "$(word_after restarts "$line")" -eq 1
 stop_bridge
 
 # --- d. the watchdog hold ---------------------------------------------------------------------------------------
