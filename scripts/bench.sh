@@ -11,6 +11,8 @@ echo "== Dynamixel codec (Google Benchmark, 5 repetitions)"
 "$build/bench/airec_dxl_bench" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true || status=1
 echo "== bridge (pipeline cost per frame: Google Benchmark, 5 repetitions; then the in-process relay: threads, wall clock)"
 "$build/bench/airec_bridge_bench" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true || status=1
+echo "== bridge on real SocketCAN in the QEMU VM, against the kernel's cangw on the same traffic (docs/vm-tests.md)"
+"$(dirname "$0")/../tests/vm/bench_bridge.sh" "$build" || status=1
 echo "== firmware: instructions per control tick (emulated Cortex-M4F, QEMU TCG plugin)"
 "$(dirname "$0")/../tests/firmware/bench_ticks.sh" || status=1
 exit $status
