@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
 #include <vector>
 
 namespace airec::dxl {
@@ -171,6 +172,41 @@ TEST(ArmBus, WritesGoalCurrentsInOneSyncWrite) {
   EXPECT_EQ(static_cast<std::int16_t>(p[13] | (p[14] << 8)), 43);
   EXPECT_EQ(static_cast<std::int16_t>(p[16] | (p[17] << 8)), -43);
   EXPECT_FALSE(arm.write_goal_currents(std::span(currents).first(2)));  // wrong count: refused
+}
+
+// write_goal_currents() patches a packet encoded at configure(): the bytes must be encode_sync_write()'s for
+// any currents, including those whose bytes are FF or FD (the stuffing pattern's), and any servo IDs.
+TEST(ArmBus, PatchedGoalCurrentWriteEqualsTheFullEncoder) {
+  const std::vector<std::vector<std::uint8_t>> id_sets = {
+      {1, 2, 3, 4, 5, 6, 7, 8, 9}, {252, 0, 0xFC, 0xFB, 17}, {42}, {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12}};
+  std::mt19937 rng(20261212);
+  const std::array<std::int16_t, 6> edges{
+      -1, -3, 0x7FFF, -0x8000, static_cast<std::int16_t>(0xFDFF), static_cast<std::int16_t>(0xFFFD)};
+  for (const auto& ids : id_sets) {
+    ScriptedBus bus;
+    StepClock clock;
+    ArmBus<ScriptedBus, StepClock> arm(bus, clock);
+    ASSERT_EQ(arm.configure({ids, ReadMode::kSyncRead, 800'000, 0, 3}), Result::kOk);
+    for (int trial = 0; trial < 2000; ++trial) {
+      std::vector<std::int16_t> currents(ids.size());
+      for (auto& c : currents)
+        c = trial % 3 == 0 ? edges[rng() % edges.size()] : static_cast<std::int16_t>(rng() & 0xFFFF);
+      ASSERT_TRUE(arm.write_goal_currents(currents));
+      std::vector<std::array<std::uint8_t, 2>> data(ids.size());
+      std::vector<SyncWriteEntry> entries(ids.size());
+      for (std::size_t i = 0; i < ids.size(); ++i) {
+        data[i] = {static_cast<std::uint8_t>(currents[i]), static_cast<std::uint8_t>(currents[i] >> 8)};
+        entries[i] = {ids[i], data[i]};
+      }
+      std::array<std::uint8_t, 128> want{};
+      const EncodeResult r = encode_sync_write(102, 2, entries, want);
+      ASSERT_TRUE(r.ok());
+      ASSERT_EQ(bus.sent.back(),
+                std::vector<std::uint8_t>(want.begin(), want.begin() + static_cast<long>(r.size_bytes)))
+          << "trial " << trial;
+    }
+    EXPECT_EQ(arm.statistics().writes, 2000u);
+  }
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <type_traits>
 
 #include "airec/core/types.hpp"
 
@@ -33,12 +34,31 @@ constexpr const ActuatorSpec* find_actuator_spec(std::uint16_t model_number) {
   return nullptr;
 }
 
+namespace detail {
+// std::round for floats below 2^23 in magnitude (the only ones with a fraction), without newlib's roundf
+// call: 16 instructions per joint on the M4F (2026-12-12). Equal to std::round for every finite float but
+// the sign of a zero result (the callers convert to an integer).
+inline float round_half_away_from_zero(float x) {
+  if (!(std::fabs(x) < 8388608.0f)) return x;                       // integral already (or not finite)
+  const auto t = static_cast<float>(static_cast<std::int32_t>(x));  // toward zero
+  const float fraction = x - t;                                     // exact
+  if (fraction >= 0.5f) return t + 1.0f;
+  if (fraction <= -0.5f) return t - 1.0f;
+  return t;
+}
+}  // namespace detail
+
 // Goal Current for a torque, rounded to the nearest LSB and clamped to the Current Limit.
 template <typename Scalar>
 std::int16_t torque_to_goal_current_lsb(const ActuatorSpec& spec, Scalar torque_Nm) {
   if (!std::isfinite(torque_Nm)) return 0;
   const Scalar current_mA = torque_Nm / static_cast<Scalar>(spec.torque_constant_Nm_per_A) * Scalar(1000);
-  Scalar lsb = std::round(current_mA / static_cast<Scalar>(spec.current_lsb_mA));
+  const Scalar unrounded = current_mA / static_cast<Scalar>(spec.current_lsb_mA);
+  Scalar lsb;
+  if constexpr (std::is_same_v<Scalar, float>)
+    lsb = detail::round_half_away_from_zero(unrounded);
+  else
+    lsb = std::round(unrounded);
   const auto limit = static_cast<Scalar>(spec.current_limit_lsb);
   lsb = lsb > limit ? limit : (lsb < -limit ? -limit : lsb);
   return static_cast<std::int16_t>(lsb);
@@ -60,7 +80,17 @@ struct ServoAngleMap {
 
 template <typename Scalar>
 Scalar ticks_to_rad(const ServoAngleMap& map, std::int32_t ticks) {
-  const auto delta = static_cast<Scalar>(static_cast<std::int64_t>(ticks) - map.zero_ticks);
+  const std::int64_t delta_ticks = static_cast<std::int64_t>(ticks) - map.zero_ticks;
+  Scalar delta;
+  if constexpr (std::is_same_v<Scalar, float>) {
+    // The M4F converts an int32 to float in one instruction, an int64 in a libgcc call (~30): the same value
+    // whenever the difference fits, which it does unless the two are 2^31 ticks apart.
+    delta = delta_ticks >= INT32_MIN && delta_ticks <= INT32_MAX
+                ? static_cast<float>(static_cast<std::int32_t>(delta_ticks))
+                : static_cast<float>(delta_ticks);
+  } else {
+    delta = static_cast<Scalar>(delta_ticks);
+  }
   return static_cast<Scalar>(map.direction) * delta * (Scalar(2) * std::numbers::pi_v<Scalar>) /
          static_cast<Scalar>(map.ticks_per_rev);
 }

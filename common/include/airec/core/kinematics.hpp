@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "airec/core/arm_model.hpp"
+#include "airec/core/sincos.hpp"
 
 namespace airec::core {
 
@@ -61,7 +62,9 @@ void compute_chain_pose(const ArmModel<Scalar>& model, const JointVec<Scalar>& q
     if (joint.principal_axis >= 0) {
       pose.axis_world[k] = joint.principal_axis_sign * rotation.col(joint.principal_axis);
       const Scalar angle = joint.principal_axis_sign * q_rad[i];
-      rotate_about_principal_axis(rotation, joint.principal_axis, std::sin(angle), std::cos(angle));
+      Scalar s, c;
+      sin_cos(angle, s, c);
+      rotate_about_principal_axis(rotation, joint.principal_axis, s, c);
     } else {
       pose.axis_world[k] = rotation * joint.axis;
       rotation = rotation * axis_angle_rotation(joint.axis, q_rad[i]);

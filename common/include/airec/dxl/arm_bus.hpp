@@ -17,6 +17,7 @@
 #include <span>
 
 #include "airec/dxl/control_table.hpp"
+#include "airec/dxl/crc.hpp"
 #include "airec/dxl/endian.hpp"
 #include "airec/dxl/packet.hpp"
 #include "airec/dxl/receiver.hpp"
@@ -105,6 +106,7 @@ class ArmBus {
       timeout_ns_ = static_cast<std::uint32_t>(wire_ns + delays_ns + kReplyTimeoutMargin_ns);
     }
     misses_.fill(0);
+    prepare_goal_current_write();
     return Result::kOk;
   }
 
@@ -162,18 +164,30 @@ class ArmBus {
   // One Sync Write of Goal Current (2.69 mA LSB) to every servo, in joint order. No reply comes back.
   bool write_goal_currents(std::span<const std::int16_t> currents_lsb) {
     if (currents_lsb.size() != count_) return false;
-    std::array<std::array<std::uint8_t, 2>, kMaxArmServos> data{};
-    std::array<SyncWriteEntry, kMaxArmServos> entries{};
-    for (std::size_t i = 0; i < count_; ++i) {
-      store_u16_le(data[i], static_cast<std::uint16_t>(currents_lsb[i]));
-      entries[i] = {ids_[i], data[i]};
+    std::size_t size = write_template_size_;
+    if (size != 0) {
+      // The packet encoded at configure() with only the currents and the CRC left to fill in: the bytes
+      // encode_sync_write() would give (tests/unit/dxl/arm_bus_test.cpp checks it on random currents), at a
+      // sixth of its instructions (2026-12-12). No current can need stuffing: FF FF FD would need two data
+      // bytes of FF followed by an FD, and what follows a current is a servo ID (0-252) or the CRC.
+      std::uint8_t* p = write_buffer_.data() + kFirstGoalCurrentIndex;
+      for (std::size_t i = 0; i < count_; ++i, p += kGoalCurrentStride) {
+        const auto c = static_cast<std::uint16_t>(currents_lsb[i]);
+        p[0] = static_cast<std::uint8_t>(c);
+        p[1] = static_cast<std::uint8_t>(c >> 8);
+      }
+      const std::uint16_t crc = crc16_update(
+          write_crc_prefix_, std::span<const std::uint8_t>(write_buffer_.data() + kFirstGoalCurrentIndex,
+                                                           size - kCrcBytes - kFirstGoalCurrentIndex));
+      write_buffer_[size - 2] = static_cast<std::uint8_t>(crc);
+      write_buffer_[size - 1] = static_cast<std::uint8_t>(crc >> 8);
+    } else {
+      const EncodeResult r = encode_goal_currents(currents_lsb);
+      if (!r.ok()) return false;
+      size = r.size_bytes;
     }
-    const EncodeResult r =
-        encode_sync_write(xm::kGoalCurrent.address, xm::kGoalCurrent.size_bytes,
-                          std::span<const SyncWriteEntry>(entries.data(), count_), write_buffer_);
-    if (!r.ok()) return false;
     ++stats_.writes;
-    if (!bus_.send(std::span<const std::uint8_t>(write_buffer_.data(), r.size_bytes))) {
+    if (!bus_.send(std::span<const std::uint8_t>(write_buffer_.data(), size))) {
       ++stats_.send_failures;
       return false;
     }
@@ -181,6 +195,34 @@ class ArmBus {
   }
 
  private:
+  // Sync Write parameters: address (2), length (2), then per servo ID (1) and Goal Current (2).
+  static constexpr std::size_t kGoalCurrentStride = 1 + xm::kGoalCurrent.size_bytes;
+  static constexpr std::size_t kFirstGoalCurrentIndex = kInstructionIndex + 1 + 4 + 1;
+
+  EncodeResult encode_goal_currents(std::span<const std::int16_t> currents_lsb) {
+    std::array<std::array<std::uint8_t, 2>, kMaxArmServos> data{};
+    std::array<SyncWriteEntry, kMaxArmServos> entries{};
+    for (std::size_t i = 0; i < count_; ++i) {
+      store_u16_le(data[i], static_cast<std::uint16_t>(currents_lsb[i]));
+      entries[i] = {ids_[i], data[i]};
+    }
+    return encode_sync_write(xm::kGoalCurrent.address, xm::kGoalCurrent.size_bytes,
+                             std::span<const SyncWriteEntry>(entries.data(), count_), write_buffer_);
+  }
+
+  // The Goal Current Sync Write with zero currents, and the CRC of everything before the first current.
+  // Left unused (write_template_size_ 0, every write encoded in full) unless the packet came out unstuffed
+  // at exactly the layout write_goal_currents() patches.
+  void prepare_goal_current_write() {
+    write_template_size_ = 0;
+    const std::array<std::int16_t, kMaxArmServos> zero{};
+    const EncodeResult r = encode_goal_currents(std::span<const std::int16_t>(zero.data(), count_));
+    if (!r.ok() || r.size_bytes != kFirstGoalCurrentIndex - 1 + count_ * kGoalCurrentStride + kCrcBytes)
+      return;
+    write_crc_prefix_ = crc16(std::span<const std::uint8_t>(write_buffer_.data(), kFirstGoalCurrentIndex));
+    write_template_size_ = r.size_bytes;
+  }
+
   // Returns the number of servos this event newly answered for.
   std::size_t on_event(RxEvent e, const Receiver& r, ArmFeedback& out) {
     if (e != RxEvent::kPacketReady) return 0;
@@ -257,6 +299,8 @@ class ArmBus {
   std::array<std::uint8_t, 256> rx_buffer_{};  // a 12-servo Sync Read reply is 252 bytes unstuffed
   std::array<std::uint8_t, 64> params_{};
   std::array<std::uint8_t, 128> write_buffer_{};
+  std::size_t write_template_size_ = 0;  // 0: no template, encode each write in full
+  std::uint16_t write_crc_prefix_ = 0;
   std::array<std::uint32_t, kMaxArmServos> misses_{};
   Receiver rx_{};
   ArmBusStatistics stats_{};
