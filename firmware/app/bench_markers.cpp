@@ -25,3 +25,17 @@ extern "C" AIREC_BENCH_MARKER void bench_full_tick_begin() {
 extern "C" AIREC_BENCH_MARKER void bench_full_tick_end() {
   asm volatile("nop\n\tnop\n\tnop" ::: "memory");
 }
+
+// The codec + core figure (bench_markers.hpp): four more distinct bodies.
+extern "C" AIREC_BENCH_MARKER void bench_codec_begin() {
+  asm volatile("nop\n\tnop\n\tnop\n\tnop" ::: "memory");
+}
+extern "C" AIREC_BENCH_MARKER void bench_codec_pause() {
+  asm volatile("nop\n\tnop\n\tnop\n\tnop\n\tnop" ::: "memory");
+}
+extern "C" AIREC_BENCH_MARKER void bench_codec_resume() {
+  asm volatile("nop\n\tnop\n\tnop\n\tnop\n\tnop\n\tnop" ::: "memory");
+}
+extern "C" AIREC_BENCH_MARKER void bench_codec_end() {
+  asm volatile("nop\n\tnop\n\tnop\n\tnop\n\tnop\n\tnop\n\tnop" ::: "memory");
+}

@@ -15,6 +15,7 @@
 
 #include "airec/core/actuator.hpp"
 #include "airec/dxl/arm_bus.hpp"
+#include "bench_markers.hpp"
 #include "joint_bus.hpp"
 
 namespace airec::firmware {
@@ -47,6 +48,7 @@ class DxlJointBus {
   }
 
   BusStatus read_joints(JointReadings& readings) {
+    bench_codec_begin();
     arm_.read_feedback(feedback_);
     constexpr float kRadPerSecondPerLsb = 0.229f * 2.0f * std::numbers::pi_v<float> / 60.0f;
     const float nan = std::numeric_limits<float>::quiet_NaN();
@@ -66,16 +68,18 @@ class DxlJointBus {
     }
     // A hardware alert (overload, overheating) leaves the reading itself valid; it is reported through
     // last_feedback().alert_mask rather than by throwing away the whole tick.
+    bench_codec_pause();
     return answered == 0 ? BusStatus::kTimeout : BusStatus::kOk;
   }
 
   BusStatus write_goal_currents(const GoalCurrents& currents) {
+    bench_codec_resume();
     std::array<std::int16_t, dxl::kMaxArmServos> all{};
     for (std::size_t i = 0; i < static_cast<std::size_t>(joint_count_); ++i) all[i] = currents[i];
     // Extra servos (the gripper trigger) get no homing current from the joint loop.
-    return arm_.write_goal_currents(std::span<const std::int16_t>(all.data(), servo_count_))
-               ? BusStatus::kOk
-               : BusStatus::kTimeout;
+    const bool sent = arm_.write_goal_currents(std::span<const std::int16_t>(all.data(), servo_count_));
+    bench_codec_end();
+    return sent ? BusStatus::kOk : BusStatus::kTimeout;
   }
 
   const dxl::ArmFeedback& last_feedback() const { return feedback_; }

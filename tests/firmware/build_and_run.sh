@@ -187,15 +187,22 @@ step_failure_paths() {
 
 # Instructions between two marker functions of an image, over every pass: prints "passes min mean max". The
 # image must also pass its own checks (exit 0 and its marker line).
+# count_between IMAGE BEGIN END PASS_MARKER PLUGIN [pause=SYMBOL|resume=SYMBOL ...]
 count_between() {
   local img=$1 begin_sym=$2 end_sym=$3 marker=$4 plugin=$5
-  local begin end log out rc=0 line
+  shift 5
+  local begin end log out rc=0 line extra="" arg addr
   begin=$(arm-none-eabi-nm "$img" | awk -v n="$begin_sym" '$3==n{print "0x"$1}')
   end=$(arm-none-eabi-nm "$img" | awk -v n="$end_sym" '$3==n{print "0x"$1}')
   [ -n "$begin" ] && [ -n "$end" ] || { echo "BENCH FAIL: no $begin_sym/$end_sym in $img" >&2; return 1; }
+  for arg in "$@"; do  # pause=/resume= markers by symbol, to the plugin by address
+    addr=$(arm-none-eabi-nm "$img" | awk -v n="${arg#*=}" '$3==n{print "0x"$1}')
+    [ -n "$addr" ] || { echo "BENCH FAIL: no ${arg#*=} in $img" >&2; return 1; }
+    extra="$extra,${arg%%=*}=$addr"
+  done
   log=$(mktemp)
   out=$(mktemp)
-  timeout "$qemu_timeout" "${qemu_cmd[@]}" -plugin "$plugin,begin=$begin,end=$end" -d plugin -D "$log" \
+  timeout "$qemu_timeout" "${qemu_cmd[@]}" -plugin "$plugin,begin=$begin,end=$end$extra" -d plugin -D "$log" \
     -kernel "$img" >"$out" 2>&1 || rc=$?
   line=$(grep '^fcount:' "$log" || true)
   rm -f "$log"

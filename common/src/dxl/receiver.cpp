@@ -43,10 +43,16 @@ std::size_t Receiver::push_bytes(std::span<const std::uint8_t> bytes, RxEvent& e
         std::uint16_t crc = 0;
         const std::uint8_t* src = rest.data();
         std::uint8_t* dst = buf_.data();
-        for (const std::uint8_t* const end = src + (size - kCrcBytes); src != end;) {
-          const std::uint8_t b = *src++;
-          *dst++ = b;
-          crc = crc16_update(crc, b);
+        const std::uint8_t* const end = src + (size - kCrcBytes);
+        for (; end - src >= 2; src += 2, dst += 2) {  // two bytes a step (crc.hpp, slicing-by-2)
+          const std::uint8_t b0 = src[0], b1 = src[1];
+          dst[0] = b0;
+          dst[1] = b1;
+          crc = crc16_update2(crc, b0, b1);
+        }
+        if (src != end) {
+          *dst = *src;
+          crc = crc16_update(crc, *src);
         }
         buf_[size - 2] = rest[size - 2];
         buf_[size - 1] = rest[size - 1];
@@ -83,20 +89,6 @@ std::size_t Receiver::push_bytes(std::span<const std::uint8_t> bytes, RxEvent& e
     if (event != RxEvent::kNone) return taken;
   }
   return taken;
-}
-
-// The size of the packet at the front of `bytes` if all of it is there and its header, ID, LEN and INST pass
-// step()'s checks; 0 otherwise.
-std::size_t Receiver::whole_packet_size(std::span<const std::uint8_t> bytes) {
-  if (bytes.size() < kPreambleBytes + kMinInstructionLength) return 0;
-  for (std::size_t i = 0; i < kHeaderBytes; ++i)
-    if (bytes[i] != kHeader[i]) return 0;
-  if (!is_packet_id(bytes[kIdIndex])) return 0;
-  const auto length = static_cast<std::uint16_t>(bytes[kLengthLowIndex] | (bytes[kLengthHighIndex] << 8));
-  if (length < kMinInstructionLength || length > kMaxLengthField) return 0;
-  const std::size_t size = kPreambleBytes + length;
-  if (size > bytes.size() || !is_known_instruction(bytes[kInstructionIndex])) return 0;
-  return size;
 }
 
 RxEvent Receiver::poll() {

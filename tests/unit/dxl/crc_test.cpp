@@ -4,9 +4,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
+#include <random>
 #include <span>
+#include <vector>
 
 namespace airec::dxl {
 namespace {
@@ -46,6 +49,34 @@ TEST(DxlCrc, TableMatchesBitwiseDefinition) {
   for (unsigned byte = 0; byte < 256; ++byte) {
     const std::array<std::uint8_t, 1> one{static_cast<std::uint8_t>(byte)};
     EXPECT_EQ(crc16(one), reference_crc(one)) << byte;
+  }
+}
+
+// The two-bytes-a-step path of crc16_update (kCrcTable2) against the bit-by-bit definition: every pair of
+// bytes from every CRC state is too many (2^32), so every pair from 64 random states, and random data of
+// every length 0-300 (odd lengths end on the one-byte step), fed whole and in random pieces.
+TEST(DxlCrc, TwoBytesAStepMatchesBitwiseDefinition) {
+  std::mt19937 rng(20261212);
+  for (int state = 0; state < 64; ++state) {
+    const auto crc = static_cast<std::uint16_t>(rng());
+    for (unsigned pair = 0; pair < 65536; ++pair) {
+      const auto b0 = static_cast<std::uint8_t>(pair >> 8), b1 = static_cast<std::uint8_t>(pair);
+      ASSERT_EQ(crc16_update2(crc, b0, b1), crc16_update(crc16_update(crc, b0), b1));
+    }
+  }
+  std::vector<std::uint8_t> data(300);
+  for (std::size_t n = 0; n <= data.size(); ++n) {
+    for (auto& b : data) b = static_cast<std::uint8_t>(rng());
+    const auto bytes = std::span<const std::uint8_t>(data.data(), n);
+    const std::uint16_t want = reference_crc(bytes);
+    ASSERT_EQ(crc16(bytes), want) << n;
+    std::uint16_t crc = 0;
+    for (std::size_t at = 0; at < n;) {
+      const std::size_t piece = std::min<std::size_t>(n - at, 1 + rng() % 7);
+      crc = crc16_update(crc, bytes.subspan(at, piece));
+      at += piece;
+    }
+    ASSERT_EQ(crc, want) << n;
   }
 }
 

@@ -80,7 +80,8 @@ class GravityModel {
   }
 
   void torques_from_pose_Nm(const ChainPose<Scalar>& pose, JointVec<Scalar>& tau_Nm) const {
-    tau_Nm.setZero();
+    // Every joint of the arm is written below; only those beyond it are zeroed (no memset call on the M4).
+    for (int i = model_.joint_count; i < kMaxJoints; ++i) tau_Nm[i] = Scalar(0);
     const Vec3<Scalar>& g = model_.gravity_m_s2;
     // Running sums over the links at and beyond joint i: total mass and first moment about the base origin.
     Scalar mass_sum = Scalar(0);

@@ -137,11 +137,19 @@ class SoftHomingController {
   // Non-finite inputs for a joint give that joint a zero homing term rather than propagating NaN.
   void step(const JointVec<Scalar>& q_rad, const JointVec<Scalar>& dq_rad_s,
             const JointVec<Scalar>& tau_g_q_Nm, ShcOutput<Scalar>& out) {
-    out.command_Nm.setZero();
-    out.homing_Nm.setZero();
     out.saturated_mask = 0;
     out.transitioning = false;
-    if (!configured_) return;
+    if (!configured_) {
+      out.command_Nm.setZero();
+      out.homing_Nm.setZero();
+      return;
+    }
+    // Only the joints beyond the arm are zeroed, after the loop: a setZero() of both vectors is two memset
+    // calls on the M4, ~120 instructions a tick for nothing when all eight joints are used (2026-12-12).
+    for (int i = config_.joint_count; i < kMaxJoints; ++i) {
+      out.command_Nm[i] = Scalar(0);
+      out.homing_Nm[i] = Scalar(0);
+    }
     gamma_ = approach(gamma_, feedforward_enabled_ ? Scalar(1) : Scalar(0), gamma_step_);
     out.transitioning = gamma_ != Scalar(0) && gamma_ != Scalar(1);
     for (int i = 0; i < config_.joint_count; ++i) {

@@ -134,8 +134,16 @@ class ArmBus {
           expected_reply_bytes_ < rx_buffer_.size() ? expected_reply_bytes_ : rx_buffer_.size();
       while (answered < count_) {
         const std::size_t n = bus_.receive(std::span<std::uint8_t>(rx_buffer_.data(), want), deadline);
-        rx_.feed(std::span<const std::uint8_t>(rx_buffer_.data(), n),
-                 [&](RxEvent e, const Receiver& r) { answered += on_event(e, r, out); });
+        // A Sync Read's replies are taken in place while they come as expected. Anything else goes through
+        // the receiver up to its next event, as feed() would push it, and then in place is tried again, so
+        // that the replies after an odd one are not all decoded the slow way.
+        for (std::size_t at = 0; at < n;) {
+          if (mode_ == ReadMode::kSyncRead) at += take_replies_in_place(at, n, out, answered);
+          if (at == n) break;
+          RxEvent e = RxEvent::kNone;
+          at += rx_.push_bytes(std::span<const std::uint8_t>(rx_buffer_.data() + at, n - at), e);
+          for (; e != RxEvent::kNone; e = rx_.poll()) answered += on_event(e, rx_, out);
+        }
         if (n < want) break;  // the deadline passed
         want = 1;             // stuffing made a packet longer than expected: take the rest byte by byte
       }
@@ -196,6 +204,9 @@ class ArmBus {
 
  private:
   // Sync Write parameters: address (2), length (2), then per servo ID (1) and Goal Current (2).
+  // One Sync Read status reply of the feedback block, unstuffed: preamble, INST, ERR, data, CRC.
+  static constexpr std::size_t kSyncReplyBytes =
+      kPreambleBytes + 1 + 1 + xm::kPresentFeedbackBlock.size_bytes + kCrcBytes;
   static constexpr std::size_t kGoalCurrentStride = 1 + xm::kGoalCurrent.size_bytes;
   static constexpr std::size_t kFirstGoalCurrentIndex = kInstructionIndex + 1 + 4 + 1;
 
@@ -221,6 +232,60 @@ class ArmBus {
       return;
     write_crc_prefix_ = crc16(std::span<const std::uint8_t>(write_buffer_.data(), kFirstGoalCurrentIndex));
     write_template_size_ = r.size_bytes;
+  }
+
+  // The common case of a Sync Read, read where it was received: the replies back to back, each unstuffed at
+  // exactly the block's size, from the servos in the order asked, without an error. Each is checked as the
+  // receiver and on_event() would check it (Receiver::accept_whole_packet frames it and counts it) and
+  // stored as on_event() would store it. At the first reply that is anything else, the rest of the bytes
+  // goes through the receiver as usual, which is then in the state it would have been in anyway (empty
+  // after whole packets). Returns the bytes taken. At nine replies a tick this saves ~1,700 instructions
+  // over the receiver's path (2026-12-12).
+  std::size_t take_replies_in_place(std::size_t at, std::size_t n, ArmFeedback& out, std::size_t& answered) {
+    constexpr std::size_t kErrIndex = kInstructionIndex + 1;
+    constexpr std::size_t kDataBytes = xm::kPresentFeedbackBlock.size_bytes;
+    constexpr std::size_t kReplyBytes = kSyncReplyBytes;
+    constexpr std::size_t kLength = kReplyBytes - kPreambleBytes;
+    std::size_t taken = 0;
+    while (n - at - taken >= kReplyBytes && answered < count_) {
+      const std::uint8_t* p = rx_buffer_.data() + at + taken;
+      const std::size_t i = next_reply_;
+      if (p[kIdIndex] != ids_[i] || out.servos[i].valid || p[kLengthLowIndex] != kLength ||
+          p[kLengthHighIndex] != 0 ||
+          p[kInstructionIndex] != static_cast<std::uint8_t>(Instruction::kStatus) ||
+          error_number(p[kErrIndex]) != ErrorNumber::kNone)
+        break;
+      // Nothing stuffed: a stuffed FD follows FF FF FD among the parameters (ERR on, positions 8-18), so
+      // without that pattern the fields sit at fixed offsets. Most replies hold no FD at all.
+      if (has_fd_after_err(p) && has_stuffing_pattern(p)) break;
+      if (!rx_.accept_whole_packet(std::span<const std::uint8_t>(p, kReplyBytes))) break;
+      answered += store(i, p[kErrIndex], std::span<const std::uint8_t>(p + kErrIndex + 1, kDataBytes), out);
+      next_reply_ = i + 1 == count_ ? 0 : i + 1;
+      taken += kReplyBytes;
+    }
+    return taken;
+  }
+
+  // Whether ERR or the 10 data bytes of a feedback reply (positions 8-18) hold an FD: three 32-bit words
+  // XORed with FD FD FD FD, each tested for a zero byte ((x - 0x01..) & ~x & 0x80..: nonzero exactly when
+  // some byte of x is zero), the CRC's byte at position 19 forced nonzero.
+  // Whether FF FF FD starts at one of positions 8-15 of a feedback reply (so that a stuffed FD could follow
+  // it at 11-18).
+  static bool has_stuffing_pattern(const std::uint8_t* p) {
+    for (std::size_t k = kInstructionIndex + 1; k + 3 < kSyncReplyBytes - kCrcBytes + 1; ++k)
+      if (p[k] == 0xFF && p[k + 1] == 0xFF && p[k + 2] == 0xFD) return true;
+    return false;
+  }
+
+  static bool has_fd_after_err(const std::uint8_t* p) {
+    constexpr std::size_t kErrIndex = kInstructionIndex + 1;
+    static_assert(kErrIndex + 1 + xm::kPresentFeedbackBlock.size_bytes == 19);
+    constexpr std::uint32_t kFd = 0xFDFDFDFDu;
+    constexpr std::uint32_t kCrcByte = 0xFF000000u;  // position 19, the top byte of the third word
+    auto word = [p](std::size_t at) { return load_u32_le(std::span<const std::uint8_t, 4>(p + at, 4)); };
+    auto zero_byte = [](std::uint32_t x) { return ((x - 0x01010101u) & ~x & 0x80808080u) != 0; };
+    return zero_byte(word(kErrIndex) ^ kFd) || zero_byte(word(kErrIndex + 4) ^ kFd) ||
+           zero_byte((word(kErrIndex + 8) ^ kFd) | kCrcByte);
   }
 
   // Returns the number of servos this event newly answered for.

@@ -37,12 +37,42 @@ constexpr std::uint16_t crc16_update(std::uint16_t crc, std::uint8_t byte) {
   return static_cast<std::uint16_t>((crc << 8) ^ kCrcTable[index]);
 }
 
+namespace detail {
+// kCrcTable2[a]: the CRC update of a byte a followed by a zero byte. With it, two bytes b0 b1 are one step,
+// crc' = kCrcTable2[x >> 8] ^ kCrcTable[x & 0xFF] for x = crc ^ (b0 << 8 | b1), because the update is linear
+// (slicing-by-2). Another 512 bytes of flash for 5.5 instead of 8 instructions a byte on the M4
+// (2026-12-12; tests/unit/dxl/crc_test.cpp checks it against the bit-by-bit definition).
+constexpr std::array<std::uint16_t, 256> make_crc_table2() {
+  std::array<std::uint16_t, 256> table{};
+  for (std::size_t a = 0; a < table.size(); ++a) {
+    const std::uint16_t t = kCrcTable[a];
+    table[a] = static_cast<std::uint16_t>((t << 8) ^ kCrcTable[t >> 8]);
+  }
+  return table;
+}
+}  // namespace detail
+inline constexpr std::array<std::uint16_t, 256> kCrcTable2 = detail::make_crc_table2();
+
+// Two bytes, b0 first: the same as crc16_update(crc16_update(crc, b0), b1).
+constexpr std::uint16_t crc16_update2(std::uint16_t crc, std::uint8_t b0, std::uint8_t b1) {
+  const auto x = static_cast<std::uint16_t>(crc ^ ((b0 << 8) | b1));
+  return static_cast<std::uint16_t>(kCrcTable2[x >> 8] ^ kCrcTable[x & 0xFFu]);
+}
+
 // Continues a CRC over more bytes; start from 0. Feeding a packet in pieces gives the same CRC as in one go,
 // which is how the receiver checks a packet byte by byte and how the Fast Sync Read reply's running CRCs are
 // formed.
 constexpr std::uint16_t crc16_update(std::uint16_t crc, std::span<const std::uint8_t> bytes) {
-  for (const std::uint8_t byte : bytes) crc = crc16_update(crc, byte);
-  return crc;
+  const std::uint8_t* p = bytes.data();
+  // 32 bits inside the loop: the tables' entries are 16-bit, so no truncation is needed per step.
+  std::uint32_t c = crc;
+  for (std::size_t pairs = bytes.size() / 2; pairs != 0; --pairs, p += 2) {
+    const std::uint32_t x = c ^ ((std::uint32_t{p[0]} << 8) | p[1]);
+    c = std::uint32_t{kCrcTable2[(x >> 8) & 0xFFu]} ^ kCrcTable[x & 0xFFu];
+  }
+  auto result = static_cast<std::uint16_t>(c);
+  if ((bytes.size() & 1u) != 0) result = crc16_update(result, *p);
+  return result;
 }
 
 constexpr std::uint16_t crc16(std::span<const std::uint8_t> bytes) {

@@ -24,6 +24,7 @@
 #include <cstdint>
 #include <span>
 
+#include "airec/dxl/crc.hpp"
 #include "airec/dxl/protocol.hpp"
 
 namespace airec::dxl {
@@ -114,6 +115,12 @@ class Receiver {
   // CRC'd in one tight loop instead of a state-machine step per byte (a 1 kHz loop receives ~150 bytes a
   // tick).
   std::size_t push_bytes(std::span<const std::uint8_t> bytes, RxEvent& event);
+  // For a caller that already holds a packet's bytes where it expects one (dxl::ArmBus, nine Sync Read
+  // replies back to back): if nothing is held and `bytes` is exactly one whole packet with a good CRC,
+  // counts it as a packet and returns true, leaving the receiver as push_bytes(bytes) and then poll() would
+  // (empty), without copying it; the caller reads the packet from `bytes`. Otherwise returns false and
+  // changes nothing, and the caller pushes the bytes as usual.
+  bool accept_whole_packet(std::span<const std::uint8_t> bytes);
   // Continues re-scanning bytes already held (after a failure or a packet); kNone when all are processed.
   RxEvent poll();
   // Tells the receiver the line has been quiet for quiet_us since the last byte (the caller's clock, any
@@ -173,5 +180,31 @@ class Receiver {
   std::uint32_t timeout_us_;
   RxStats stats_{};
 };
+
+// The size of the packet at the front of `bytes` if all of it is there and its header, ID, LEN and INST pass
+// step()'s checks; 0 otherwise.
+inline std::size_t Receiver::whole_packet_size(std::span<const std::uint8_t> bytes) {
+  if (bytes.size() < kPreambleBytes + kMinInstructionLength) return 0;
+  const std::uint8_t* p = bytes.data();
+  static_assert(kHeaderBytes == 4);
+  if (p[0] != kHeader[0] || p[1] != kHeader[1] || p[2] != kHeader[2] || p[3] != kHeader[3]) return 0;
+  if (!is_packet_id(p[kIdIndex])) return 0;
+  const auto length = static_cast<std::uint16_t>(p[kLengthLowIndex] | (p[kLengthHighIndex] << 8));
+  if (length < kMinInstructionLength || length > kMaxLengthField) return 0;
+  const std::size_t size = kPreambleBytes + length;
+  if (size > bytes.size() || !is_known_instruction(p[kInstructionIndex])) return 0;
+  return size;
+}
+
+// In the header so that a caller's own checks of the same bytes (ArmBus) and these fold together.
+inline bool Receiver::accept_whole_packet(std::span<const std::uint8_t> bytes) {
+  if (held_ != 0 || packet_pending_ || stale_end_ != 0) return false;
+  const std::size_t size = whole_packet_size(bytes);
+  if (size == 0 || size != bytes.size()) return false;
+  const std::uint16_t crc = crc16(bytes.first(size - kCrcBytes));
+  if (crc != static_cast<std::uint16_t>(bytes[size - 2] | (bytes[size - 1] << 8))) return false;
+  ++stats_.packets;
+  return true;
+}
 
 }  // namespace airec::dxl
