@@ -10,8 +10,8 @@
 #   run                 run the self-checking image in qemu-system-arm -M mps2-an386: exit 0 and the PASS marker
 #   failure-paths       the board's watchdog expiry, hard-fault handler and MPU stack guard end a run with
 #                       their exit codes
-#   bench               instructions per control tick, QEMU TCG plugin: the core step (self-test image) and
-#                       the whole tick with the Dynamixel codec and host-link encode (tick-bench image)
+#   bench               instructions per control tick, QEMU TCG plugin: the core step (self-test image), the
+#                       codec + core of one tick and the whole tick with the host-link encode (tick-bench image)
 #   all                 every step above, in order
 #
 # Environment: AIREC_FW_JOBS (build parallelism, default 2), QEMU_TIMEOUT_S (default 120), AIREC_FW_IMAGE (the
@@ -214,13 +214,17 @@ count_between() {
   sed -E 's/.*passes=([0-9]+) min=([0-9]+) mean=([0-9]+) max=([0-9]+).*/\1 \2 \3 \4/' <<<"$line"
 }
 
-# Two figures (docs/firmware.md, "Instructions per tick"):
+# Three figures (docs/firmware.md, "Instructions per tick"):
 #  - the core step alone, LeaderCore<float>::step, in the self-test image (the figure since the first
 #    firmware; held to the issue's 5000);
-#  - the whole tick in the tick-bench image: Sync Read replies of nine servos decoded from bytes, validation,
-#    the core step, the Sync Write encode, the LeaderState encode. The issue's 5000 is for this one; it is not
-#    met (2026-12-12), so the test holds it to a regression ceiling and says so instead of pretending.
-whole_tick_ceiling=14000
+#  - the issue's "codec + SHC + gravity" of one tick in the tick-bench image: the Sync Read decode of nine
+#    replies (with the conversion to rad), the core step and the Sync Write encode, between bench_codec_begin
+#    and bench_codec_end without the validation and the current checks between them (the plugin's pause= and
+#    resume= markers). Not met (2026-12-12), so held to a regression ceiling, and said so;
+#  - the whole tick in the tick-bench image: the above plus validation, stage watchdog, loop accounting,
+#    clock reads and the LeaderState encode. Also held to a regression ceiling.
+whole_tick_ceiling=10500
+codec_core_ceiling=8000
 step_bench() {
   need qemu-system-arm arm-none-eabi-nm timeout "${CC:-gcc}"
   need_image
@@ -229,20 +233,30 @@ step_bench() {
   local plugin=$build/plugin/libfcount.so
   mkdir -p "$(dirname "$plugin")"
   "${CC:-gcc}" -std=c11 -O2 -Wall -Wextra -Werror -shared -fPIC -o "$plugin" "$here/plugin/fcount.c"
-  local core full core_in_bench
+  local core full core_in_bench codec
   core=$(count_between "$image" bench_tick_begin bench_tick_end "AIREC FIRMWARE SELFTEST PASS" "$plugin") || return 1
   full=$(count_between "$bench_image" bench_full_tick_begin bench_full_tick_end "AIREC TICK BENCH PASS" "$plugin") ||
     return 1
   core_in_bench=$(count_between "$bench_image" bench_tick_begin bench_tick_end "AIREC TICK BENCH PASS" "$plugin") ||
     return 1
-  local passes min mean max fpasses fmin fmean fmax bpasses bmin bmean bmax
+  codec=$(count_between "$bench_image" bench_codec_begin bench_codec_end "AIREC TICK BENCH PASS" "$plugin" \
+            pause=bench_codec_pause resume=bench_tick_begin pause=bench_tick_end resume=bench_codec_resume) ||
+    return 1
+  local passes min mean max fpasses fmin fmean fmax bpasses bmin bmean bmax cpasses cmin cmean cmax
   read -r passes min mean max <<<"$core"
   read -r fpasses fmin fmean fmax <<<"$full"
   read -r bpasses bmin bmean bmax <<<"$core_in_bench"
+  read -r cpasses cmin cmean cmax <<<"$codec"
   echo "instructions per tick: $max (target ≤ $ticks_instruction_budget)"
   echo "  one LeaderCore<float>::step (gravity + SHC + Goal Current, 8 joints) over $passes ticks of the self-test:" \
        "min $min, mean $mean, max $max"
   local verdict="target NOT met"
+  [ "$cmax" -le "$ticks_instruction_budget" ] && verdict="target met"
+  echo "instructions per tick, codec + SHC + gravity: $cmax (target ≤ $ticks_instruction_budget: $verdict;" \
+       "regression ceiling $codec_core_ceiling)"
+  echo "  Sync Read decode of 9 servos + core step + Sync Write encode of one tick, over $cpasses ticks of the" \
+       "tick bench: min $cmin, mean $cmean, max $cmax"
+  verdict="target NOT met"
   [ "$fmax" -le "$ticks_instruction_budget" ] && verdict="target met"
   echo "instructions per whole tick: $fmax (target ≤ $ticks_instruction_budget: $verdict; regression ceiling" \
        "$whole_tick_ceiling)"
@@ -251,7 +265,8 @@ step_bench() {
        "mean $bmean, max $bmax"
   echo "  instructions counted by a QEMU TCG plugin, not cycles"
   if [ "$passes" -gt 0 ] && [ "$max" -le "$ticks_instruction_budget" ] && [ "$fpasses" -gt 0 ] &&
-     [ "$fmax" -le "$whole_tick_ceiling" ] && [ "$bpasses" -eq "$fpasses" ]; then
+     [ "$fmax" -le "$whole_tick_ceiling" ] && [ "$bpasses" -eq "$fpasses" ] && [ "$cpasses" -eq "$fpasses" ] &&
+     [ "$cmax" -le "$codec_core_ceiling" ]; then
     echo "BENCH OK"
   else
     echo "BENCH FAIL"; return 1

@@ -1,21 +1,31 @@
 #!/usr/bin/env bash
 # Where the instructions of a bracketed tick go: runs IMAGE under QEMU with the fcount plugin's profile mode
 # between two marker functions and prints the instructions per pass of each function, largest first.
-#   usage: profile_ticks.sh IMAGE [BEGIN_SYMBOL END_SYMBOL]   (default: bench_full_tick_begin/end)
+#   usage: profile_ticks.sh IMAGE [BEGIN_SYMBOL END_SYMBOL [pause=SYMBOL|resume=SYMBOL ...]]
+#          (default: bench_full_tick_begin/end; the codec + core figure of build_and_run.sh bench is
+#          bench_codec_begin bench_codec_end pause=bench_codec_pause resume=bench_tick_begin
+#          pause=bench_tick_end resume=bench_codec_resume)
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 image=${1:?usage: profile_ticks.sh IMAGE [BEGIN END]}
 begin_sym=${2:-bench_full_tick_begin}
 end_sym=${3:-bench_full_tick_end}
+shift $(($# < 3 ? $# : 3))
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 "${CC:-gcc}" -std=c11 -O2 -Wall -Wextra -Werror -shared -fPIC -o "$work/libfcount.so" "$here/plugin/fcount.c"
 begin=$(arm-none-eabi-nm "$image" | awk -v n="$begin_sym" '$3==n{print "0x"$1}')
 end=$(arm-none-eabi-nm "$image" | awk -v n="$end_sym" '$3==n{print "0x"$1}')
 [ -n "$begin" ] && [ -n "$end" ] || { echo "profile: no $begin_sym/$end_sym in $image" >&2; exit 1; }
+extra=""
+for arg in "$@"; do
+  addr=$(arm-none-eabi-nm "$image" | awk -v n="${arg#*=}" '$3==n{print "0x"$1}')
+  [ -n "$addr" ] || { echo "profile: no ${arg#*=} in $image" >&2; exit 1; }
+  extra="$extra,${arg%%=*}=$addr"
+done
 timeout 300 qemu-system-arm -M mps2-an386 -nographic -monitor none -serial none \
   -semihosting-config enable=on,target=native -icount shift=5,align=off,sleep=off \
-  -plugin "$work/libfcount.so,begin=$begin,end=$end,profile=1" -d plugin -D "$work/log" -kernel "$image" \
+  -plugin "$work/libfcount.so,begin=$begin,end=$end$extra,profile=1" -d plugin -D "$work/log" -kernel "$image" \
   >"$work/out" 2>&1 || { tail -5 "$work/out"; exit 1; }
 passes=$(sed -nE 's/^fcount: .*passes=([0-9]+).*/\1/p' "$work/log")
 grep '^fcount:' "$work/log"

@@ -106,6 +106,10 @@ class ArmBus {
       timeout_ns_ = static_cast<std::uint32_t>(wire_ns + delays_ns + kReplyTimeoutMargin_ns);
     }
     misses_.fill(0);
+    for (std::size_t i = 0; i < count_; ++i)
+      reply_prefixes_[i] =
+          Receiver::make_prefix(ids_[i], static_cast<std::uint16_t>(kSyncReplyBytes - kPreambleBytes),
+                                static_cast<std::uint8_t>(Instruction::kStatus));
     prepare_goal_current_write();
     return Result::kOk;
   }
@@ -245,20 +249,16 @@ class ArmBus {
     constexpr std::size_t kErrIndex = kInstructionIndex + 1;
     constexpr std::size_t kDataBytes = xm::kPresentFeedbackBlock.size_bytes;
     constexpr std::size_t kReplyBytes = kSyncReplyBytes;
-    constexpr std::size_t kLength = kReplyBytes - kPreambleBytes;
     std::size_t taken = 0;
     while (n - at - taken >= kReplyBytes && answered < count_) {
       const std::uint8_t* p = rx_buffer_.data() + at + taken;
       const std::size_t i = next_reply_;
-      if (p[kIdIndex] != ids_[i] || out.servos[i].valid || p[kLengthLowIndex] != kLength ||
-          p[kLengthHighIndex] != 0 ||
-          p[kInstructionIndex] != static_cast<std::uint8_t>(Instruction::kStatus) ||
-          error_number(p[kErrIndex]) != ErrorNumber::kNone)
-        break;
+      // Header, ID (the servo asked next), LEN and INST are compared with reply_prefixes_[i] below.
+      if (out.servos[i].valid || error_number(p[kErrIndex]) != ErrorNumber::kNone) break;
       // Nothing stuffed: a stuffed FD follows FF FF FD among the parameters (ERR on, positions 8-18), so
       // without that pattern the fields sit at fixed offsets. Most replies hold no FD at all.
       if (has_fd_after_err(p) && has_stuffing_pattern(p)) break;
-      if (!rx_.accept_whole_packet(std::span<const std::uint8_t>(p, kReplyBytes))) break;
+      if (!rx_.accept_whole_packet(std::span<const std::uint8_t>(p, kReplyBytes), reply_prefixes_[i])) break;
       answered += store(i, p[kErrIndex], std::span<const std::uint8_t>(p + kErrIndex + 1, kDataBytes), out);
       next_reply_ = i + 1 == count_ ? 0 : i + 1;
       taken += kReplyBytes;
@@ -367,6 +367,7 @@ class ArmBus {
   std::size_t write_template_size_ = 0;  // 0: no template, encode each write in full
   std::uint16_t write_crc_prefix_ = 0;
   std::array<std::uint32_t, kMaxArmServos> misses_{};
+  std::array<Receiver::PacketPrefix, kMaxArmServos> reply_prefixes_{};  // servo i's Sync Read reply
   Receiver rx_{};
   ArmBusStatistics stats_{};
 };

@@ -25,6 +25,7 @@
 #include <span>
 
 #include "airec/dxl/crc.hpp"
+#include "airec/dxl/endian.hpp"
 #include "airec/dxl/protocol.hpp"
 
 namespace airec::dxl {
@@ -121,6 +122,21 @@ class Receiver {
   // (empty), without copying it; the caller reads the packet from `bytes`. Otherwise returns false and
   // changes nothing, and the caller pushes the bytes as usual.
   bool accept_whole_packet(std::span<const std::uint8_t> bytes);
+
+  // The first bytes of a packet the caller expects again and again (header, ID, LEN, INST) with their CRC,
+  // so that accept_whole_packet() compares them instead of checking and CRC'ing them: 8 of a 21-byte Sync
+  // Read reply's 19 CRC'd bytes (2026-12-12). Made by make_prefix(), which refuses (valid false, never
+  // matching) what the receiver would not frame.
+  struct PacketPrefix {
+    std::array<std::uint8_t, kInstructionIndex + 1> bytes{};
+    std::array<std::uint32_t, 2> words_le{};  // the same bytes, compared as two words
+    std::uint16_t crc = 0;
+    std::size_t packet_size = 0;  // header to CRC, from LEN
+    bool valid = false;
+  };
+  static PacketPrefix make_prefix(std::uint8_t id, std::uint16_t length_field, std::uint8_t instruction);
+  // accept_whole_packet(bytes) for a packet that starts with prefix.bytes: the same outcome, cheaper.
+  bool accept_whole_packet(std::span<const std::uint8_t> bytes, const PacketPrefix& prefix);
   // Continues re-scanning bytes already held (after a failure or a packet); kNone when all are processed.
   RxEvent poll();
   // Tells the receiver the line has been quiet for quiet_us since the last byte (the caller's clock, any
@@ -202,6 +218,40 @@ inline bool Receiver::accept_whole_packet(std::span<const std::uint8_t> bytes) {
   const std::size_t size = whole_packet_size(bytes);
   if (size == 0 || size != bytes.size()) return false;
   const std::uint16_t crc = crc16(bytes.first(size - kCrcBytes));
+  if (crc != static_cast<std::uint16_t>(bytes[size - 2] | (bytes[size - 1] << 8))) return false;
+  ++stats_.packets;
+  return true;
+}
+
+inline Receiver::PacketPrefix Receiver::make_prefix(std::uint8_t id, std::uint16_t length_field,
+                                                    std::uint8_t instruction) {
+  PacketPrefix prefix;
+  for (std::size_t i = 0; i < kHeaderBytes; ++i) prefix.bytes[i] = kHeader[i];
+  prefix.bytes[kIdIndex] = id;
+  prefix.bytes[kLengthLowIndex] = static_cast<std::uint8_t>(length_field);
+  prefix.bytes[kLengthHighIndex] = static_cast<std::uint8_t>(length_field >> 8);
+  prefix.bytes[kInstructionIndex] = instruction;
+  prefix.packet_size = kPreambleBytes + length_field;
+  // Exactly the packets whole_packet_size() frames; the packet must also have bytes after INST to CRC.
+  prefix.valid = is_packet_id(id) && length_field >= kMinInstructionLength &&
+                 length_field <= kMaxLengthField && is_known_instruction(instruction) &&
+                 prefix.packet_size > prefix.bytes.size() + kCrcBytes;
+  prefix.crc = crc16(prefix.bytes);
+  static_assert(kInstructionIndex + 1 == 8);
+  prefix.words_le = {load_u32_le(std::span<const std::uint8_t, 4>(prefix.bytes.data(), 4)),
+                     load_u32_le(std::span<const std::uint8_t, 4>(prefix.bytes.data() + 4, 4))};
+  return prefix;
+}
+
+inline bool Receiver::accept_whole_packet(std::span<const std::uint8_t> bytes, const PacketPrefix& prefix) {
+  if (!prefix.valid || held_ != 0 || packet_pending_ || stale_end_ != 0 || bytes.size() != prefix.packet_size)
+    return false;
+  if (load_u32_le(bytes.subspan<0, 4>()) != prefix.words_le[0] ||
+      load_u32_le(bytes.subspan<4, 4>()) != prefix.words_le[1])
+    return false;
+  const std::size_t size = prefix.packet_size;
+  const std::uint16_t crc =
+      crc16_update(prefix.crc, bytes.subspan(prefix.bytes.size(), size - kCrcBytes - prefix.bytes.size()));
   if (crc != static_cast<std::uint16_t>(bytes[size - 2] | (bytes[size - 1] << 8))) return false;
   ++stats_.packets;
   return true;
