@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 #include <vector>
 
@@ -174,11 +175,89 @@ TEST(ArmBus, WritesGoalCurrentsInOneSyncWrite) {
   EXPECT_FALSE(arm.write_goal_currents(std::span(currents).first(2)));  // wrong count: refused
 }
 
+// The in-place Sync Read path against a reference built from the receiver alone: the same stream, pushed
+// byte by byte through a Receiver and decoded with decode_status, gives the readings ArmBus must report
+// (first usable reply per servo asked, no error) and the receiver statistics it must count. The streams mix
+// good replies with the cases the in-place path hands over: FD and FF FF FD in the data (stuffed on the
+// wire), error replies, bit flips, replies out of order, duplicated, missing, and noise between replies.
+TEST(ArmBus, InPlaceSyncReadEqualsTheReceiverPath) {
+  const std::vector<std::uint8_t> ids{1, 2, 3, 4, 5, 6, 7, 8, 9};
+  std::mt19937 rng(4);
+  for (int trial = 0; trial < 3000; ++trial) {
+    ScriptedBus bus;
+    StepClock clock;
+    ArmBus<ScriptedBus, StepClock> arm(bus, clock);
+    ASSERT_EQ(arm.configure({ids, ReadMode::kSyncRead, 800'000, 0, 3}), Result::kOk);
+    std::vector<std::uint8_t> order(ids);
+    if (trial % 7 == 3) std::swap(order[rng() % 9], order[rng() % 9]);
+    for (const std::uint8_t id : order) {
+      if (trial % 5 == 1 && rng() % 9 == 0) continue;  // missing
+      std::array<std::uint8_t, 10> d{};
+      for (auto& b : d) {
+        const unsigned r = rng() % 8;
+        b = r == 0 ? 0xFD : r == 1 ? 0xFF : static_cast<std::uint8_t>(rng());
+      }
+      if (trial % 4 == 0 && rng() % 3 == 0) {  // FF FF FD somewhere in the data: stuffed
+        const std::size_t at = rng() % 8;
+        d[at] = 0xFF;
+        d[at + 1] = 0xFF;
+        d[at + 2] = 0xFD;
+      }
+      const std::uint8_t err = rng() % 20 == 0 ? static_cast<std::uint8_t>(1 + rng() % 7) : std::uint8_t{0};
+      const std::size_t before = bus.reply.size();
+      append_status(bus.reply, id, d, static_cast<std::uint8_t>(err | (rng() % 10 == 0 ? 0x80 : 0)));
+      if (trial % 3 == 2 && rng() % 6 == 0)  // a bit flip anywhere in this reply
+        bus.reply[before + rng() % (bus.reply.size() - before)] ^=
+            static_cast<std::uint8_t>(1u << (rng() % 8));
+      if (trial % 6 == 5 && rng() % 5 == 0) bus.reply.push_back(static_cast<std::uint8_t>(rng()));  // noise
+      if (trial % 11 == 7 && rng() % 9 == 0) append_status(bus.reply, id, d);                       // twice
+    }
+    ArmFeedback fb;
+    arm.read_feedback(fb);
+    // Reference: the bytes ArmBus took (it stops once every servo answered), through the receiver byte by
+    // byte, then decode_status, first usable reply per servo.
+    Receiver rx;
+    std::array<ServoFeedback, 9> want{};
+    std::array<std::uint8_t, 64> params{};
+    for (std::size_t k = 0; k < bus.at; ++k) {
+      const std::uint8_t b = bus.reply[k];
+      for (RxEvent e = rx.push_byte(b); e != RxEvent::kNone; e = rx.poll()) {
+        StatusPacket st;
+        if (e != RxEvent::kPacketReady ||
+            decode_status(rx.packet(), params, st, CrcCheck::kAlreadyVerified) != Result::kOk)
+          continue;
+        const auto it = std::find(ids.begin(), ids.end(), st.id);
+        if (it == ids.end() || st.params.size() != 10 || error_number(st.error) != ErrorNumber::kNone)
+          continue;
+        ServoFeedback& f = want[static_cast<std::size_t>(it - ids.begin())];
+        if (f.valid) continue;
+        f.current_lsb = static_cast<std::int16_t>(st.params[0] | (st.params[1] << 8));
+        std::uint32_t v = 0, q = 0;
+        ASSERT_TRUE(read_le(st.params, 2, 4, v) && read_le(st.params, 6, 4, q));
+        f.velocity_lsb = static_cast<std::int32_t>(v);
+        f.position_ticks = static_cast<std::int32_t>(q);
+        f.servo_error = st.error;
+        f.valid = true;
+      }
+    }
+    for (std::size_t i = 0; i < 9; ++i) {
+      ASSERT_EQ(fb.servos[i].valid, want[i].valid) << "trial " << trial << " servo " << i;
+      if (!want[i].valid) continue;
+      EXPECT_EQ(fb.servos[i].current_lsb, want[i].current_lsb);
+      EXPECT_EQ(fb.servos[i].velocity_lsb, want[i].velocity_lsb);
+      EXPECT_EQ(fb.servos[i].position_ticks, want[i].position_ticks);
+      EXPECT_EQ(fb.servos[i].servo_error, want[i].servo_error);
+    }
+    EXPECT_EQ(arm.receiver_statistics().packets, rx.stats().packets) << "trial " << trial;
+    EXPECT_EQ(arm.receiver_statistics().crc_errors, rx.stats().crc_errors) << "trial " << trial;
+  }
+}
+
 // write_goal_currents() patches a packet encoded at configure(): the bytes must be encode_sync_write()'s for
 // any currents, including those whose bytes are FF or FD (the stuffing pattern's), and any servo IDs.
 TEST(ArmBus, PatchedGoalCurrentWriteEqualsTheFullEncoder) {
   const std::vector<std::vector<std::uint8_t>> id_sets = {
-      {1, 2, 3, 4, 5, 6, 7, 8, 9}, {252, 0, 0xFC, 0xFB, 17}, {42}, {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12}};
+      {1, 2, 3, 4, 5, 6, 7, 8, 9}, {252, 0, 0xFB, 0xFA, 17}, {42}, {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12}};
   std::mt19937 rng(20261212);
   const std::array<std::int16_t, 6> edges{
       -1, -3, 0x7FFF, -0x8000, static_cast<std::int16_t>(0xFDFF), static_cast<std::int16_t>(0xFFFD)};
