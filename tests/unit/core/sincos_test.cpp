@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <numbers>
@@ -41,7 +42,9 @@ TEST(SinCosFloat, WithinOneUlpOfOneOverTheFastRange) {
   check(-0.0f);
   check(8192.0f);
   check(-8192.0f);
-  RecordProperty("max_abs_error", std::to_string(worst));
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3g", worst);
+  RecordProperty("max_abs_error", text);  // 7.76e-08 (2026-12-12, docs/firmware.md)
   EXPECT_LE(worst, 1.2e-7) << worst;
 }
 
