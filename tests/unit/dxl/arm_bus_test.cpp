@@ -253,6 +253,21 @@ TEST(ArmBus, InPlaceSyncReadEqualsTheReceiverPath) {
   }
 }
 
+// A configure() that fails after a good one leaves no fast path of the old layout: the write is encoded in
+// full for the IDs now held, and a reply is matched to the servos now asked.
+TEST(ArmBus, AFailedReconfigureLeavesNoStaleFastPath) {
+  ScriptedBus bus;
+  StepClock clock;
+  ArmBus<ScriptedBus, StepClock> arm(bus, clock);
+  ASSERT_EQ(arm.configure({kIds, ReadMode::kSyncRead, 800'000, 0, 3}), Result::kOk);
+  const std::array<std::uint8_t, 3> repeated{4, 5, 4};  // refused: an ID twice
+  EXPECT_NE(arm.configure({repeated, ReadMode::kSyncRead, 800'000, 0, 3}), Result::kOk);
+  append_status(bus.reply, kIds[0], feedback_bytes(1, 2, 3));
+  ArmFeedback fb;
+  arm.read_feedback(fb);
+  EXPECT_FALSE(fb.servos[0].valid);  // servo 1 was not asked this time
+}
+
 // write_goal_currents() patches a packet encoded at configure(): the bytes must be encode_sync_write()'s for
 // any currents, including those whose bytes are FF or FD (the stuffing pattern's), and any servo IDs.
 TEST(ArmBus, PatchedGoalCurrentWriteEqualsTheFullEncoder) {

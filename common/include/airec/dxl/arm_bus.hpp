@@ -77,6 +77,9 @@ class ArmBus {
   ArmBus(Bus& bus, Clock& clock) : bus_(bus), clock_(clock) {}
 
   Result configure(const ArmBusConfig& config) {
+    // A configuration that fails part-way must not leave the fast paths laid out for the previous one.
+    write_template_size_ = 0;
+    reply_prefixes_.fill(Receiver::PacketPrefix{});
     if (config.ids.empty() || config.ids.size() > kMaxArmServos) return Result::kBadArgument;
     count_ = config.ids.size();
     for (std::size_t i = 0; i < count_; ++i) ids_[i] = config.ids[i];
