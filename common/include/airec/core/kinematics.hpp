@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "airec/core/arm_model.hpp"
+#include "airec/core/sincos.hpp"
 
 namespace airec::core {
 
@@ -37,7 +38,9 @@ Mat3<Scalar> axis_angle_rotation(const Vec3<Scalar>& unit_axis, Scalar angle_rad
 // R * Rot(axis k, angle): a rotation about a frame axis only mixes two columns of R.
 template <typename Scalar>
 void rotate_about_principal_axis(Mat3<Scalar>& r, int axis, Scalar s, Scalar c) {
-  const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+  // The two other axes by table: (axis + 1) % 3 and (axis + 2) % 3 cost 14 integer instructions on the M4.
+  static constexpr int kNextAxis[3] = {1, 2, 0};
+  const int a = kNextAxis[axis], b = kNextAxis[a];
   const Vec3<Scalar> col_a = r.col(a);
   const Vec3<Scalar> col_b = r.col(b);
   r.col(a) = c * col_a + s * col_b;
@@ -61,7 +64,9 @@ void compute_chain_pose(const ArmModel<Scalar>& model, const JointVec<Scalar>& q
     if (joint.principal_axis >= 0) {
       pose.axis_world[k] = joint.principal_axis_sign * rotation.col(joint.principal_axis);
       const Scalar angle = joint.principal_axis_sign * q_rad[i];
-      rotate_about_principal_axis(rotation, joint.principal_axis, std::sin(angle), std::cos(angle));
+      Scalar s, c;
+      sin_cos(angle, s, c);
+      rotate_about_principal_axis(rotation, joint.principal_axis, s, c);
     } else {
       pose.axis_world[k] = rotation * joint.axis;
       rotation = rotation * axis_angle_rotation(joint.axis, q_rad[i]);
