@@ -91,13 +91,15 @@ TEST(BridgeLoop, RelaysALiveSessionAndItsRecordingReplaysIdentically) {
     const ArmPipelineStats& p = report.pipeline.arms[k];
     EXPECT_TRUE(p.follower_pose_known);
     EXPECT_TRUE(p.clock_offset_known);
-    EXPECT_NEAR(static_cast<double>(p.leader_minus_host_us), kLeaderAhead_us, 2000.0);
+    // The estimate is off by at most half the round trip (plus the reply's own queueing on a loaded machine).
+    EXPECT_NEAR(static_cast<double>(p.leader_minus_host_us), kLeaderAhead_us,
+                static_cast<double>(p.time_sync_round_trip_us) / 2 + 2000.0);
     EXPECT_GT(p.commands_sent, 900u) << k;  // ~1200 ticks minus start-up
     EXPECT_EQ(p.state, BridgeState::kEstop);
     EXPECT_GT(report.arms[k].bridge_latency.count(), 500u);
     EXPECT_GT(report.arms[k].end_to_end_latency.count(), 500u);
     // Loose: a loaded CI machine, no real-time priority. The benchmark measures this properly.
-    EXPECT_LT(report.arms[k].bridge_latency.percentile_us(0.5), 1000.0);
+    EXPECT_LT(report.arms[k].bridge_latency.percentile_us(0.5), 5000.0);
   }
   EXPECT_EQ(report.pipeline.estops, 1u);
   // The follower moved from 0.15 toward the leader's ~0.2 before the e-stop, and stopped there.
