@@ -139,7 +139,10 @@ bool configure_loop() {
   fw::DxlJointBusConfig jb;
   jb.joint_count = fw::kLeaderJointCount;
   jb.ids = kServoIds;
-  jb.read_mode = dxl::ReadMode::kSyncRead;  // a corrupted reply then costs one joint for one tick, not all
+  // The XM430/XM540 answer Fast Sync Read (firmware 45+): one combined reply, 134 bytes for nine servos
+  // instead of 189, one servo latency and ~1,000 fewer instructions a tick. The price: a corrupted reply
+  // loses all nine joints for that tick, not one (docs/dynamixel.md). kSyncRead stays selectable.
+  jb.read_mode = dxl::ReadMode::kFastSyncRead;
   jb.reply_timeout_ns = kReplyTimeout_ns;
   jb.return_delay_us = 0;
   if (g_joint_bus.configure(jb) != dxl::Result::kOk) return false;
@@ -333,8 +336,8 @@ int main() {
   const bool servos_ok = g_checks.check(set_up_servos(),
                                         "setup: 9 servos configured over UART0 (ping, model, "
                                         "return delay 0, current mode, bus watchdog, torque on)");
-  const bool loop_ok =
-      g_checks.check(configure_loop(), "setup: joint bus (Sync Read, 9 servos) and leader app configured");
+  const bool loop_ok = g_checks.check(
+      configure_loop(), "setup: joint bus (Fast Sync Read, 9 servos) and leader app configured");
   if (!servos_ok || !loop_ok) {
     sh::write0("AIREC CLOSED LOOP FAIL\n");
     return 1;

@@ -2,9 +2,10 @@
 // bench_full_tick_begin() / bench_full_tick_end() (firmware/app/bench_markers.hpp), in the tick-bench image
 // (tick_bench_main.cpp; a second LeaderApp with its Dynamixel bus does not fit the self-test image's 16 KiB
 // next to its own, by 2.9 KiB):
-//   - the Dynamixel codec's input side: ArmBus::read_feedback() encodes the Sync Read request and decodes the
-//     nine status replies (real Protocol 2.0 bytes, CRC-checked by dxl::Receiver), DxlJointBus converts them
-//     to rad and rad/s;
+//   - the Dynamixel codec's input side: ArmBus::read_feedback() sends the Fast Sync Read request and decodes
+//     the nine servos' combined reply (real Protocol 2.0 bytes, CRC-checked as dxl::Receiver checks them;
+//     kReadMode below selects the Sync Read's nine status replies instead), DxlJointBus converts them to rad
+//     and rad/s;
 //   - LeaderApp's validation, LeaderCore<float>::step (gravity + SHC + Goal Current; inside it the core-only
 //     markers bench_tick_begin/end), the stage watchdog, LoopAccounting;
 //   - the codec's output side: the Sync Write of nine Goal Currents;
@@ -40,7 +41,8 @@ namespace airec::firmware::test {
 // timing, are what is measured).
 class ReplayServoBus {
  public:
-  static constexpr std::size_t kCapacity = 256;  // nine 21-byte status packets, with room for stuffing
+  static constexpr std::size_t kCapacity =
+      256;  // nine 21-byte status packets with room for stuffing, or one of 134
 
   bool send(std::span<const std::uint8_t> tx) {
     bytes_sent_ += tx.size();
@@ -86,6 +88,8 @@ class TickBench {
   using JointBus = DxlJointBus<ReplayServoBus, Clock>;
   using App = LeaderApp<Clock, Watchdog, JointBus>;
   static constexpr std::size_t kServos = 9;  // joints 1..8, then the gripper trigger
+  // The leader's read (firmware/boards/*, LeaderSession): one combined reply for the nine servos.
+  static constexpr dxl::ReadMode kReadMode = dxl::ReadMode::kFastSyncRead;
 
   TickBench(Clock& clock, Watchdog& watchdog)
       : clock_(clock), joint_bus_(bus_, clock), app_(clock, watchdog, joint_bus_), link_(port_, app_) {}
@@ -94,7 +98,7 @@ class TickBench {
     DxlJointBusConfig jb;
     jb.joint_count = arm.joint_count;
     jb.ids = kIds;
-    jb.read_mode = dxl::ReadMode::kSyncRead;  // nine status packets: the more expensive decode of the two
+    jb.read_mode = kReadMode;
     jb.reply_timeout_ns = 2'000'000;
     if (joint_bus_.configure(jb) != dxl::Result::kOk) return core::Status::kBadParameter;
     const core::Status s = app_.configure(arm, config);
@@ -136,6 +140,8 @@ class TickBench {
     if (plant.read_joints(r) != BusStatus::kOk) return false;
     constexpr float kRadPerSecondPerLsb = 0.229f * 2.0f * std::numbers::pi_v<float> / 60.0f;
     bus_.clear();
+    std::array<std::array<std::uint8_t, dxl::xm::kPresentFeedbackBlock.size_bytes>, kServos> data{};
+    std::array<dxl::FastReadSegment, kServos> segments{};
     for (std::size_t i = 0; i < kServos; ++i) {
       const bool joint = static_cast<int>(i) < app_.joint_count();
       const float q = joint ? r.position_rad[static_cast<int>(i)] : 0.0f;
@@ -144,12 +150,21 @@ class TickBench {
       const std::int32_t ticks = core::rad_to_ticks<float>(core::ServoAngleMap{}, q);
       const auto velocity = static_cast<std::int32_t>(std::lround(dq / kRadPerSecondPerLsb));
       const std::int16_t current = joint ? app_.last_currents()[i] : std::int16_t{0};
-      std::array<std::uint8_t, dxl::xm::kPresentFeedbackBlock.size_bytes> data{};
-      dxl::store_u16_le(std::span<std::uint8_t, 2>(data.data(), 2), static_cast<std::uint16_t>(current));
-      dxl::store_u32_le(std::span<std::uint8_t, 4>(data.data() + 2, 4), static_cast<std::uint32_t>(velocity));
-      dxl::store_u32_le(std::span<std::uint8_t, 4>(data.data() + 6, 4), static_cast<std::uint32_t>(ticks));
-      std::array<std::uint8_t, 64> packet{};
-      const dxl::EncodeResult e = dxl::encode_status(kIds[i], 0, data, packet);
+      std::uint8_t* d = data[i].data();
+      dxl::store_u16_le(std::span<std::uint8_t, 2>(d, 2), static_cast<std::uint16_t>(current));
+      dxl::store_u32_le(std::span<std::uint8_t, 4>(d + 2, 4), static_cast<std::uint32_t>(velocity));
+      dxl::store_u32_le(std::span<std::uint8_t, 4>(d + 6, 4), static_cast<std::uint32_t>(ticks));
+      segments[i] = {kIds[i], 0, data[i]};
+      if constexpr (kReadMode == dxl::ReadMode::kSyncRead) {
+        std::array<std::uint8_t, 64> packet{};
+        const dxl::EncodeResult e = dxl::encode_status(kIds[i], 0, data[i], packet);
+        if (!e.ok() || !bus_.append(std::span<const std::uint8_t>(packet.data(), e.size_bytes))) return false;
+      }
+    }
+    if constexpr (kReadMode == dxl::ReadMode::kFastSyncRead) {
+      // The combined reply the nine servos put on the line, each appending its part and running CRC.
+      std::array<std::uint8_t, ReplayServoBus::kCapacity> packet{};
+      const dxl::EncodeResult e = dxl::encode_fast_read_reply(segments, packet);
       if (!e.ok() || !bus_.append(std::span<const std::uint8_t>(packet.data(), e.size_bytes))) return false;
     }
     return true;

@@ -23,6 +23,7 @@ namespace mps2 = airec::board::mps2_an386;
 namespace sh = airec::board::semihosting;
 namespace core = airec::core;
 namespace fw = airec::firmware;
+namespace dxl = airec::dxl;
 
 constexpr int kTicks = 2000;
 constexpr std::uint32_t kWatchdogTimeoutTicks = 50;
@@ -32,6 +33,8 @@ fw::test::InImagePlant g_plant;
 fw::test::TickBench<mps2::SysTickClock, mps2::SoftwareWatchdog> g_bench{mps2::board().clock,
                                                                         mps2::board().watchdog};
 fw::test::Checks g_checks;
+
+constexpr bool kFast = decltype(g_bench)::kReadMode == dxl::ReadMode::kFastSyncRead;
 
 }  // namespace
 
@@ -46,7 +49,8 @@ int main() {
       d.running() && g_bench.configure(g_calibration.data.arm, g_calibration.config) == core::Status::kOk &&
           g_plant.configure(g_calibration.data.arm, core::kXm430W350, fw::test::PlantSettings{}) ==
               core::Status::kOk,
-      "boot from the blob; Dynamixel joint bus (Sync Read, 9 servos) and plant configured");
+      kFast ? "boot from the blob; Dynamixel joint bus (Fast Sync Read, 9 servos) and plant configured"
+            : "boot from the blob; Dynamixel joint bus (Sync Read, 9 servos) and plant configured");
   if (!ready) {
     sh::write0("AIREC TICK BENCH FAIL\n");
     return 1;
@@ -75,8 +79,9 @@ int main() {
   g_checks.check(arm.statistics().reads == static_cast<std::uint32_t>(kTicks) &&
                      arm.statistics().writes == static_cast<std::uint32_t>(kTicks) &&
                      arm.statistics().missing_replies == 0 && arm.receiver_statistics().crc_errors == 0 &&
-                     arm.receiver_statistics().packets == 9u * kTicks,
-                 "every tick decoded nine status packets and encoded one Sync Write");
+                     arm.receiver_statistics().packets == (kFast ? 1u : 9u) * kTicks,
+                 kFast ? "every tick decoded one combined reply of nine servos and encoded one Sync Write"
+                       : "every tick decoded nine status packets and encoded one Sync Write");
   // A reply carries whole encoder ticks (2 pi / 4096 = 1.53 mrad): the plant's position rounded to one.
   g_checks.check(worst_read_error_rad <= 0.0008f,
                  "the positions decoded equal the plant's within half an encoder tick");

@@ -36,7 +36,7 @@ struct CountingWatchdog {
 
 struct LeaderSessionOptions {
   std::uint8_t return_delay_2us = 0;
-  dxl::ReadMode read_mode = dxl::ReadMode::kSyncRead;
+  dxl::ReadMode read_mode = dxl::ReadMode::kFastSyncRead;          // the leader firmware's default read
   dxl::xm::OperatingMode mode = dxl::xm::OperatingMode::kCurrent;  // kCurrentBasedPosition: servo-native SHC
   bool gravity_feedforward = true;
   bool shc_enabled = true;
@@ -105,6 +105,7 @@ class LeaderSession {
   sim::SimServo& servo(std::size_t i) { return *servos_[i]; }
   sim::SimulatedOperator* hand() { return operator_.get(); }
   auto& app() { return app_; }
+  const LeaderSessionOptions& options() const { return options_; }
   auto& joint_bus() { return joint_bus_; }
   const core::LeaderCoreConfig<float>& core_config() const { return config_; }
   const core::ArmModel<float>& model() const { return model_; }

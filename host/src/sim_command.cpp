@@ -19,7 +19,7 @@ struct SimLeaderOptions {
   std::uint64_t seed = 1;
   std::string shc = "compare";  // on, off, compare
   int return_delay_us = 0;
-  std::string read = "sync";
+  std::string read = "fast";  // the leader firmware's default read
   bool json = false;
 };
 

@@ -2,6 +2,8 @@
 // bus.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -62,8 +64,12 @@ TEST(LoopHil, TwoRunsWithOneSeedAreBitIdentical) {
               a.joints.size() / 8);
 }
 
+// With Sync Read each servo's reply is its own packet, so a fault costs that joint alone: this test measures
+// that isolation and so reads with Sync Read (the Fast Sync Read default's figures are the next test's).
 TEST(LoopHil, CorruptAndMissingRepliesAreCountedAndNeverActedOn) {
-  HilRig rig;
+  HilOptions o;
+  o.read_mode = dxl::ReadMode::kSyncRead;
+  HilRig rig(o);
   hold_and_move(rig, 1);
   sim::FaultConfig faults;
   faults.corrupt_probability = 0.1;
@@ -95,8 +101,56 @@ TEST(LoopHil, CorruptAndMissingRepliesAreCountedAndNeverActedOn) {
   EXPECT_LT(worst_used_error, 0.02);
 }
 
+// The combined reply of a Fast Sync Read has one CRC for the nine servos: one servo's corrupted or missing
+// part loses the whole read for that tick. The loop then holds every joint at its last good position (at
+// rest) for the tick, counts a bus read error and withholds the watchdog kick; it never acts on the damaged
+// bytes, and isolated faults are ridden out.
+TEST(LoopHil, FastSyncReadLosesTheWholeReadForOneTickPerFault) {
+  HilRig rig;  // the default: Fast Sync Read
+  ASSERT_EQ(rig.options().read_mode, dxl::ReadMode::kFastSyncRead);
+  hold_and_move(rig, 1);
+  sim::FaultConfig faults;
+  faults.corrupt_probability = 0.1;
+  faults.drop_probability = 0.1;
+  rig.bus().set_faults(2, faults);  // joint3's servo
+  std::array<double, 8> worst_used_error{};
+  rig.set_on_tick([&] {
+    if (rig.app().state() != firmware::AppState::kRunning) return;
+    const auto q = rig.joint_positions_rad();
+    for (std::size_t j = 0; j < 8; ++j)
+      worst_used_error[j] =
+          std::max(worst_used_error[j],
+                   std::fabs(static_cast<double>(rig.app().used_position_rad()[static_cast<int>(j)]) - q[j]));
+  });
+  rig.run_ticks(2000);
+  const sim::FaultCounters injected = rig.bus().fault_counters(2);
+  const auto& arm = rig.joint_bus().arm_bus();
+  const double worst = *std::max_element(worst_used_error.begin(), worst_used_error.end());
+  std::printf(
+      "  Fast Sync Read, injected: %u corrupted, %u dropped of %u answers; detected: %u CRC errors, %u "
+      "incomplete reads, %u missing servo replies, %u bus read errors, %u readings rejected; worst error of "
+      "a "
+      "joint angle used: %.4f rad\n",
+      injected.corrupted, injected.dropped, injected.answers, arm.receiver_statistics().crc_errors,
+      arm.statistics().incomplete_reads, arm.statistics().missing_replies, rig.app().faults().bus_read_errors,
+      rig.app().faults().rejected_readings, worst);
+  EXPECT_GT(injected.corrupted, 100u);
+  EXPECT_GT(injected.dropped, 100u);
+  // A corrupted part fails the packet's CRC; a dropped one ends the reply early (no CRC to fail).
+  EXPECT_EQ(arm.receiver_statistics().crc_errors, injected.corrupted);
+  EXPECT_EQ(arm.statistics().incomplete_reads, injected.corrupted + injected.dropped);
+  EXPECT_EQ(arm.statistics().missing_replies, 9u * (injected.corrupted + injected.dropped));
+  // No servo answered in those reads: each is a bus read error, and no single reading is rejected.
+  EXPECT_EQ(rig.app().faults().bus_read_errors, injected.corrupted + injected.dropped);
+  EXPECT_EQ(rig.app().faults().rejected_readings, 0u);
+  EXPECT_EQ(rig.app().state(), firmware::AppState::kRunning);
+  EXPECT_LT(worst, 0.02);  // every joint, not only joint3, is held a tick now and then
+}
+
 TEST(LoopHil, AServoThatVanishesIsReportedWithinBoundedTicks) {
-  HilRig rig;
+  HilOptions o;
+  o.read_mode = dxl::ReadMode::kSyncRead;  // the joint is named; with Fast Sync Read see the next test
+  HilRig rig(o);
   hold_and_move(rig, 2);
   rig.run_ticks(500);
   ASSERT_EQ(rig.app().state(), firmware::AppState::kRunning);
@@ -118,6 +172,33 @@ TEST(LoopHil, AServoThatVanishesIsReportedWithinBoundedTicks) {
   EXPECT_LE(ticks_to_stop, 12);
   EXPECT_EQ(rig.app().faults().stop_joint, 7);
   for (std::int16_t c : rig.app().last_currents()) EXPECT_EQ(c, 0);  // limp, not driving on stale data
+}
+
+// With Fast Sync Read a servo that vanishes cuts every combined reply short: the whole read fails each tick,
+// so the loop stops on failing bus reads (not on one joint) within the same bound, and goes limp.
+TEST(LoopHil, WithFastSyncReadAVanishedServoStopsTheLoopWithinBoundedTicks) {
+  HilRig rig;
+  hold_and_move(rig, 2);
+  rig.run_ticks(500);
+  ASSERT_EQ(rig.app().state(), firmware::AppState::kRunning);
+  sim::FaultConfig gone;
+  gone.vanished = true;
+  rig.bus().set_faults(7, gone);
+  int ticks_to_report = -1, ticks_to_stop = -1;
+  for (int t = 1; t <= 50; ++t) {
+    rig.run_ticks(1);
+    if (ticks_to_report < 0 && (rig.joint_bus().last_feedback().vanished_mask & (1u << 7)))
+      ticks_to_report = t;
+    if (ticks_to_stop < 0 && rig.app().state() == firmware::AppState::kFaultStop) ticks_to_stop = t;
+  }
+  std::printf("  Fast Sync Read, servo 8 vanished: reported after %d ticks, fault stop after %d ticks\n",
+              ticks_to_report, ticks_to_stop);
+  ASSERT_GT(ticks_to_report, 0);
+  EXPECT_LE(ticks_to_report, 5);
+  ASSERT_GT(ticks_to_stop, 0);
+  EXPECT_LE(ticks_to_stop, 12);
+  EXPECT_EQ(rig.app().faults().stop_reason, firmware::FaultStopReason::kBusReadsFailing);
+  for (std::int16_t c : rig.app().last_currents()) EXPECT_EQ(c, 0);
 }
 
 void print_timing(const char* what, const core::LoopStatistics& s, std::uint32_t read_ns) {
@@ -149,7 +230,8 @@ TEST(LoopHil, AtFourMbpsWithReturnDelayZeroATickFitsInOneMillisecond) {
 
 TEST(LoopHil, WithTheDefaultReturnDelayTheLoopReportsOverruns) {
   HilOptions o;
-  o.return_delay_2us = 250;  // the factory setting: 500 us per servo
+  o.read_mode = dxl::ReadMode::kSyncRead;  // nine return delays a read: the worst case
+  o.return_delay_2us = 250;                // the factory setting: 500 us per servo
   HilRig rig(o);
   rig.run_ticks(200);
   const auto& s = rig.app().loop_statistics();

@@ -167,8 +167,11 @@ bool configure_loop() {
   for (int j = 0; running && j < jb.joint_count; ++j)
     jb.angle_maps[static_cast<std::size_t>(j)] =
         g_calibration.data.servos[static_cast<std::size_t>(j)].angle_map;
-  jb.read_mode = dxl::ReadMode::kSyncRead;  // a corrupted reply then costs one joint for one tick, not all
-  jb.return_delay_us = 0;                   // reply timeout computed by ArmBus from 4 Mbit/s
+  // The XM430/XM540 answer Fast Sync Read (firmware 45+): one combined reply, 134 bytes for nine servos
+  // instead of 189, one servo latency and ~1,000 fewer instructions a tick. The price: a corrupted reply
+  // loses all nine joints for that tick, not one (docs/dynamixel.md). kSyncRead stays selectable.
+  jb.read_mode = dxl::ReadMode::kFastSyncRead;
+  jb.return_delay_us = 0;  // reply timeout computed by ArmBus from 4 Mbit/s
   if (g_joint_bus.configure(jb) != dxl::Result::kOk) return false;
   if (!running) return true;  // the safe state: read (for the host), never drive
   if (g_app.configure(g_calibration.data.arm, g_calibration.config) != core::Status::kOk) return false;

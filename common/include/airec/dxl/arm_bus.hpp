@@ -80,6 +80,7 @@ class ArmBus {
     // A configuration that fails part-way must not leave the fast paths laid out for the previous one.
     write_template_size_ = 0;
     reply_prefixes_.fill(Receiver::PacketPrefix{});
+    fast_reply_prefix_ = Receiver::PacketPrefix{};
     if (config.ids.empty() || config.ids.size() > kMaxArmServos) return Result::kBadArgument;
     count_ = config.ids.size();
     for (std::size_t i = 0; i < count_; ++i) ids_[i] = config.ids[i];
@@ -94,6 +95,8 @@ class ArmBus {
                                read_request_);
     if (!r.ok()) return r.result;
     read_request_size_ = r.size_bytes;
+    request_wire_ns_ =
+        static_cast<std::uint32_t>(read_request_size_ * 10ull * 1'000'000'000ull / bus_.baud_rate());
     // Unstuffed reply sizes; stuffing can only add bytes, which read_feedback() then waits for.
     const std::size_t data = xm::kPresentFeedbackBlock.size_bytes;
     expected_reply_bytes_ = mode_ == ReadMode::kFastSyncRead
@@ -113,6 +116,10 @@ class ArmBus {
       reply_prefixes_[i] =
           Receiver::make_prefix(ids_[i], static_cast<std::uint16_t>(kSyncReplyBytes - kPreambleBytes),
                                 static_cast<std::uint8_t>(Instruction::kStatus));
+    if (mode_ == ReadMode::kFastSyncRead)
+      fast_reply_prefix_ = Receiver::make_prefix(
+          kBroadcastId, static_cast<std::uint16_t>(expected_reply_bytes_ - kPreambleBytes),
+          static_cast<std::uint8_t>(Instruction::kStatus));
     prepare_goal_current_write();
     return Result::kOk;
   }
@@ -135,17 +142,23 @@ class ArmBus {
     if (!bus_.send(std::span<const std::uint8_t>(read_request_.data(), read_request_size_))) {
       ++stats_.send_failures;
     } else {
-      const std::uint64_t deadline = clock_.now_ns() + timeout_ns_;
+      // From the end of the request on the wire (start + its wire time), without a clock read after send()
+      // (~50 instructions on the M4, 2026-12-12). The replies cannot start earlier, so a send() that returns
+      // before its bytes are out (DMA, QEMU's UART) no longer shortens the wait; one that blocks past the
+      // wire time shortens it by its overhead, microseconds against kReplyTimeoutMargin_ns.
+      const std::uint64_t deadline = start + request_wire_ns_ + timeout_ns_;
       std::size_t answered = 0;
       std::size_t want =
           expected_reply_bytes_ < rx_buffer_.size() ? expected_reply_bytes_ : rx_buffer_.size();
       while (answered < count_) {
         const std::size_t n = bus_.receive(std::span<std::uint8_t>(rx_buffer_.data(), want), deadline);
-        // A Sync Read's replies are taken in place while they come as expected. Anything else goes through
-        // the receiver up to its next event, as feed() would push it, and then in place is tried again, so
-        // that the replies after an odd one are not all decoded the slow way.
+        // Replies are taken in place while they come as expected (a Sync Read's nine, a Fast Sync Read's
+        // one). Anything else goes through the receiver up to its next event, as feed() would push it, and
+        // then in place is tried again, so that the replies after an odd one are not all decoded the slow
+        // way.
         for (std::size_t at = 0; at < n;) {
-          if (mode_ == ReadMode::kSyncRead) at += take_replies_in_place(at, n, out, answered);
+          at += mode_ == ReadMode::kSyncRead ? take_replies_in_place(at, n, out, answered)
+                                             : take_fast_reply_in_place(at, n, out, answered);
           if (at == n) break;
           RxEvent e = RxEvent::kNone;
           at += rx_.push_bytes(std::span<const std::uint8_t>(rx_buffer_.data() + at, n - at), e);
@@ -269,9 +282,39 @@ class ArmBus {
     return taken;
   }
 
-  // Whether ERR or the 10 data bytes of a feedback reply (positions 8-18) hold an FD: three 32-bit words
-  // XORed with FD FD FD FD, each tested for a zero byte ((x - 0x01..) & ~x & 0x80..: nonzero exactly when
-  // some byte of x is zero), the CRC's byte at position 19 forced nonzero.
+  // The common case of a Fast Sync Read, read where it was received: the combined reply of exactly the
+  // expected size at `at`, framed and CRC-checked by Receiver::accept_whole_packet against the prefix made at
+  // configure() (FF FF FD 00, ID FE, LEN, INST 55), so it is counted as the receiver would count it. Then it
+  // is decoded as on_event() decodes it through decode_fast_sync_read_reply(), without framing it again and
+  // without that function's second pass over every byte for the servos' running CRCs, which on_event() does
+  // not use (the packet CRC covers the same bytes). Anything else (short, longer, another header, a bad CRC)
+  // takes no bytes and goes through the receiver. Returns the bytes taken.
+  std::size_t take_fast_reply_in_place(std::size_t at, std::size_t n, ArmFeedback& out,
+                                       std::size_t& answered) {
+    const std::size_t size = fast_reply_prefix_.packet_size;
+    if (n - at < size) return 0;
+    const std::uint8_t* p = rx_buffer_.data() + at;
+    if (!rx_.accept_whole_packet(std::span<const std::uint8_t>(p, size), fast_reply_prefix_)) return 0;
+    answered += store_fast_reply(p, out);
+    return size;
+  }
+
+  // The servos' parts of a whole, CRC-checked Fast Sync Read reply of the expected size, in request order:
+  // ERR, ID, data, then the running CRC (none after the last: the packet CRC). Any ID out of place rejects
+  // the whole reply, as decode_fast_sync_read_reply() does; an error in one part rejects that servo only.
+  // Returns the number of servos newly answered.
+  std::size_t store_fast_reply(const std::uint8_t* p, ArmFeedback& out) {
+    constexpr std::size_t kDataBytes = xm::kPresentFeedbackBlock.size_bytes;
+    constexpr std::size_t kStride = 2 + kDataBytes + kCrcBytes;
+    const std::uint8_t* part = p + kInstructionIndex + 1;
+    for (std::size_t i = 0; i < count_; ++i)
+      if (part[i * kStride + 1] != ids_[i]) return 0;
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < count_; ++i, part += kStride)
+      n += store(i, part[0], std::span<const std::uint8_t>(part + 2, kDataBytes), out);
+    return n;
+  }
+
   // Whether FF FF FD starts at one of positions 8-15 of a feedback reply (so that a stuffed FD could follow
   // it at 11-18).
   static bool has_stuffing_pattern(const std::uint8_t* p) {
@@ -280,6 +323,9 @@ class ArmBus {
     return false;
   }
 
+  // Whether ERR or the 10 data bytes of a feedback reply (positions 8-18) hold an FD: three 32-bit words
+  // XORed with FD FD FD FD, each tested for a zero byte ((x - 0x01..) & ~x & 0x80..: nonzero exactly when
+  // some byte of x is zero), the CRC's byte at position 19 forced nonzero.
   static bool has_fd_after_err(const std::uint8_t* p) {
     constexpr std::size_t kErrIndex = kInstructionIndex + 1;
     static_assert(kErrIndex + 1 + xm::kPresentFeedbackBlock.size_bytes == 19);
@@ -363,6 +409,7 @@ class ArmBus {
   std::uint32_t vanish_after_ = 5;
   std::array<std::uint8_t, 64> read_request_{};
   std::size_t read_request_size_ = 0;
+  std::uint32_t request_wire_ns_ = 0;  // the read request's time on the wire, 10 bits a byte
   std::size_t expected_reply_bytes_ = 0;
   std::array<std::uint8_t, 256> rx_buffer_{};  // a 12-servo Sync Read reply is 252 bytes unstuffed
   std::array<std::uint8_t, 64> params_{};
@@ -371,6 +418,7 @@ class ArmBus {
   std::uint16_t write_crc_prefix_ = 0;
   std::array<std::uint32_t, kMaxArmServos> misses_{};
   std::array<Receiver::PacketPrefix, kMaxArmServos> reply_prefixes_{};  // servo i's Sync Read reply
+  Receiver::PacketPrefix fast_reply_prefix_{};  // the combined Fast Sync Read reply (Fast Sync Read only)
   Receiver rx_{};
   ArmBusStatistics stats_{};
 };
