@@ -140,7 +140,7 @@ bool configure_loop() {
   jb.joint_count = fw::kLeaderJointCount;
   jb.ids = kServoIds;
   // The XM430/XM540 answer Fast Sync Read (firmware 45+): one combined reply, 134 bytes for nine servos
-  // instead of 189, one servo latency and ~1,000 fewer instructions a tick. The price: a corrupted reply
+  // instead of 189, one servo latency and ~700 fewer instructions a tick. The price: a corrupted reply
   // loses all nine joints for that tick, not one (docs/dynamixel.md). kSyncRead stays selectable.
   jb.read_mode = dxl::ReadMode::kFastSyncRead;
   jb.reply_timeout_ns = kReplyTimeout_ns;

@@ -19,7 +19,9 @@ struct SimLeaderOptions {
   std::uint64_t seed = 1;
   std::string shc = "compare";  // on, off, compare
   int return_delay_us = 0;
-  std::string read = "fast";  // the leader firmware's default read
+  // Sync Read, unlike the leader firmware's Fast Sync Read default: tests/cli/sim_cli_test.sh shows the
+  // overruns of a 500 us Return Delay, which only Sync Read (nine delays a read, not one) produces.
+  std::string read = "sync";
   bool json = false;
 };
 

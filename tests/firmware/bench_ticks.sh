@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # For `make bench`: builds the firmware images if needed and prints, on the emulated Cortex-M4F, counted by a
 # QEMU TCG plugin (not cycles), the instructions of one control tick's LeaderCore<float>::step, of one tick's
-# codec + core (Sync Read decode, core step, Sync Write encode) and of one whole tick (also validation and the
+# codec + core (Fast Sync Read decode, core step, Sync Write encode) and of one whole tick (also validation and the
 # host-link encode; docs/firmware.md "Instructions per tick"):
 #   instructions per tick: N (target ≤ 5000)
 #   instructions per tick, codec + SHC + gravity: N (target ≤ 5000: ...)

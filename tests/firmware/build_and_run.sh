@@ -217,14 +217,15 @@ count_between() {
 # Three figures (docs/firmware.md, "Instructions per tick"):
 #  - the core step alone, LeaderCore<float>::step, in the self-test image (the figure since the first
 #    firmware; held to the issue's 5000);
-#  - the issue's "codec + SHC + gravity" of one tick in the tick-bench image: the Sync Read decode of nine
-#    replies (with the conversion to rad), the core step and the Sync Write encode, between bench_codec_begin
+#  - the issue's "codec + SHC + gravity" of one tick in the tick-bench image: the Fast Sync Read decode of the
+#    nine servos' combined reply (with the conversion to rad; the leader's read since 2026-12-12), the core step and the Sync Write encode, between bench_codec_begin
 #    and bench_codec_end without the validation and the current checks between them (the plugin's pause= and
-#    resume= markers). Not met (2026-12-12), so held to a regression ceiling, and said so;
+#    resume= markers). Met since 2026-12-12 (max 4888), so held to the issue's 5000 like the core step;
 #  - the whole tick in the tick-bench image: the above plus validation, stage watchdog, loop accounting,
-#    clock reads and the LeaderState encode. Also held to a regression ceiling.
-whole_tick_ceiling=10500
-codec_core_ceiling=8000
+#    clock reads and the LeaderState encode. Not met, so held to a regression ceiling (7,500: the max of
+#    2026-12-12, 7023, plus ~7 %), and said so.
+whole_tick_ceiling=7500
+codec_core_ceiling=$ticks_instruction_budget
 step_bench() {
   need qemu-system-arm arm-none-eabi-nm timeout "${CC:-gcc}"
   need_image
@@ -254,13 +255,13 @@ step_bench() {
   [ "$cmax" -le "$ticks_instruction_budget" ] && verdict="target met"
   echo "instructions per tick, codec + SHC + gravity: $cmax (target ≤ $ticks_instruction_budget: $verdict;" \
        "regression ceiling $codec_core_ceiling)"
-  echo "  Sync Read decode of 9 servos + core step + Sync Write encode of one tick, over $cpasses ticks of the" \
+  echo "  Fast Sync Read decode of 9 servos + core step + Sync Write encode of one tick, over $cpasses ticks of the" \
        "tick bench: min $cmin, mean $cmean, max $cmax"
   verdict="target NOT met"
   [ "$fmax" -le "$ticks_instruction_budget" ] && verdict="target met"
   echo "instructions per whole tick: $fmax (target ≤ $ticks_instruction_budget: $verdict; regression ceiling" \
        "$whole_tick_ceiling)"
-  echo "  Sync Read decode of 9 servos + validation + core step + Sync Write encode + LeaderState encode, over" \
+  echo "  Fast Sync Read decode of 9 servos + validation + core step + Sync Write encode + LeaderState encode, over" \
        "$fpasses ticks of the tick bench: min $fmin, mean $fmean, max $fmax; of which the core step min $bmin," \
        "mean $bmean, max $bmax"
   echo "  instructions counted by a QEMU TCG plugin, not cycles"

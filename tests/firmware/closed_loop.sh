@@ -10,7 +10,7 @@
 #      plays the host: it checks every LeaderState against the plant and sends SHC off/on, an e-stop latch and
 #      reset, and time-sync requests (tests/firmware/tools/host_link_checker.hpp);
 #   3. PASS only if QEMU exits 0 with "AIREC CLOSED LOOP PASS", the peer exits 0 with "SIM SERVO PEER PASS"
-#      (it saw one Sync Read and one Sync Write per tick, the released arm came back to neutral, every Goal
+#      (it saw one Fast Sync Read and one Sync Write per tick, the released arm came back to neutral, every Goal
 #      Current stayed in the SHC band), and the firmware counted CRC errors for the replies the peer corrupted.
 #
 #   usage: closed_loop.sh PEER [STACK_REPORT_TOOL]
@@ -135,8 +135,12 @@ fi
 # Exact detection needs every good reply in time: a host stall longer than the reply timeout (~125 ms while the
 # guest polls) makes a reply late, which the loop survives but which changes the counts. Reported, not failed.
 if [ -n "$crc_errors" ] && [ -n "$corrupted" ] && [ -n "$missing" ]; then
-  if [ "$crc_errors" = "$corrupted" ] && [ "$missing" = "$corrupted" ]; then
-    echo "detection exact: $corrupted replies corrupted, $crc_errors CRC errors, $missing missing replies"
+  # The image reads with Fast Sync Read: one corrupted part fails the combined reply, so each costs all nine
+  # servos of that tick (docs/dynamixel.md). With Sync Read it would be one servo each.
+  servos=9
+  if [ "$crc_errors" = "$corrupted" ] && [ "$missing" = "$((servos * corrupted))" ]; then
+    echo "detection exact: $corrupted replies corrupted, $crc_errors CRC errors, $missing missing servo replies" \
+         "($servos per corrupted Fast Sync Read reply)"
   else
     echo "detection not exact (host stalls made replies late): $corrupted replies corrupted, $crc_errors CRC" \
          "errors, $missing missing replies"

@@ -168,7 +168,7 @@ bool configure_loop() {
     jb.angle_maps[static_cast<std::size_t>(j)] =
         g_calibration.data.servos[static_cast<std::size_t>(j)].angle_map;
   // The XM430/XM540 answer Fast Sync Read (firmware 45+): one combined reply, 134 bytes for nine servos
-  // instead of 189, one servo latency and ~1,000 fewer instructions a tick. The price: a corrupted reply
+  // instead of 189, one servo latency and ~700 fewer instructions a tick. The price: a corrupted reply
   // loses all nine joints for that tick, not one (docs/dynamixel.md). kSyncRead stays selectable.
   jb.read_mode = dxl::ReadMode::kFastSyncRead;
   jb.return_delay_us = 0;  // reply timeout computed by ArmBus from 4 Mbit/s

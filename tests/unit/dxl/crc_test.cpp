@@ -80,6 +80,29 @@ TEST(DxlCrc, TwoBytesAStepMatchesBitwiseDefinition) {
   }
 }
 
+// The four-bytes-a-step path of crc16_update (kCrcTable3, kCrcTable4): each table against its definition
+// (the byte then two or three zero bytes, bit by bit), four bytes from random states against four single
+// steps, and the lengths 0-300 of the test above, which end on every mix of the 4-, 2- and 1-byte steps.
+TEST(DxlCrc, FourBytesAStepMatchesBitwiseDefinition) {
+  for (unsigned a = 0; a < 256; ++a) {
+    const std::array<std::uint8_t, 3> two{static_cast<std::uint8_t>(a), 0, 0};
+    const std::array<std::uint8_t, 4> three{static_cast<std::uint8_t>(a), 0, 0, 0};
+    ASSERT_EQ(kCrcTable3[a], reference_crc(two)) << a;
+    ASSERT_EQ(kCrcTable4[a], reference_crc(three)) << a;
+  }
+  std::mt19937 rng(4);
+  for (int trial = 0; trial < 1'000'000; ++trial) {
+    const auto crc = static_cast<std::uint16_t>(rng());
+    const std::uint32_t w = rng();
+    const std::array<std::uint8_t, 4> b{static_cast<std::uint8_t>(w), static_cast<std::uint8_t>(w >> 8),
+                                        static_cast<std::uint8_t>(w >> 16),
+                                        static_cast<std::uint8_t>(w >> 24)};
+    std::uint16_t want = crc;
+    for (const std::uint8_t x : b) want = crc16_update(want, x);
+    ASSERT_EQ(crc16_update(crc, b), want) << trial;
+  }
+}
+
 TEST(DxlCrc, EmptyInputIsInitialValue) {
   EXPECT_EQ(crc16(std::span<const std::uint8_t>()), 0);
 }

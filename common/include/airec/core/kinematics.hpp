@@ -35,16 +35,28 @@ Mat3<Scalar> axis_angle_rotation(const Vec3<Scalar>& unit_axis, Scalar angle_rad
   return r;
 }
 
-// R * Rot(axis k, angle): a rotation about a frame axis only mixes two columns of R.
+// Columns A and B of R (the two axes other than the rotation's, in cyclic order) mixed by the rotation.
+template <int A, int B, typename Scalar>
+void rotate_columns(Mat3<Scalar>& r, Scalar s, Scalar c) {
+  const Vec3<Scalar> col_a = r.col(A);
+  const Vec3<Scalar> col_b = r.col(B);
+  r.col(A) = c * col_a + s * col_b;
+  r.col(B) = c * col_b - s * col_a;
+}
+
+// R * Rot(axis k, angle): a rotation about a frame axis only mixes two columns of R. One case per axis, so
+// the columns are fixed offsets: a table of the other two axes cost ~8 instructions a joint more on the M4
+// (2026-12-12). The same operations in the same order as before, so the double path is unchanged.
 template <typename Scalar>
-void rotate_about_principal_axis(Mat3<Scalar>& r, int axis, Scalar s, Scalar c) {
-  // The two other axes by table: (axis + 1) % 3 and (axis + 2) % 3 cost 14 integer instructions on the M4.
-  static constexpr int kNextAxis[3] = {1, 2, 0};
-  const int a = kNextAxis[axis], b = kNextAxis[a];
-  const Vec3<Scalar> col_a = r.col(a);
-  const Vec3<Scalar> col_b = r.col(b);
-  r.col(a) = c * col_a + s * col_b;
-  r.col(b) = c * col_b - s * col_a;
+inline void rotate_about_principal_axis(Mat3<Scalar>& r, int axis, Scalar s, Scalar c) {
+  switch (axis) {
+    case 0:
+      return rotate_columns<1, 2>(r, s, c);
+    case 1:
+      return rotate_columns<2, 0>(r, s, c);
+    default:
+      return rotate_columns<0, 1>(r, s, c);
+  }
 }
 
 // Joint axes, origins and link rotations in the base frame. Centres of mass are not needed by the gravity

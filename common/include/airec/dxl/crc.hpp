@@ -59,16 +59,41 @@ constexpr std::uint16_t crc16_update2(std::uint16_t crc, std::uint8_t b0, std::u
   return static_cast<std::uint16_t>(kCrcTable2[x >> 8] ^ kCrcTable[x & 0xFFu]);
 }
 
+namespace detail {
+// The update of a table's byte followed by one more zero byte: kCrcTable -> kCrcTable2 -> kCrcTable3 -> ...
+constexpr std::array<std::uint16_t, 256> one_more_zero_byte(const std::array<std::uint16_t, 256>& from) {
+  std::array<std::uint16_t, 256> table{};
+  for (std::size_t a = 0; a < table.size(); ++a) {
+    const std::uint16_t t = from[a];
+    table[a] = static_cast<std::uint16_t>((t << 8) ^ kCrcTable[t >> 8]);
+  }
+  return table;
+}
+}  // namespace detail
+// kCrcTable3[a], kCrcTable4[a]: a followed by two and by three zero bytes. Four bytes b0..b3 are then one
+// step (slicing-by-4): with x = crc ^ (b0 << 8 | b1), crc' = kCrcTable4[x >> 8] ^ kCrcTable3[x & 0xFF] ^
+// kCrcTable2[b2] ^ kCrcTable[b3]. Another 1 KiB of flash for ~5 instead of ~6.5 instructions a byte on the
+// M4, which the 124 CRC'd bytes of the leader's Fast Sync Read reply are worth: ~190 instructions a tick
+// (2026-12-12; tests/unit/dxl/crc_test.cpp checks crc16_update against the bit-by-bit definition).
+inline constexpr std::array<std::uint16_t, 256> kCrcTable3 = detail::one_more_zero_byte(kCrcTable2);
+inline constexpr std::array<std::uint16_t, 256> kCrcTable4 = detail::one_more_zero_byte(kCrcTable3);
+
 // Continues a CRC over more bytes; start from 0. Feeding a packet in pieces gives the same CRC as in one go,
 // which is how the receiver checks a packet byte by byte and how the Fast Sync Read reply's running CRCs are
 // formed.
 constexpr std::uint16_t crc16_update(std::uint16_t crc, std::span<const std::uint8_t> bytes) {
   const std::uint8_t* p = bytes.data();
-  // 32 bits inside the loop: the tables' entries are 16-bit, so no truncation is needed per step.
+  // 32 bits inside the loops: the tables' entries are 16-bit, so no truncation is needed per step.
   std::uint32_t c = crc;
-  for (std::size_t pairs = bytes.size() / 2; pairs != 0; --pairs, p += 2) {
+  for (std::size_t quads = bytes.size() / 4; quads != 0; --quads, p += 4) {
+    const std::uint32_t x = c ^ ((std::uint32_t{p[0]} << 8) | p[1]);
+    c = std::uint32_t{kCrcTable4[(x >> 8) & 0xFFu]} ^ kCrcTable3[x & 0xFFu] ^ kCrcTable2[p[2]] ^
+        kCrcTable[p[3]];
+  }
+  if ((bytes.size() & 2u) != 0) {
     const std::uint32_t x = c ^ ((std::uint32_t{p[0]} << 8) | p[1]);
     c = std::uint32_t{kCrcTable2[(x >> 8) & 0xFFu]} ^ kCrcTable[x & 0xFFu];
+    p += 2;
   }
   auto result = static_cast<std::uint16_t>(c);
   if ((bytes.size() & 1u) != 0) result = crc16_update(result, *p);
