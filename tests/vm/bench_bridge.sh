@@ -13,8 +13,8 @@ rc=$?
 echo "$out" | grep -E 'bridge_probe:|bridge_vs_cangw:|bridge_full_rate:|run_in_vm: (PASS|FAIL)' | sed 's/^ *vm| //'
 [ $rc -eq 0 ] || { echo "bench_bridge: the boot failed" >&2; exit 1; }
 status=0
-ratio=$(echo "$out" | sed -n 's/.* p50_ratio=\([^ ]*\).*/\1/p')
+ratio=$(echo "$out" | grep 'bridge_vs_cangw: cangw' | head -n 1 | sed -n 's/.* p50_ratio=\([^ ]*\).*/\1/p')
 awk -v r="$ratio" 'BEGIN { exit !(r + 0 <= 3) }' || { echo "bench_bridge: p50 ratio $ratio > 3 (target missed)"; status=1; }
-lost=$(echo "$out" | sed -n 's/.*bridge_full_rate: .* lost=\([0-9]*\).*/\1/p')
+lost=$(echo "$out" | grep 'bridge_full_rate: states' | head -n 1 | sed -n 's/.* lost=\([0-9]*\).*/\1/p')
 [ "${lost:-x}" = 0 ] || { echo "bench_bridge: full CAN FD rate: lost=$lost (target 0)"; status=1; }
 exit $status
