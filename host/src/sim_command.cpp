@@ -21,7 +21,7 @@ struct SimLeaderOptions {
   int return_delay_us = 0;
   // Sync Read, unlike the leader firmware's Fast Sync Read default: tests/cli/sim_cli_test.sh shows the
   // overruns of a 500 us Return Delay, which only Sync Read (nine delays a read, not one) produces.
-  std::string read = "sync";
+  std::string read = "fast";  // the leader firmware's default (docs/dynamixel.md: Fast Sync Read)
   bool json = false;
 };
 
@@ -190,8 +190,12 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   leader->add_option("--shc", o->shc, "on, off, or compare (default: both)")
       ->check(CLI::IsMember({"on", "off", "compare"}));
   leader->add_option("--return-delay-us", o->return_delay_us,
-                     "Servos' Return Delay Time in us (default 0; factory 500 makes every tick overrun)");
-  leader->add_option("--read", o->read, "sync or fast (Fast Sync Read)")
+                     "Servos' Return Delay Time in us (default 0; the factory 500 makes every tick overrun "
+                     "with --read sync, where each of the nine replies waits it)");
+  leader
+      ->add_option(
+          "--read", o->read,
+          "fast (Fast Sync Read: one combined reply, the firmware's default) or sync (one reply per servo)")
       ->check(CLI::IsMember({"sync", "fast"}));
   leader->add_flag("--json", o->json, "Machine-readable output");
   leader->callback([o, &exit_code] { exit_code = run_sim_leader(*o); });
