@@ -14,67 +14,13 @@
 #include <string>
 #include <thread>
 
+#include "allocation_counter.hpp"
 #include "bridge/bridge_pipeline.hpp"
 #include "bridge/candump_log.hpp"
 #include "bridge/memory_can_channel.hpp"
 #include "bridge/sim_follower.hpp"
 #include "bridge/slcan_channel.hpp"
 #include "bridge_test_config.hpp"
-
-// The replacement operators below pair with malloc/free on purpose.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-
-namespace {
-std::atomic<long> g_allocations{0};
-thread_local bool t_counting = false;
-void note() {
-  if (t_counting) g_allocations.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-extern "C" void* __libc_malloc(std::size_t);
-extern "C" void* __libc_calloc(std::size_t, std::size_t);
-extern "C" void* __libc_realloc(void*, std::size_t);
-
-void* operator new(std::size_t n) {
-  note();
-  if (void* p = __libc_malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) {
-  return operator new(n);
-}
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  note();
-  return __libc_malloc(n ? n : 1);
-}
-void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept {
-  return operator new(n, t);
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}
-extern "C" void* malloc(std::size_t n) {
-  note();
-  return __libc_malloc(n);
-}
-extern "C" void* calloc(std::size_t a, std::size_t b) {
-  note();
-  return __libc_calloc(a, b);
-}
-extern "C" void* realloc(void* p, std::size_t n) {
-  note();
-  return __libc_realloc(p, n);
-}
 
 namespace {
 
@@ -83,11 +29,7 @@ using namespace airec::host::bridge;
 
 template <typename F>
 long count(F&& body) {
-  g_allocations = 0;
-  t_counting = true;
-  body();
-  t_counting = false;
-  return g_allocations.load();
+  return airec::test::count_allocations_in(body);
 }
 
 // ACKs every command line (not frames), and sends one classic frame each time it is poked.
@@ -134,14 +76,8 @@ class Responder {
 
 int main() {
   // The counter must see allocations at all, or a zero below would prove nothing.
-  const long probe = count([] {
-    void* p = std::malloc(64);
-    void* q = ::operator new(4);  // a call, not a new-expression: the compiler may not elide it
-    std::free(p);
-    ::operator delete(q);
-  });
-  if (probe != 2) {
-    std::fprintf(stderr, "FAIL: the allocation counter does not work (saw %ld of 2)\n", probe);
+  if (!airec::test::allocation_counter_works()) {
+    std::fprintf(stderr, "FAIL: the allocation counter does not work\n");
     return 1;
   }
   int failures = 0;
@@ -178,17 +114,18 @@ int main() {
   const long in_receive = count([&] {
     ReceivedCanFrame rx;
     for (int i = 0; i < 2'000; ++i) {
-      t_counting = false;  // the fake adapter's write is the test's doing, not the RT path
+      airec::test::t_counting_allocations =
+          false;  // the fake adapter's write is the test's doing, not the RT path
       adapter.inject(kFrames, sizeof kFrames - 1);
-      t_counting = true;
+      airec::test::t_counting_allocations = true;
       for (int spin = 0; spin < 1000 && received < 2 * (i + 1); ++spin) {
         if (channel.receive(rx)) {
           ++received;
         } else {
-          t_counting = false;
+          airec::test::t_counting_allocations = false;
           pollfd p{channel.readable_fd(), POLLIN, 0};
           ::poll(&p, 1, 1);
-          t_counting = true;
+          airec::test::t_counting_allocations = true;
         }
       }
     }
