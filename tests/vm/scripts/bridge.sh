@@ -80,7 +80,8 @@ check "f: log2asc reads the log" sh -c "log2asc -I /tmp/bridge.log -O /tmp/bridg
 head -n 1000 /tmp/bridge.log >/tmp/bridge-head.log
 log_vcan1=$(grep -c ' vcan1 ' /tmp/bridge-head.log)
 # candump ends by itself after that many frames (or 3 s without one), so none is lost to a kill.
-candump -L -n "$log_vcan1" -T 3000 vcan1 >/tmp/replayed.log &
+# A 4 MiB socket buffer: canplayer -t sends the frames back to back, faster than an emulated candump reads.
+candump -L -r 4194304 -n "$log_vcan1" -T 3000 vcan1 >/tmp/replayed.log &
 candump_pid=$!
 sleep 0.2
 check "f: canplayer plays the log's follower frames" canplayer -t -I /tmp/bridge-head.log vcan1=vcan1
