@@ -17,14 +17,6 @@ constexpr std::uint8_t kControlLength = 4;
 constexpr std::uint8_t kControlMagic = 0xB7;
 constexpr std::uint8_t kMaxCommandState = static_cast<std::uint8_t>(FollowerCommandState::kEstop);
 
-LinkStatus check(const CanFrame& f, std::uint32_t id, bool fd, std::uint8_t length) {
-  if (f.extended) return LinkStatus::kWrongFormat;
-  if (f.id != id) return LinkStatus::kWrongId;
-  if (f.fd != fd) return LinkStatus::kWrongFormat;
-  if (f.length_bytes != length) return LinkStatus::kWrongLength;
-  return LinkStatus::kOk;
-}
-
 bool valid_channel_count(int n) {
   return n >= 1 && n <= kFollowerChannels;
 }

@@ -3,51 +3,14 @@
 #include <cmath>
 #include <cstring>
 
+#include "airec/link/wire_fields.hpp"
+
 namespace airec::link {
 namespace {
 
 using hal::CanFrame;
 
-// Little-endian field access within a frame's data (bounds are fixed by each message's length check).
-void put_u16(CanFrame& f, int at, std::uint16_t v) {
-  f.data[static_cast<std::size_t>(at)] = static_cast<std::uint8_t>(v & 0xFF);
-  f.data[static_cast<std::size_t>(at + 1)] = static_cast<std::uint8_t>(v >> 8);
-}
-void put_u32(CanFrame& f, int at, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i)
-    f.data[static_cast<std::size_t>(at + i)] = static_cast<std::uint8_t>(v >> (8 * i));
-}
-std::uint16_t get_u16(const CanFrame& f, int at) {
-  return static_cast<std::uint16_t>(f.data[static_cast<std::size_t>(at)] |
-                                    (f.data[static_cast<std::size_t>(at + 1)] << 8));
-}
-std::uint32_t get_u32(const CanFrame& f, int at) {
-  std::uint32_t v = 0;
-  for (int i = 0; i < 4; ++i)
-    v |= static_cast<std::uint32_t>(f.data[static_cast<std::size_t>(at + i)]) << (8 * i);
-  return v;
-}
-std::int16_t get_i16(const CanFrame& f, int at) {
-  const std::uint16_t u = get_u16(f, at);
-  return u >= 0x8000u ? static_cast<std::int16_t>(static_cast<int>(u) - 0x10000)
-                      : static_cast<std::int16_t>(u);
-}
-
-void start(CanFrame& f, std::uint32_t id, bool fd, std::uint8_t length) {
-  f = CanFrame{};
-  f.id = id;
-  f.fd = fd;
-  f.bit_rate_switch = fd;
-  f.length_bytes = length;
-}
-
-LinkStatus check(const CanFrame& f, std::uint32_t id, bool fd, std::uint8_t length) {
-  if (f.extended) return LinkStatus::kWrongFormat;
-  if (f.id != id) return LinkStatus::kWrongId;
-  if (f.fd != fd) return LinkStatus::kWrongFormat;
-  if (f.length_bytes != length) return LinkStatus::kWrongLength;
-  return LinkStatus::kOk;
-}
+using namespace wire;
 
 // A scaled value into int16, refusing what does not fit; NaN means "not available".
 bool scale(float value, float per_lsb, std::int16_t& out) {

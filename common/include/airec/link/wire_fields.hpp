@@ -1,5 +1,6 @@
-// Little-endian field access inside a CAN frame's data, shared by the link codecs (leader_link,
-// follower_link). Bounds are the caller's: every message checks its length before reading fields.
+// Little-endian field access and the common checks inside a CAN frame's data, shared by the link codecs
+// (leader_link, follower_link). Bounds are the caller's: every message checks its length before reading
+// fields.
 #pragma once
 
 #include <cmath>
@@ -7,6 +8,7 @@
 #include <cstdint>
 
 #include "airec/hal/can_frame.hpp"
+#include "airec/link/leader_link.hpp"
 
 namespace airec::link::wire {
 
@@ -41,6 +43,15 @@ inline void start(hal::CanFrame& f, std::uint32_t id, bool fd, std::uint8_t leng
   f.fd = fd;
   f.bit_rate_switch = fd;
   f.length_bytes = length;
+}
+
+// Every decoder's first check: a standard id, this message's id, its format (FD or classic) and length.
+inline LinkStatus check(const hal::CanFrame& f, std::uint32_t id, bool fd, std::uint8_t length) {
+  if (f.extended) return LinkStatus::kWrongFormat;
+  if (f.id != id) return LinkStatus::kWrongId;
+  if (f.fd != fd) return LinkStatus::kWrongFormat;
+  if (f.length_bytes != length) return LinkStatus::kWrongLength;
+  return LinkStatus::kOk;
 }
 
 // value / per_lsb rounded into int16; false if it does not fit or is not finite (never wraps).
