@@ -15,6 +15,48 @@ bool RecordedFrame::operator==(const RecordedFrame& o) const {
          std::memcmp(frame.data.data(), o.frame.data.data(), frame.length_bytes) == 0;
 }
 
+namespace {
+constexpr std::uint8_t kSessionMagic[4] = {'A', 'I', 'R', 'C'};
+constexpr std::uint8_t kSessionFormat = 1;
+constexpr std::uint8_t kSessionEngageOnStart = 0x01;
+constexpr std::uint8_t kSessionRecordBytes = 16;
+}  // namespace
+
+hal::CanFrame encode_session_record(const SessionRecord& s) {
+  hal::CanFrame f;
+  f.id = kSessionRecordId;
+  f.fd = true;
+  f.length_bytes = kSessionRecordBytes;
+  std::memcpy(f.data.data(), kSessionMagic, sizeof kSessionMagic);
+  f.data[4] = kSessionFormat;
+  f.data[5] = s.engage_on_start ? kSessionEngageOnStart : 0;
+  for (int i = 0; i < 8; ++i)
+    f.data[8 + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(s.config_identity >> (8 * i));
+  return f;
+}
+
+bool decode_session_record(const RecordedFrame& r, SessionRecord& out) {
+  const hal::CanFrame& f = r.frame;
+  if (r.interface != kLogRaw || f.extended || f.id != kSessionRecordId || !f.fd ||
+      f.length_bytes != kSessionRecordBytes ||
+      std::memcmp(f.data.data(), kSessionMagic, sizeof kSessionMagic) != 0 || f.data[4] != kSessionFormat)
+    return false;
+  out.engage_on_start = (f.data[5] & kSessionEngageOnStart) != 0;
+  out.config_identity = 0;
+  for (int i = 7; i >= 0; --i)
+    out.config_identity = out.config_identity << 8 | f.data[8 + static_cast<std::size_t>(i)];
+  return true;
+}
+
+std::uint64_t config_identity(std::string_view file_bytes) {
+  std::uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a 64: offset basis, prime
+  for (const char c : file_bytes) {
+    h ^= static_cast<std::uint8_t>(c);
+    h *= 0x100000001b3ull;
+  }
+  return h;
+}
+
 std::array<std::string, 3> log_interface_names(const BridgeConfig& c) {
   auto bus_name = [](const CanBusConfig& b) {
     if (b.backend == CanBackend::kSocketCan) return b.interface;

@@ -4,12 +4,18 @@
 // makes a replay exact). replay() feeds the inputs in log order and returns what the pipeline produced, in
 // the recorder's form; compare_outputs() says whether that equals the log's outputs and where it first
 // differs.
+//
+// A live log starts with a session record (on the raw interface, before the first frame): what a replay needs
+// besides the inputs, i.e. how the session engaged (engage_on_start, from the configuration or --engage) and
+// which configuration file it ran with. A replay takes engage_on_start from it, never from its own command
+// line.
 #pragma once
 
 #include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "bridge/bridge_config.hpp"
@@ -43,16 +49,41 @@ std::vector<RecordedFrame> recorded_outputs(const std::vector<RecordedFrame>& lo
 std::string compare_outputs(const std::vector<RecordedFrame>& expected,
                             const std::vector<RecordedFrame>& got);
 
+// The session record's frame: id kSessionRecordId on the raw interface (never a bus), CAN FD, 16 bytes:
+// "AIRC", format 1, flags (bit 0: engage_on_start), 2 zero bytes, the configuration's identity
+// (little-endian).
+inline constexpr std::uint32_t kSessionRecordId = 0x7F0;
+struct SessionRecord {
+  bool engage_on_start = false;
+  std::uint64_t config_identity = 0;  // config_identity() of the configuration file's bytes
+};
+hal::CanFrame encode_session_record(const SessionRecord& s);
+// False when `r` is not a session record (any other frame, or a format this build does not know).
+bool decode_session_record(const RecordedFrame& r, SessionRecord& out);
+// FNV-1a 64 of the file's bytes: equal for the same file, different (almost surely) after any edit.
+std::uint64_t config_identity(std::string_view file_bytes);
+
 // The loop's frames to a candump log (CandumpLogWriter::log never blocks: a full ring drops and counts).
+// With a session record, it is written first, at the time of the first frame (so it shares the log's clock,
+// whatever that is), and is then a plain candump line that every reader accepts.
 class CandumpRecorder final : public FrameRecorder {
  public:
-  explicit CandumpRecorder(CandumpLogWriter& writer) : writer_(writer) {}
+  explicit CandumpRecorder(CandumpLogWriter& writer, std::optional<SessionRecord> session = std::nullopt)
+      : writer_(writer), session_pending_(session.has_value()) {
+    if (session) session_frame_ = encode_session_record(*session);
+  }
   void record(std::uint64_t time_ns, int interface, const hal::CanFrame& frame) override {
+    if (session_pending_) {
+      writer_.log(time_ns, kLogRaw, session_frame_);
+      session_pending_ = false;
+    }
     writer_.log(time_ns, interface, frame);
   }
 
  private:
   CandumpLogWriter& writer_;
+  hal::CanFrame session_frame_{};
+  bool session_pending_ = false;
 };
 
 // A recorder that keeps everything in memory (tests; the replay's own output).

@@ -1,5 +1,8 @@
 #include "bridge/candump_log.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
@@ -319,7 +322,7 @@ bool CandumpLogReader::next(CandumpRecord& out) {
 // ---- writer
 
 CandumpLogWriter::CandumpLogWriter(const std::string& path, std::vector<std::string> interface_names,
-                                   std::size_t ring_capacity_records)
+                                   std::size_t ring_capacity_records, LogFileMode mode)
     : path_(path), interface_names_(std::move(interface_names)) {
   if (interface_names_.empty() || interface_names_.size() > 256)
     throw std::runtime_error(path + ": a candump log needs 1 to 256 interface names");
@@ -332,7 +335,14 @@ CandumpLogWriter::CandumpLogWriter(const std::string& path, std::vector<std::str
   if (ring_capacity_records == 0)
     throw std::runtime_error(path + ": the log ring needs a capacity of at least 1");
   ring_.resize(ring_capacity_records);
-  file_ = std::fopen(path.c_str(), "w");
+  if (mode == LogFileMode::kCreateNew) {
+    // O_EXCL: the check and the creation are one step, so two bridges cannot both take the same name.
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd < 0 && errno == EEXIST) throw CandumpLogExists(path + ": exists; not overwritten");
+    if (fd >= 0 && !(file_ = ::fdopen(fd, "w"))) ::close(fd);
+  } else {
+    file_ = std::fopen(path.c_str(), "w");
+  }
   if (!file_) throw std::runtime_error(path + ": cannot create candump log (" + std::strerror(errno) + ")");
   thread_ = std::thread([this] { run(); });
 }
@@ -410,6 +420,38 @@ void CandumpLogWriter::close() {
     write_error_ = path_ + ": closing failed (" + std::strerror(errno) + ")";
   }
   file_ = nullptr;
+}
+
+std::string timestamped_log_path(const std::string& path, std::time_t utc_s, int n) {
+  std::tm tm{};
+  gmtime_r(&utc_s, &tm);
+  char stamp[32];
+  std::strftime(stamp, sizeof stamp, "-%Y%m%dT%H%M%SZ", &tm);
+  std::string suffix = stamp;
+  if (n > 1) suffix += "-" + std::to_string(n);
+  // The extension is the last '.' of the file name (not of a directory), and not a leading one (.log).
+  const std::size_t slash = path.find_last_of('/');
+  const std::size_t name_start = slash == std::string::npos ? 0 : slash + 1;
+  const std::size_t dot = path.find_last_of('.');
+  if (dot == std::string::npos || dot <= name_start) return path + suffix;
+  return path.substr(0, dot) + suffix + path.substr(dot);
+}
+
+std::unique_ptr<CandumpLogWriter> create_session_log(const std::string& path,
+                                                     std::vector<std::string> interface_names,
+                                                     std::time_t now_utc_s, std::string& chosen_path) {
+  constexpr int kMaxSameSecond =
+      100;  // far more restarts in one second than systemd allows (StartLimitBurst)
+  for (int n = 0; n <= kMaxSameSecond; ++n) {
+    chosen_path = n == 0 ? path : timestamped_log_path(path, now_utc_s, n);
+    try {
+      return std::make_unique<CandumpLogWriter>(chosen_path, interface_names, kCandumpDefaultRingRecords,
+                                                LogFileMode::kCreateNew);
+    } catch (const CandumpLogExists&) {
+    }
+  }
+  throw std::runtime_error(path + ": it and " + std::to_string(kMaxSameSecond) +
+                           " timestamped names next to it exist; not overwriting any");
 }
 
 }  // namespace airec::host::bridge

@@ -24,8 +24,11 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
+#include <memory>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <thread>
@@ -42,6 +45,8 @@ inline constexpr std::uint8_t kCanFdFlagEsi = 0x02;           // CANFD_ESI
 inline constexpr std::size_t kCandumpMaxInterfaceChars = 15;  // IFNAMSIZ - 1
 // "(" 20 digits "." 6 ") " name " " 8-digit id "##" flag 128 hex digits, " R", "\n", with room to spare.
 inline constexpr std::size_t kCandumpMaxLineBytes = 256;
+// The writer's ring: 16384 records are ~2.7 s of both arms at 1 kHz (state, command, raw target each).
+inline constexpr std::size_t kCandumpDefaultRingRecords = 16384;
 
 enum class CandumpFrameKind : std::uint8_t {
   kData,    // frame holds id, extended, fd, bit_rate_switch, length_bytes, data
@@ -99,14 +104,25 @@ class CandumpLogReader {
   std::size_t line_number_ = 0;
 };
 
+// How a CandumpLogWriter opens its file.
+enum class LogFileMode : std::uint8_t {
+  kReplace,    // create, or truncate an existing file (the replay's --output: a product of the command)
+  kCreateNew,  // create; an existing file is never touched (CandumpLogExists is thrown instead)
+};
+struct CandumpLogExists : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 // Records frames from the bridge's real-time thread to a candump log without blocking it: log() copies the
 // frame into a preallocated single-producer single-consumer ring (one producer thread only) and returns; a
 // writer thread formats and writes. When the ring is full the frame is dropped and counted, never waited for.
 class CandumpLogWriter {
  public:
-  // Creates (truncates) `path`; throws std::runtime_error naming it if that fails or a name is unusable.
+  // Creates `path` (see LogFileMode); throws std::runtime_error naming it if that fails or a name is
+  // unusable.
   CandumpLogWriter(const std::string& path, std::vector<std::string> interface_names,
-                   std::size_t ring_capacity_records = 16384);
+                   std::size_t ring_capacity_records = kCandumpDefaultRingRecords,
+                   LogFileMode mode = LogFileMode::kReplace);
   ~CandumpLogWriter();  // close()
   CandumpLogWriter(const CandumpLogWriter&) = delete;
   CandumpLogWriter& operator=(const CandumpLogWriter&) = delete;
@@ -152,5 +168,17 @@ class CandumpLogWriter {
   std::string write_error_;
   std::thread thread_;
 };
+
+// `path` with a UTC time (and a count from n = 2 on) before its extension: session.log at 2026-12-17
+// 05:40:12 UTC -> session-20261217T054012Z.log; n = 2 -> session-20261217T054012Z-2.log.
+std::string timestamped_log_path(const std::string& path, std::time_t utc_s, int n = 1);
+
+// The log of a live session (`airec bridge --log PATH`), which never overwrites an earlier session: PATH
+// itself if it does not exist, else timestamped_log_path(PATH, now_utc_s, n) for the first n that does not
+// (a service restarted twice within a second gets -2). The path taken is in chosen_path. Throws
+// std::runtime_error if no file can be created.
+std::unique_ptr<CandumpLogWriter> create_session_log(const std::string& path,
+                                                     std::vector<std::string> interface_names,
+                                                     std::time_t now_utc_s, std::string& chosen_path);
 
 }  // namespace airec::host::bridge

@@ -6,8 +6,11 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <ctime>
 #include <fstream>
+#include <iterator>
 #include <string>
+#include <vector>
 
 namespace airec::host::bridge {
 namespace {
@@ -266,6 +269,50 @@ TEST(CandumpLogWriter, RefusesUnusableNamesAndPaths) {
   EXPECT_THROW(CandumpLogWriter("/nonexistent/dir/x.log", {"can0"}), std::runtime_error);
   EXPECT_THROW(CandumpLogWriter(temp_path("candump_names"), {"can 0"}), std::runtime_error);
   EXPECT_THROW(CandumpLogWriter(temp_path("candump_names"), {}), std::runtime_error);
+}
+
+TEST(CandumpLogPaths, TimestampGoesBeforeTheExtension) {
+  const std::time_t t = 1797486012;  // 2026-12-17 05:40:12 UTC
+  EXPECT_EQ(timestamped_log_path("/var/log/airec/session.log", t),
+            "/var/log/airec/session-20261217T054012Z.log");
+  EXPECT_EQ(timestamped_log_path("session.log", t, 2), "session-20261217T054012Z-2.log");
+  EXPECT_EQ(timestamped_log_path("/var/log/a.b/session", t), "/var/log/a.b/session-20261217T054012Z");
+  EXPECT_EQ(timestamped_log_path("/tmp/.log", t), "/tmp/.log-20261217T054012Z");
+}
+
+std::string contents(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// A service with a fixed --log path, restarted: every session keeps its file, the earlier ones untouched.
+TEST(CandumpLogPaths, ASessionLogNeverOverwritesAnEarlierOne) {
+  const std::string path = temp_path("candump_session") + ".log";
+  const std::time_t t = 1797486012;
+  std::vector<std::string> chosen(3);
+  for (int session = 0; session < 3; ++session) {
+    auto writer = create_session_log(path, {"can0"}, t, chosen[static_cast<std::size_t>(session)]);
+    ASSERT_TRUE(writer->log(1000u * static_cast<std::uint64_t>(session + 1), 0,
+                            frame(0x100, false, false, false, 1)));
+    writer->close();
+  }
+  EXPECT_EQ(chosen[0], path);
+  EXPECT_EQ(chosen[1], timestamped_log_path(path, t));
+  EXPECT_EQ(chosen[2], timestamped_log_path(path, t, 2));  // the same second: counted on
+  for (int session = 0; session < 3; ++session) {
+    CandumpLogReader reader(chosen[static_cast<std::size_t>(session)]);
+    CandumpRecord r;
+    ASSERT_TRUE(reader.next(r));
+    EXPECT_EQ(r.time_ns, 1000u * static_cast<std::uint64_t>(session + 1)) << "session " << session;
+    EXPECT_FALSE(reader.next(r));
+  }
+  // The writer itself: kCreateNew refuses an existing file and leaves it as it was; kReplace truncates.
+  const std::string before = contents(path);
+  EXPECT_THROW(CandumpLogWriter(path, {"can0"}, 16, LogFileMode::kCreateNew), CandumpLogExists);
+  EXPECT_EQ(contents(path), before);
+  CandumpLogWriter(path, {"can0"}, 16, LogFileMode::kReplace).close();
+  EXPECT_EQ(contents(path), "");
+  for (const auto& p : chosen) std::remove(p.c_str());
 }
 
 }  // namespace
