@@ -7,6 +7,8 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -39,6 +41,13 @@ struct BridgeOptions {
   double duration_s = 0.0;
   bool engage = false;
   bool keyboard = true;
+};
+
+// What run_bridge knows about the configuration beyond its values: its file's identity (for the session
+// record).
+struct LoadedConfig {
+  BridgeConfig config;
+  std::uint64_t identity = 0;
 };
 
 // Kernel receive filters: only the identifiers the pipeline takes reach the socket (the other nodes' traffic
@@ -103,9 +112,11 @@ class Keyboard {
   bool active_ = false;
 };
 
-int run_replay(const BridgeConfig& config, const BridgeOptions& o) {
+int run_replay(const LoadedConfig& loaded, const BridgeOptions& o) {
+  BridgeConfig config = loaded.config;
   const auto names = log_interface_names(config);
   std::vector<RecordedFrame> log;
+  std::optional<SessionRecord> session;
   try {
     CandumpLogReader reader(o.replay_path);
     CandumpRecord r;
@@ -120,11 +131,37 @@ int run_replay(const BridgeConfig& config, const BridgeOptions& o) {
         return 2;
       }
       if (r.kind != CandumpFrameKind::kData) continue;  // error frames are bus events, not pipeline inputs
-      log.push_back(RecordedFrame{r.time_ns, interface, r.frame});
+      const RecordedFrame frame{r.time_ns, interface, r.frame};
+      if (SessionRecord s; decode_session_record(frame, s)) {  // neither an input nor an output
+        if (!session) session = s;
+        continue;
+      }
+      log.push_back(frame);
     }
   } catch (const std::exception& e) {
     std::cerr << "airec bridge: " << e.what() << "\n";
     return 2;
+  }
+  // How the session engaged is the log's to say: the recorded engage_on_start (config or --engage) is
+  // replayed, so a replay needs nothing on its command line beyond the configuration.
+  if (session) {
+    if (o.engage && !session->engage_on_start)
+      std::cerr << "airec bridge: --engage ignored: the log records a session without engage_on_start\n";
+    config.engage_on_start = session->engage_on_start;
+    if (session->config_identity != loaded.identity) {
+      char ids[64];
+      std::snprintf(ids, sizeof ids, "%016llx, this file %016llx",
+                    static_cast<unsigned long long>(session->config_identity),
+                    static_cast<unsigned long long>(loaded.identity));
+      std::cerr << "airec bridge: warning: " << o.replay_path
+                << " was recorded with another configuration file (" << ids << "): its outputs may differ\n";
+    }
+  } else {
+    if (o.engage) config.engage_on_start = true;
+    std::cerr << "airec bridge: " << o.replay_path
+              << " has no session record (written by an older airec): engage_on_start is taken from the "
+                 "configuration"
+              << (o.engage ? " and --engage" : "") << "\n";
   }
   const auto recorded = recorded_outputs(log);
   const auto replayed = replay(config, log);
@@ -139,7 +176,12 @@ int run_replay(const BridgeConfig& config, const BridgeOptions& o) {
   return diff.empty() ? 0 : 1;
 }
 
-int run_live(const BridgeConfig& config, const BridgeOptions& o) {
+int run_live(const LoadedConfig& loaded, const BridgeOptions& o) {
+  // --engage is engage_on_start and nothing else: one mechanism, which the session record carries into the
+  // log (a BridgeControl sent as well could come before the follower's pose is known and be refused, which a
+  // replay without --engage would then not reproduce).
+  BridgeConfig config = loaded.config;
+  if (o.engage) config.engage_on_start = true;
   BridgePipeline pipeline(config);  // the config was checked; a BridgeConfigError here is still exit 2
   const auto names = log_interface_names(config);
   std::unique_ptr<CanChannel> leader;
@@ -184,15 +226,21 @@ int run_live(const BridgeConfig& config, const BridgeOptions& o) {
 
   std::unique_ptr<CandumpLogWriter> log_writer;
   std::unique_ptr<CandumpRecorder> recorder;
+  std::string log_path;
   if (!o.log_path.empty()) {
     try {
-      log_writer = std::make_unique<CandumpLogWriter>(o.log_path,
-                                                      std::vector<std::string>(names.begin(), names.end()));
+      // Never over an earlier session (a service with a fixed --log path restarts onto the same name).
+      log_writer = create_session_log(o.log_path, std::vector<std::string>(names.begin(), names.end()),
+                                      std::time(nullptr), log_path);
     } catch (const std::exception& e) {
       std::cerr << "airec bridge: " << e.what() << "\n";
       return 1;
     }
-    recorder = std::make_unique<CandumpRecorder>(*log_writer);
+    if (log_path != o.log_path)
+      std::cerr << "airec bridge: " << o.log_path
+                << " exists (an earlier session, kept): this session's log is " << log_path << "\n";
+    recorder = std::make_unique<CandumpRecorder>(*log_writer,
+                                                 SessionRecord{config.engage_on_start, loaded.identity});
   }
 
   // Signals are taken by this thread only (sigtimedwait below): every other thread blocks them.
@@ -202,6 +250,9 @@ int run_live(const BridgeConfig& config, const BridgeOptions& o) {
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   BridgeLoop loop(pipeline, *leader, followers, recorder.get(), config.period_s, config.realtime.busy_poll);
+  // Two flags: `quit` is the operator's (q, SIGINT, SIGTERM, --duration), `stop` the loop's. The loop runs on
+  // until the exit report has been taken from it: a loop already stopped answers no report.
+  std::atomic<bool> quit{false};
   std::atomic<bool> stop{false};
   std::thread rt([&] {
     for (const std::string& w : make_thread_realtime(config.realtime.fifo_priority, config.realtime.cpu,
@@ -209,7 +260,6 @@ int run_live(const BridgeConfig& config, const BridgeOptions& o) {
       std::cerr << "airec bridge: warning: " << w << "\n";
     loop.run(stop);
   });
-  if (o.engage) loop.request_engage();
 
   std::optional<Keyboard> keyboard;
   std::thread keys;
@@ -219,7 +269,7 @@ int run_live(const BridgeConfig& config, const BridgeOptions& o) {
       std::cerr << "airec bridge: keys: e or space = E-STOP, r = reset e-stop, g = engage, d = disengage, q "
                    "= quit\n";
       keys = std::thread([&] {
-        while (!stop.load()) {
+        while (!quit.load()) {
           switch (keyboard->key()) {
             case 'e':
             case ' ':
@@ -235,7 +285,7 @@ int run_live(const BridgeConfig& config, const BridgeOptions& o) {
               loop.request_disengage();
               break;
             case 'q':
-              stop = true;
+              quit = true;
               break;
             default:
               break;
@@ -256,12 +306,15 @@ int run_live(const BridgeConfig& config, const BridgeOptions& o) {
   auto report = [&] {
     LoopReport r;
     // A generous wait: under emulation (the VM tests) the loop may take a while to answer.
-    if (loop.take_report(r, 1000)) std::cerr << format_report(r, arms_enabled, names[0], follower_names);
+    if (loop.take_report(r, 1000))
+      std::cerr << format_report(r, arms_enabled, names[0], follower_names);
+    else
+      std::cerr << "airec bridge: the loop did not answer the report request within 1 s\n";
   };
-  while (!stop.load()) {
+  while (!quit.load()) {
     const timespec wait{0, 100'000'000};
     const int sig = sigtimedwait(&signals, nullptr, &wait);
-    if (sig == SIGINT || sig == SIGTERM) stop = true;
+    if (sig == SIGINT || sig == SIGTERM) quit = true;
     if (sig == SIGUSR2) loop.request_estop();
     if (sig == SIGUSR1) report();
     const auto now = std::chrono::steady_clock::now();
@@ -269,14 +322,15 @@ int run_live(const BridgeConfig& config, const BridgeOptions& o) {
       report();
       next_report += std::chrono::duration<double>(config.stats_period_s);
     }
-    if (o.duration_s > 0 && now - start >= std::chrono::duration<double>(o.duration_s)) stop = true;
+    if (o.duration_s > 0 && now - start >= std::chrono::duration<double>(o.duration_s)) quit = true;
   }
-  report();
+  report();  // the exit report, while the loop still answers
+  stop = true;
   rt.join();
   if (keys.joinable()) keys.join();
   if (log_writer) {
     log_writer->close();
-    std::cerr << "airec bridge: log " << o.log_path << ": " << log_writer->written() << " frames written, "
+    std::cerr << "airec bridge: log " << log_path << ": " << log_writer->written() << " frames written, "
               << log_writer->dropped() << " dropped";
     if (log_writer->write_failures()) std::cerr << ", write errors: " << log_writer->write_error();
     std::cerr << "\n";
@@ -286,14 +340,19 @@ int run_live(const BridgeConfig& config, const BridgeOptions& o) {
 }
 
 int run_bridge(const BridgeOptions& o) {
-  BridgeConfig config;
+  LoadedConfig loaded;
+  BridgeConfig& config = loaded.config;
   try {
     config = load_bridge_config(o.config_path);
+    std::ifstream file(o.config_path, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+    loaded.identity = config_identity(bytes);
     if (config.follower == FollowerKind::kCan && !config.follower_bus.fd)
       throw BridgeConfigError("follower_bus.fd",
                               "the follower command frame is CAN FD (48 bytes): set fd = true");
-    if (o.engage) config.engage_on_start = true;
-    BridgePipeline check(config);
+    BridgeConfig engaged = config;  // what a live run with --engage builds: checked here too
+    engaged.engage_on_start = engaged.engage_on_start || o.engage;
+    BridgePipeline check(engaged);
   } catch (const BridgeConfigError& e) {
     // what() is "file:line: key: why" when the parser knows where; the file alone otherwise.
     std::cerr << "airec bridge: " << (e.location().empty() ? o.config_path + ": " : "") << e.what() << "\n";
@@ -302,7 +361,7 @@ int run_bridge(const BridgeOptions& o) {
     std::cerr << "airec bridge: " << o.config_path << ": " << e.what() << "\n";
     return 2;
   }
-  return o.replay_path.empty() ? run_live(config, o) : run_replay(config, o);
+  return o.replay_path.empty() ? run_live(loaded, o) : run_replay(loaded, o);
 }
 
 }  // namespace
@@ -331,7 +390,8 @@ void add_bridge_command(CLI::App& app, int& exit_code) {
   cmd->add_option(
       "--log", o->log_path,
       "write both buses (and the raw targets) to this candump log (candump, canplayer, python-can "
-      "read it)");
+      "read it). An existing file is never overwritten: the session then goes to FILE-<UTC time>.EXT, named "
+      "on stderr");
   cmd->add_option(
          "--replay", o->replay_path,
          "feed this log back through the pipeline instead of running live; exit 0 if the outputs are "
@@ -342,7 +402,10 @@ void add_bridge_command(CLI::App& app, int& exit_code) {
                   "with --replay: write the replayed outputs as a candump log");
   cmd->add_option("--duration", o->duration_s, "stop after this many seconds (0: until SIGINT, SIGTERM or q)")
       ->check(CLI::Range(0.0, 1e7));
-  cmd->add_flag("--engage", o->engage, "engage each arm as soon as its leader and follower are valid");
+  cmd->add_flag(
+      "--engage", o->engage,
+      "engage each arm as soon as its leader and follower are valid (engage_on_start = true; the log "
+      "records it, so a replay needs no --engage)");
   cmd->add_flag("!--no-keyboard", o->keyboard, "do not read keys from the terminal");
   cmd->callback([o, &exit_code] { exit_code = run_bridge(*o); });
 }

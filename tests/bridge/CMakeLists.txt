@@ -26,3 +26,12 @@ add_test(NAME cli_bridge
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bridge_replay_cli_test.sh $<TARGET_FILE:airec>
                  $<TARGET_FILE:record_bridge_session> ${AIREC_SYSTEM_PYTHON3} ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli_bridge PROPERTIES LABELS cli TIMEOUT 120)
+
+# `airec bridge` live, the real binary, with its leader bus on an slcan adapter faked on a pty: --engage sessions
+# replayed without --engage, --log never overwriting, the exit report after q / SIGINT / SIGTERM.
+add_executable(fake_slcan_leaders fake_slcan_leaders.cpp)
+target_link_libraries(fake_slcan_leaders PRIVATE airec_host airec_warnings util)
+add_test(NAME cli_bridge_session
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bridge_session_cli_test.sh $<TARGET_FILE:airec>
+                 $<TARGET_FILE:fake_slcan_leaders> ${AIREC_SYSTEM_PYTHON3} ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_bridge_session PROPERTIES LABELS cli TIMEOUT 180)

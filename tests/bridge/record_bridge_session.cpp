@@ -10,6 +10,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <fstream>
+#include <iterator>
+#include <string>
 #include <thread>
 
 #include "bridge/bridge_config.hpp"
@@ -39,7 +42,10 @@ int main(int argc, char** argv) {
     MemoryCanLink link(names[0], "leaders");
     SimFollowerChannel follower(sim_follower_config_for(config), realtime_now_ns, names[1]);
     CandumpLogWriter writer(argv[2], {names[0], names[1], names[2]});
-    CandumpRecorder recorder(writer);
+    std::ifstream file(argv[1], std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+    // The session record, as `airec bridge --log` writes it.
+    CandumpRecorder recorder(writer, SessionRecord{config.engage_on_start, config_identity(bytes)});
     CanChannel* followers[] = {&follower};
     BridgeLoop loop(pipeline, link.a(), followers, &recorder, config.period_s);
     std::atomic<bool> stop{false};
