@@ -84,11 +84,18 @@ void SlcanChannel::open(const std::string& device, const SlcanOptions& options) 
   tx_pending_length_ = rx_length_ = rx_position_ = 0;
   decoder_.reset();
   try {
-    // Empty commands end whatever half line an earlier program left in the adapter; their replies are
-    // dropped.
+    // Empty commands end whatever half line an earlier program left in the adapter. Their replies (a CANable
+    // NACKs each, a Lawicel ACKs) are waited for and dropped here: one that came after the first command was
+    // sent would be taken for that command's reply, and every later reply for the one before it (a fixed
+    // 20 ms sleep did that whenever the adapter answered late, 2026-12-17). An adapter that does not answer
+    // an empty line costs one reply timeout.
+    tcflush(fd_, TCIFLUSH);  // what an earlier program left unread
     write_line("\r\r\r", 3);
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    tcflush(fd_, TCIFLUSH);
+    const std::uint64_t replies_deadline = monotonic_ms() + static_cast<std::uint64_t>(reply_timeout_ms_);
+    for (int replies = 0;
+         replies < 3 && next_reply(replies_deadline, "the empty commands") != SlcanEventKind::kNone;
+         ++replies) {
+    }
     command_or_throw("C", "the close command (C)", /*nack_is_ok=*/true);  // NACK: it was closed already
     command_or_throw("S" + std::to_string(s_code),
                      "S" + std::to_string(s_code) + " (" + std::to_string(options.bitrate_kbit) + " kbit/s)",
@@ -112,25 +119,28 @@ void SlcanChannel::command_or_throw(const std::string& command, const std::strin
   const std::string line = command + "\r";
   if (!write_line(line.data(), line.size()) || !flush_pending_tx())
     throw std::runtime_error(device_ + ": cannot write " + what + ": " + std::strerror(errno));
-  const std::uint64_t deadline = monotonic_ms() + static_cast<std::uint64_t>(reply_timeout_ms_);
+  const SlcanEventKind reply =
+      next_reply(monotonic_ms() + static_cast<std::uint64_t>(reply_timeout_ms_), what);
+  if (reply == SlcanEventKind::kAck || (reply == SlcanEventKind::kNack && nack_is_ok)) return;
+  if (reply == SlcanEventKind::kNack)
+    throw std::runtime_error(device_ + ": the adapter refused " + what + " (NACK)");
+  throw std::runtime_error(device_ + ": no reply to " + what + " within " +
+                           std::to_string(reply_timeout_ms_) +
+                           " ms: is this an slcan adapter? (check the device and the serial rate)");
+}
+
+SlcanEventKind SlcanChannel::next_reply(std::uint64_t deadline_ms, const std::string& what) {
   for (;;) {
     while (rx_position_ < rx_length_) {
       SlcanEvent e;
       if (!decoder_.push(rx_[rx_position_++], e)) continue;
-      if (e.kind == SlcanEventKind::kAck) return;
-      if (e.kind == SlcanEventKind::kNack) {
-        if (nack_is_ok) return;
-        throw std::runtime_error(device_ + ": the adapter refused " + what + " (NACK)");
-      }
-      // Frames of a bus that is already up, version text...: not the reply we wait for.
+      if (e.kind == SlcanEventKind::kAck || e.kind == SlcanEventKind::kNack) return e.kind;
+      // Frames of a bus that is already up, version text...: not a reply.
     }
     const std::uint64_t now = monotonic_ms();
-    if (now >= deadline)
-      throw std::runtime_error(device_ + ": no reply to " + what + " within " +
-                               std::to_string(reply_timeout_ms_) +
-                               " ms: is this an slcan adapter? (check the device and the serial rate)");
+    if (now >= deadline_ms) return SlcanEventKind::kNone;
     pollfd p{fd_, POLLIN, 0};
-    ::poll(&p, 1, static_cast<int>(deadline - now));
+    ::poll(&p, 1, static_cast<int>(deadline_ms - now));
     if (!fill_rx() && (p.revents & (POLLERR | POLLHUP)))
       throw std::runtime_error(device_ + ": the device hung up while waiting for a reply to " + what);
   }

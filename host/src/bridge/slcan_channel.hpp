@@ -68,6 +68,9 @@ class SlcanChannel final : public CanChannel {
   bool fill_rx();  // one read(2); false when nothing came
   // The start sequence: writes `command` and waits for its ACK; throws with `what` on NACK or timeout.
   void command_or_throw(const std::string& command, const std::string& what, bool nack_is_ok);
+  // The adapter's next ACK or NACK (other lines skipped); kNone when none came by deadline_ms
+  // (CLOCK_MONOTONIC). Throws if the device hangs up while waiting for the reply to `what`.
+  SlcanEventKind next_reply(std::uint64_t deadline_ms, const std::string& what);
 
   std::string name_ = "slcan0";
   std::string device_;

@@ -20,9 +20,14 @@ namespace {
 
 class FakeSlcanAdapter {
  public:
-  // nack_command: a command (e.g. "O", "S8", "Y5") answered with BELL; silent: answer nothing at all.
-  explicit FakeSlcanAdapter(std::string nack_command = "", bool silent = false)
-      : nack_command_(std::move(nack_command)), silent_(silent) {
+  // nack_command: a command (e.g. "O", "S8", "Y5") answered with BELL (by default the empty line, as a
+  // CANable does); silent: answer nothing at all; empty_line_reply_delay_ms: answer each empty line that late
+  // (an adapter, or this thread, slow to answer).
+  explicit FakeSlcanAdapter(std::string nack_command = "", bool silent = false,
+                            int empty_line_reply_delay_ms = 0)
+      : nack_command_(std::move(nack_command)),
+        silent_(silent),
+        empty_line_reply_delay_ms_(empty_line_reply_delay_ms) {
     char name[128];
     if (openpty(&master_, &slave_, name, nullptr, nullptr) == 0) path_ = name;
     thread_ = std::thread([this] { serve(); });
@@ -71,6 +76,8 @@ class FakeSlcanAdapter {
         const char first = line.empty() ? '\0' : line[0];
         const bool frame =
             first == 't' || first == 'T' || first == 'd' || first == 'D' || first == 'b' || first == 'B';
+        if (line.empty() && empty_line_reply_delay_ms_ > 0)
+          std::this_thread::sleep_for(std::chrono::milliseconds(empty_line_reply_delay_ms_));
         if (!silent_ && !frame) inject(line == nack_command_ ? "\a" : "\r");  // CANable: frames get no reply
         line.clear();
       }
@@ -81,6 +88,7 @@ class FakeSlcanAdapter {
   std::string path_;
   std::string nack_command_;
   bool silent_;
+  int empty_line_reply_delay_ms_;
   std::atomic<bool> stop_{false};
   std::mutex mutex_;
   std::vector<std::string> lines_;
@@ -103,6 +111,15 @@ bool receive_within(SlcanChannel& ch, ReceivedCanFrame& out) {
   return false;
 }
 
+// The fake adapter is a thread of this (loaded) test process, not a USB device: under load it may answer
+// hundreds of milliseconds late (one run in 200 took over 300 ms at load 16, 2026-12-17). These tests check
+// the sequence and the replies, not the timeout, so they give the fake 5 s (a reply that comes sooner is
+// taken at once: no test waits longer for it); the timeout itself is checked with a silent adapter below.
+SlcanOptions patient(SlcanOptions o = {}) {
+  o.reply_timeout_ms = 5000;
+  return o;
+}
+
 std::string error_of(const std::string& device, const SlcanOptions& o) {
   try {
     SlcanChannel ch(device, o);
@@ -114,7 +131,7 @@ std::string error_of(const std::string& device, const SlcanOptions& o) {
 
 TEST(SlcanChannel, OpensWithTheLawicelSequence) {
   FakeSlcanAdapter adapter;
-  SlcanOptions o;
+  SlcanOptions o = patient();
   o.bitrate_kbit = 1000;
   o.fd = true;
   o.data_bitrate_kbit = 5000;
@@ -133,9 +150,27 @@ TEST(SlcanChannel, OpensWithTheLawicelSequence) {
   EXPECT_EQ(ch.counters().tx_dropped, 1u);
 }
 
+// The cause of the flaky OpensWithTheLawicelSequence (issue 9 item 17): the channel slept a fixed 20 ms after
+// the three empty lines that clear the adapter, so replies to them that came later were taken for the replies
+// to C, S8, ...: open() returned before the adapter had even read O, or failed with "refused S8" on the empty
+// line's NACK. Here the adapter answers the empty lines 60 ms late each, every time: the sequence must still
+// be C, S8, O, each answered by its own reply.
+TEST(SlcanChannel, LateRepliesToTheClearingLinesAreNotTakenForACommandsReply) {
+  FakeSlcanAdapter adapter("", false, /*empty_line_reply_delay_ms=*/60);
+  SlcanOptions o = patient();
+  o.bitrate_kbit = 1000;
+  SlcanChannel ch(adapter.path(), o);
+  const std::vector<std::string> want{"C", "S8", "O"};
+  EXPECT_EQ(adapter.lines(), want);  // O was read (and answered) before open() returned
+  EXPECT_EQ(ch.bus_state(), CanBusState::kErrorActive);
+  ReceivedCanFrame rx;
+  EXPECT_FALSE(ch.receive(rx));
+  EXPECT_EQ(ch.nacks(), 0u);  // no reply left over to be counted as a refused frame
+}
+
 TEST(SlcanChannel, SendsClassicExtendedAndFdFrames) {
   FakeSlcanAdapter adapter;
-  SlcanChannel ch(adapter.path(), SlcanOptions{});
+  SlcanChannel ch(adapter.path(), patient());
   hal::CanFrame a;
   a.id = 0x123;
   a.length_bytes = 2;
@@ -173,7 +208,7 @@ TEST(SlcanChannel, SendsClassicExtendedAndFdFrames) {
 
 TEST(SlcanChannel, ReceivesFramesSplitAcrossReadsAndSkipsGarbage) {
   FakeSlcanAdapter adapter;
-  SlcanChannel ch(adapter.path(), SlcanOptions{});
+  SlcanChannel ch(adapter.path(), patient());
   ReceivedCanFrame rx;
   EXPECT_FALSE(ch.receive(rx));  // nothing waiting: returns at once
   const std::uint64_t before = realtime_ns();
@@ -206,7 +241,7 @@ TEST(SlcanChannel, ReceivesFramesSplitAcrossReadsAndSkipsGarbage) {
 
 TEST(SlcanChannel, StatusFlagsSetTheBusState) {
   FakeSlcanAdapter adapter;
-  SlcanChannel ch(adapter.path(), SlcanOptions{});
+  SlcanChannel ch(adapter.path(), patient());
   ASSERT_TRUE(ch.request_status());
   ASSERT_TRUE(adapter.wait_lines(4));
   EXPECT_EQ(adapter.lines().back(), "F");
@@ -233,8 +268,7 @@ TEST(SlcanChannel, StatusFlagsSetTheBusState) {
 }
 
 TEST(SlcanChannel, ClearErrorsWhenOpeningFails) {
-  SlcanOptions o;
-  o.reply_timeout_ms = 100;
+  const SlcanOptions o = patient();
   {
     FakeSlcanAdapter adapter("O");
     const std::string e = error_of(adapter.path(), o);
@@ -257,7 +291,9 @@ TEST(SlcanChannel, ClearErrorsWhenOpeningFails) {
   }
   {
     FakeSlcanAdapter adapter("", /*silent=*/true);
-    const std::string e = error_of(adapter.path(), o);
+    SlcanOptions quick = o;
+    quick.reply_timeout_ms = 100;
+    const std::string e = error_of(adapter.path(), quick);
     EXPECT_NE(e.find("no reply to the close command (C) within 100 ms: is this an slcan adapter?"),
               std::string::npos)
         << e;
