@@ -56,6 +56,7 @@ constexpr GripperUnitKeys kGripperRadianKeys{"follower_closed_rad", "follower_op
                                              "lower_rad",           "upper_rad",
                                              "max_velocity_rad_s",  "max_acceleration_rad_s2"};
 constexpr KeySchema kGripperKeys[] = {
+    {"leader_has_trigger"},
     {"leader_closed_rad"},
     {"leader_open_rad"},
     {"leader_lower_rad"},
@@ -75,7 +76,8 @@ constexpr KeySchema kGripperKeys[] = {
     {"current_limit_A"},
 };
 constexpr KeySchema kActuatorKeys[] = {{"name"}, {"joint"}, {"sign"}, {"offset_rad"}, {"dynamixel_id"}};
-constexpr KeySchema kSafetyKeys[] = {{"engage_speed_rad_s"}, {"engaged_tolerance_rad"}, {"stale_timeout_ms"}};
+constexpr KeySchema kSafetyKeys[] = {
+    {"engage_speed_rad_s"}, {"engaged_tolerance_rad"}, {"stale_timeout_ms"}, {"follower_state_timeout_ms"}};
 constexpr KeySchema kDynamixelKeys[] = {{"device"}, {"baud"}, {"bus_watchdog_ms"}};
 constexpr KeySchema kArmKeys[] = {
     {"enabled"},
@@ -99,6 +101,23 @@ constexpr KeySchema kTopKeys[] = {
 
 // ---- Limits chosen here (2026-03, with the numbers' reasons).
 constexpr double kMaxPeriod_s = 0.1;  // below 10 Hz teleoperation is no longer usable; also bounds ramps
+// 2026-12 (issue 9): the leader sends at 1 kHz; a tick under 0.5 ms only adds hold steps between its states
+// (the hold starts 1.5 periods after a state) and, near 0, turns the pipeline into a busy loop.
+constexpr double kMinPeriod_s = 0.0005;
+// Follower state timeout (2026-12, issue 9). A follower reports: sim every period; a CAN follower every
+// tick and at least at 10 Hz while disengaged (docs/protocol.md); the Dynamixel follower every 50 commands
+// (DynamixelFollower's pose_read_every), which is every 75 periods when the leader is silent (hold steps
+// at 1.5 periods). The timeout must cover two such intervals; the default is 250 ms or that, whichever is
+// longer; above 10 s a dead follower controller would be driven blind for too long.
+constexpr double kCanFollowerSlowestState_s = 0.1;
+constexpr double kDynamixelStatePeriods = 75.0;
+constexpr double kDefaultFollowerStateTimeout_ms = 250.0;
+constexpr double kMaxFollowerStateTimeout_ms = 10'000.0;
+// An actuator's mounting offset is at most half a turn from the servo's centre (any other mounting is the
+// same one turn round); this also keeps offset + angle far inside the int32 tick range rad_to_ticks
+// rounds to. The servo angle over the joint's range must stay within one turn around the centre
+// ([-pi, pi] = ticks 0..4096): beyond it a servo back from a power cycle reads a turn off.
+constexpr double kMaxActuatorOffset_rad = std::numbers::pi;
 // The serial rates host/src/serial_port.cpp opens, all Dynamixel Baud Rate values (4.5 Mbit/s is a
 // Dynamixel value the host's termios setup does not offer).
 constexpr std::int64_t kDynamixelBauds[] = {9600, 57600, 115200, 1'000'000, 2'000'000, 3'000'000, 4'000'000};
@@ -280,15 +299,28 @@ void read_gripper(const Section& s, ArmBridgeConfig& arm) {
   const int n = arm.mapping.joint_count;
   const auto channel = static_cast<std::size_t>(n);  // the follower's gripper channel comes after its joints
   auto& g = arm.mapping.gripper;
-  g.leader_closed = s.required_number("leader_closed_rad");
-  g.leader_open = s.required_number("leader_open_rad");
-  if (g.leader_closed == g.leader_open) s.fail("leader_open_rad", "must differ from leader_closed_rad");
   constexpr auto kTrigger = static_cast<std::size_t>(link::kLinkJoints - 1);  // the link's gripper slot
-  arm.leader.lower_rad[kTrigger] = s.number("leader_lower_rad", std::min(g.leader_closed, g.leader_open));
-  arm.leader.upper_rad[kTrigger] = s.number("leader_upper_rad", std::max(g.leader_closed, g.leader_open));
-  if (!(arm.leader.lower_rad[kTrigger] < arm.leader.upper_rad[kTrigger]))
-    s.fail("leader_upper_rad",
-           "must be above leader_lower_rad (" + num(arm.leader.lower_rad[kTrigger]) + ")");
+  // D4: a leader with a trigger servo sends its position in the gripper slot, checked against the range
+  // below; one without sends NaN there, and the follower's gripper then holds its own pose (docs/bridge.md).
+  arm.leader.has_trigger = s.boolean("leader_has_trigger", true);
+  if (!arm.leader.has_trigger) {
+    for (const auto key : {"leader_closed_rad", "leader_open_rad", "leader_lower_rad", "leader_upper_rad"})
+      if (s.has(key))
+        s.fail(key, "leader_has_trigger = false: there is no trigger to map or check; remove this key");
+    g.leader_closed = 0.0;  // unused (the gripper holds), but the map needs a valid range
+    g.leader_open = 1.0;
+    arm.leader.lower_rad[kTrigger] = 0.0;
+    arm.leader.upper_rad[kTrigger] = 1.0;
+  } else {
+    g.leader_closed = s.required_number("leader_closed_rad");
+    g.leader_open = s.required_number("leader_open_rad");
+    if (g.leader_closed == g.leader_open) s.fail("leader_open_rad", "must differ from leader_closed_rad");
+    arm.leader.lower_rad[kTrigger] = s.number("leader_lower_rad", std::min(g.leader_closed, g.leader_open));
+    arm.leader.upper_rad[kTrigger] = s.number("leader_upper_rad", std::max(g.leader_closed, g.leader_open));
+    if (!(arm.leader.lower_rad[kTrigger] < arm.leader.upper_rad[kTrigger]))
+      s.fail("leader_upper_rad",
+             "must be above leader_lower_rad (" + num(arm.leader.lower_rad[kTrigger]) + ")");
+  }
 
   const auto& u = gripper_units(s);
   g.follower_closed = s.required_number(u.follower_closed);
@@ -351,6 +383,34 @@ void read_actuators(const Section& arm_section, const ArmContext& ctx, ArmBridge
     }
     entry.sign = sign_of(s, "sign");
     entry.offset_rad = s.number("offset_rad", 0.0);
+    if (std::fabs(entry.offset_rad) > kMaxActuatorOffset_rad)
+      s.fail("offset_rad", num(entry.offset_rad) +
+                               " is more than half a turn (pi) from the servo's centre; the same mounting is "
+                               "one turn round, within [-pi, pi]");
+    {
+      // The servo angle sign * q + offset over the channel's limits must stay within one turn.
+      const int channel = entry.joint == core::kGripperJoint ? n : entry.joint;
+      const auto& l = arm.safety.joints[static_cast<std::size_t>(channel)];
+      const double lo = entry.sign * l.lower_rad + entry.offset_rad;
+      const double hi = entry.sign * l.upper_rad + entry.offset_rad;
+      if (std::min(lo, hi) < -std::numbers::pi || std::max(lo, hi) > std::numbers::pi)
+        s.fail("offset_rad", "the servo angle sign * q + offset_rad spans [" + num(std::min(lo, hi)) + ", " +
+                                 num(std::max(lo, hi)) + "] rad over " +
+                                 (channel == n ? std::string("the gripper's") : "joint " + std::to_string(channel) + "'s") +
+                                 " limits: more than one turn around the servo's centre ([-pi, pi])");
+      // Tandem partners (two servos on one joint) are mounted at most half a turn apart: seen from the
+      // joint (sign * angle), the two servos differ by sign_a * offset_a - sign_b * offset_b whatever q.
+      for (std::size_t b2 = 0; b2 < a; ++b2) {
+        const auto& partner = arm.mapping.actuators[b2];
+        if (partner.joint != entry.joint) continue;
+        const double apart = entry.sign * entry.offset_rad - partner.sign * partner.offset_rad;
+        if (std::fabs(apart) > std::numbers::pi)
+          s.fail("offset_rad", "tandem partner of actuator[" + std::to_string(b2) + "] on " +
+                                   (channel == n ? std::string("the gripper") : "joint " + std::to_string(channel)) +
+                                   " but " + num(std::fabs(apart)) +
+                                   " rad apart (sign * offset_rad): more than half a turn");
+      }
+    }
     const auto id = s.integer("dynamixel_id");
     if (id) {
       if (*id < 0 || *id > kMaxDynamixelId)
@@ -385,6 +445,11 @@ void read_safety(const Section& s, const ArmContext& ctx, ArmBridgeConfig& arm) 
       positive(s, "engage_speed_rad_s", s.number("engage_speed_rad_s", c.engage_speed_rad_s));
   c.engaged_tolerance_rad =
       positive(s, "engaged_tolerance_rad", s.number("engaged_tolerance_rad", c.engaged_tolerance_rad));
+  if (c.engaged_tolerance_rad > kMaxEngagedTolerance_rad)
+    s.fail("engaged_tolerance_rad", num(c.engaged_tolerance_rad) + " is above " +
+                                        num(kMaxEngagedTolerance_rad) +
+                                        " rad: the rest of the way would be closed at full speed, skipping "
+                                        "the bumpless ramp");
   const double stale_ms = s.number("stale_timeout_ms", static_cast<double>(c.stale_timeout_ns) * 1e-6);
   positive(s, "stale_timeout_ms", stale_ms);
   if (stale_ms < 2e3 * ctx.period_s)
@@ -394,6 +459,31 @@ void read_safety(const Section& s, const ArmContext& ctx, ArmBridgeConfig& arm) 
     s.fail("stale_timeout_ms", num(stale_ms) + " ms is above " + num(kMaxStaleTimeout_ms) +
                                    " ms: the arm would follow a dead leader's last target that long");
   c.stale_timeout_ns = static_cast<std::uint64_t>(std::llround(stale_ms * 1e6));
+
+  const double slowest_state_s = ctx.follower == FollowerKind::kDynamixel ? kDynamixelStatePeriods * ctx.period_s
+                                 : ctx.follower == FollowerKind::kCan
+                                     ? std::max(ctx.period_s, kCanFollowerSlowestState_s)
+                                     : ctx.period_s;
+  const double min_follower_ms = 2e3 * slowest_state_s;
+  const double follower_ms = s.number("follower_state_timeout_ms",
+                                      std::max(kDefaultFollowerStateTimeout_ms, min_follower_ms));
+  positive(s, "follower_state_timeout_ms", follower_ms);
+  const char* kind = ctx.follower == FollowerKind::kDynamixel ? "a Dynamixel follower reports every 50 "
+                                                                "commands, 75 periods with the leader silent"
+                     : ctx.follower == FollowerKind::kCan ? "a CAN follower may report at 10 Hz while disengaged"
+                                                          : "the simulated follower reports every period";
+  if (follower_ms < min_follower_ms)
+    s.fail("follower_state_timeout_ms", num(follower_ms) + " ms is under two of the follower's report intervals (" +
+                                            num(min_follower_ms) + " ms; " + kind +
+                                            "): a healthy follower would be taken for silent");
+  if (follower_ms > kMaxFollowerStateTimeout_ms)
+    s.fail("follower_state_timeout_ms",
+           num(follower_ms) + " ms is above " + num(kMaxFollowerStateTimeout_ms) +
+               " ms: a dead follower controller would be driven blind that long" +
+               (min_follower_ms > kMaxFollowerStateTimeout_ms ? std::string(" (and ") + kind +
+                                                                   ": shorten period_s)"
+                                                             : std::string()));
+  arm.follower_state_timeout_ns = static_cast<std::uint64_t>(std::llround(follower_ms * 1e6));
 }
 
 void check_engage_speed(const Section& arm_section, const Section& gripper_section, const Section& safety,
@@ -494,13 +584,21 @@ BridgeConfig parse_bridge_config(const std::string& toml_text, const std::string
 
   BridgeConfig c;
   c.period_s = top.number("period_s", c.period_s);
-  if (!(c.period_s > 0.0 && c.period_s <= kMaxPeriod_s))
-    top.fail("period_s", num(c.period_s) + " is outside (0, 0.1] s");
+  if (!(c.period_s >= kMinPeriod_s && c.period_s <= kMaxPeriod_s))
+    top.fail("period_s", num(c.period_s) + " is outside [0.0005, 0.1] s");
   c.engage_on_start = top.boolean("engage_on_start", c.engage_on_start);
   c.stats_period_s = top.number("stats_period_s", c.stats_period_s);
   if (!(c.stats_period_s >= c.period_s && c.stats_period_s <= 3600.0))
     top.fail("stats_period_s", num(c.stats_period_s) + " is outside [period_s, 3600] s");
-  c.leader_bus = read_bus(top.table("leader_bus"), c.leader_bus);
+  const Section leader_bus = top.table("leader_bus");
+  c.leader_bus = read_bus(leader_bus, c.leader_bus);
+  // The leader's state is one CAN FD frame per arm and tick; the classic-CAN fallback (ClassicState A/B/C,
+  // docs/protocol.md) is not decoded by the bridge (issue 9: removed rather than wired).
+  if (!c.leader_bus.fd)
+    leader_bus.fail(leader_bus.has("fd") ? "fd" : "backend",
+                    "the leader bus must be CAN FD: the bridge does not decode the classic-CAN fallback "
+                    "(configure the leader for CAN FD; an slcan adapter carries classic CAN only, use a "
+                    "SocketCAN FD adapter such as candleLight or PEAK)");
   c.follower = read_follower_kind(top.table("follower"));
   const Section follower_bus = top.table("follower_bus");
   c.follower_bus = read_bus(follower_bus, c.follower_bus);

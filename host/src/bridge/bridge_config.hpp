@@ -21,7 +21,7 @@ enum class CanBackend : std::uint8_t { kSocketCan, kSlcan };
 struct CanBusConfig {
   CanBackend backend = CanBackend::kSocketCan;
   std::string interface = "can0";  // SocketCAN interface name, or the slcan adapter's serial device
-  bool fd = true;                  // CAN FD frames; false: the classic-CAN fallback (docs/protocol.md)
+  bool fd = true;  // CAN FD frames; false: classic CAN only (slcan). The leader bus must be CAN FD.
   int slcan_serial_baud = 115200;  // slcan only: the adapter's serial rate (USB CDC adapters ignore it)
   int slcan_bitrate_kbit = 1000;   // slcan only: the CAN bit rate the adapter is opened with (S command)
 };
@@ -44,6 +44,9 @@ struct ArmBridgeConfig {
   SafetyConfig safety{};                   // follower channels: joints 0..n-1, then the gripper
   std::array<double, core::kMaxJoints + 1> current_limit_A{};  // sent in follower CAN frames, per channel
   DynamixelFollowerConfig dynamixel{};
+  // No newer FollowerState for this long: the follower is silent; engage is refused and a moving arm is
+  // disengaged ([arm.*.safety] follower_state_timeout_ms; default and bounds in bridge_config.cpp).
+  std::uint64_t follower_state_timeout_ns = 250'000'000;
 };
 
 struct RealtimeConfig {

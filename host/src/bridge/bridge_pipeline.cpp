@@ -32,11 +32,31 @@ std::string arm_key(int i) {
   return i == 0 ? "arm.left" : "arm.right";
 }
 
+bool moving(BridgeState s) {
+  return s == BridgeState::kEngaging || s == BridgeState::kEngaged || s == BridgeState::kStaleHold;
+}
+
 }  // namespace
 
+const char* to_string(FollowerHealth h) {
+  switch (h) {
+    case FollowerHealth::kOk:
+      return "ok";
+    case FollowerHealth::kPoseUnknown:
+      return "follower pose unknown";
+    case FollowerHealth::kFault:
+      return "follower reports a fault";
+    case FollowerHealth::kTorqueOff:
+      return "follower torque off";
+    case FollowerHealth::kSilent:
+      return "follower silent";
+  }
+  return "unknown";
+}
+
 BridgePipeline::BridgePipeline(const BridgeConfig& config) : config_(config) {
-  if (!(config.period_s > 0.0) || !(config.period_s <= 0.1))
-    throw BridgeConfigError("period_s", "must be in (0, 0.1] s");
+  if (!(config.period_s >= 0.0005) || !(config.period_s <= 0.1))
+    throw BridgeConfigError("period_s", "must be in [0.0005, 0.1] s");
   period_ns_ = static_cast<std::uint64_t>(std::llround(config.period_s * 1e9));
   hold_delay_ns_ = static_cast<std::uint64_t>(std::llround(kHoldAfterPeriods * config.period_s * 1e9));
   bool any = false;
@@ -72,6 +92,11 @@ BridgePipeline::BridgePipeline(const BridgeConfig& config) : config_(config) {
       a.current_limit_A[static_cast<std::size_t>(j)] = amps;
     }
     a.engage_when_ready = config.engage_on_start;
+    a.has_trigger = c.leader.has_trigger;
+    a.gripper_leader_closed_rad = c.mapping.gripper.leader_closed;
+    if (c.follower_state_timeout_ns == 0)
+      throw BridgeConfigError(arm_key(i) + ".safety.follower_state_timeout_ms", "must be positive");
+    a.follower_state_timeout_ns = c.follower_state_timeout_ns;
   }
   if (!any) throw BridgeConfigError("arm", "no arm is enabled");
 }
@@ -91,7 +116,7 @@ void BridgePipeline::on_frame(Bus bus, const hal::CanFrame& frame, std::uint64_t
     for (ArmRuntime& a : arms_)
       if (a.enabled && !frame.extended &&
           frame.id == link::follower_frame_id(a.arm, link::FollowerMessage::kState))
-        return on_follower_state(a, frame);
+        return on_follower_state(a, frame, t_ns);
     ++stats_.ignored_frames;
     return;
   }
@@ -104,7 +129,7 @@ void BridgePipeline::on_frame(Bus bus, const hal::CanFrame& frame, std::uint64_t
   }
   if (!frame.extended && frame.id == link::kBridgeControlId) {
     link::BridgeControl c;
-    if (link::decode(frame, c) == link::LinkStatus::kOk) return on_control(c);
+    if (link::decode(frame, c) == link::LinkStatus::kOk) return on_control(c, t_ns);
     ++stats_.ignored_frames;
     return;
   }
@@ -113,6 +138,12 @@ void BridgePipeline::on_frame(Bus bus, const hal::CanFrame& frame, std::uint64_t
     ArmPipelineStats& s = stats_.arms[index(a.arm)];
     if (frame.id == link::frame_id(a.arm, link::Message::kLeaderState))
       return on_leader_state(a, frame, t_ns);
+    if (frame.id == link::frame_id(a.arm, link::Message::kClassicStateA) ||
+        frame.id == link::frame_id(a.arm, link::Message::kClassicStateB) ||
+        frame.id == link::frame_id(a.arm, link::Message::kClassicStateC)) {
+      ++s.classic_state_frames;  // the classic-CAN fallback is not supported: counted for the report
+      return;
+    }
     if (frame.id == link::frame_id(a.arm, link::Message::kHeartbeat)) {
       ++s.heartbeats;
       return;
@@ -144,36 +175,72 @@ void BridgePipeline::on_leader_state(ArmRuntime& a, const hal::CanFrame& frame, 
     s.last_decode_error = status;
     return;
   }
+  // The leader says it is e-stopped (or fault-stopped), whether or not the bridge saw its Estop frame (it
+  // may have latched while the bridge was not running): engage_on_start no longer applies, and a moving arm
+  // is disengaged, so that the leader's reset alone never moves the follower.
+  if (state.fault_flags & (link::kFaultEstopLatched | link::kFaultStop)) {
+    ++s.leader_estop_states;
+    a.engage_when_ready = false;
+    if (moving(a.safety.state())) {
+      a.safety.disengage();
+      ++s.leader_estop_disengages;
+    }
+  }
   if (a.validator.check(state) != LeaderVerdict::kAccepted) return;
   core::JointVec<double> leader = core::JointVec<double>::Zero();
   const int joints = a.channels - 1;
   for (int j = 0; j < joints; ++j)
     leader[j] = static_cast<double>(state.position_rad[static_cast<std::size_t>(j)]);
   core::FollowerTargets<double> mapped;
-  a.map.map(leader, static_cast<double>(state.position_rad[link::kLinkJoints - 1]), mapped);
+  const double trigger_rad = a.has_trigger ? static_cast<double>(state.position_rad[link::kLinkJoints - 1])
+                                           : a.gripper_leader_closed_rad;
+  a.map.map(leader, trigger_rad, mapped);
   if (mapped.invalid_mask != 0) {
     ++s.mapped_invalid;
     return;
   }
-  Target target{};
-  for (int j = 0; j < joints; ++j) target[static_cast<std::size_t>(j)] = mapped.joint_rad[j];
-  target[static_cast<std::size_t>(joints)] = mapped.gripper;
-  if (a.engage_when_ready && s.follower_pose_known && a.safety.state() == BridgeState::kDisengaged) {
+  if (a.engage_when_ready && a.safety.state() == BridgeState::kDisengaged &&
+      follower_health(a, t_ns) == FollowerHealth::kOk) {
     a.safety.engage();
     a.engage_when_ready = false;
   }
+  Target target{};
+  for (int j = 0; j < joints; ++j) target[static_cast<std::size_t>(j)] = mapped.joint_rad[j];
+  // A leader without a trigger: the follower's gripper holds where its command is (its own pose from the
+  // engage on), never opened or closed by a reading that does not exist.
+  target[static_cast<std::size_t>(joints)] = a.has_trigger ? mapped.gripper : a.safety.command_rad(joints);
   a.last_leader_time_us = state.leader_time_us;
   step(a, t_ns, target);
 }
 
-void BridgePipeline::on_follower_state(ArmRuntime& a, const hal::CanFrame& frame) {
+void BridgePipeline::on_follower_state(ArmRuntime& a, const hal::CanFrame& frame, std::uint64_t t_ns) {
   ArmPipelineStats& s = stats_.arms[index(a.arm)];
   link::FollowerState state;
   if (link::decode(a.arm, frame, state) != link::LinkStatus::kOk || state.channel_count != a.channels) {
     ++s.follower_decode_errors;
     return;
   }
+  // Newer means less than half the 16-bit range ahead; a repeated or older state (a stuck or replaying
+  // follower) is not a sign of life. A run of consecutive "old" sequences is a follower controller that
+  // restarted its count (as the leader validator resynchronises).
+  if (a.have_follower_sequence &&
+      static_cast<std::int16_t>(static_cast<std::uint16_t>(state.sequence - a.follower_sequence)) <= 0) {
+    const bool next_in_run =
+        a.follower_old_run > 0 && state.sequence == static_cast<std::uint16_t>(a.follower_old_last + 1u);
+    a.follower_old_run = next_in_run ? a.follower_old_run + 1 : 1;
+    a.follower_old_last = state.sequence;
+    if (a.follower_old_run < LeaderValidator::kResyncRun) {
+      ++s.follower_states_old;
+      return;
+    }
+  }
+  a.follower_old_run = 0;
+  a.have_follower_sequence = true;
+  a.follower_sequence = state.sequence;
+  a.last_follower_state_ns = t_ns;
   ++s.follower_states;
+  s.follower_fault = state.fault;
+  s.follower_torque_on = state.torque_on;
   Target pose{};
   bool complete = true;
   for (int j = 0; j < a.channels; ++j) {
@@ -206,17 +273,52 @@ void BridgePipeline::on_estop(const link::Estop& e) {
   if (link::encode(e, f) == link::LinkStatus::kOk) emit(Bus::kFollower, f);
 }
 
-void BridgePipeline::on_control(const link::BridgeControl& c) {
+void BridgePipeline::on_control(const link::BridgeControl& c, std::uint64_t t_ns) {
   for (ArmRuntime& a : arms_) {
     if (!a.enabled || !(c.arm_mask & (1u << index(a.arm)))) continue;
+    ArmPipelineStats& s = stats_.arms[index(a.arm)];
     if (c.command == link::BridgeControlCommand::kDisengage) {
       a.safety.disengage();
       a.engage_when_ready = false;
-    } else if (!stats_.arms[index(a.arm)].follower_pose_known) {
-      ++stats_.arms[index(a.arm)].engage_refused;
+      continue;
+    }
+    const FollowerHealth health = follower_health(a, t_ns);
+    if (health != FollowerHealth::kOk) {
+      ++s.engage_refused;
+      count(s.engage_refused_by, health);
+      s.last_health_problem = health;
     } else {
       a.safety.engage();
     }
+  }
+}
+
+FollowerHealth BridgePipeline::follower_health(const ArmRuntime& a, std::uint64_t t_ns) const {
+  const ArmPipelineStats& s = stats_.arms[index(a.arm)];
+  if (!s.follower_pose_known) return FollowerHealth::kPoseUnknown;
+  if (s.follower_fault) return FollowerHealth::kFault;
+  if (!s.follower_torque_on) return FollowerHealth::kTorqueOff;
+  if (t_ns > a.last_follower_state_ns && t_ns - a.last_follower_state_ns > a.follower_state_timeout_ns)
+    return FollowerHealth::kSilent;
+  return FollowerHealth::kOk;
+}
+
+void BridgePipeline::count(FollowerHealthCounts& counts, FollowerHealth h) {
+  switch (h) {
+    case FollowerHealth::kOk:
+      return;
+    case FollowerHealth::kPoseUnknown:
+      ++counts.pose_unknown;
+      return;
+    case FollowerHealth::kFault:
+      ++counts.fault;
+      return;
+    case FollowerHealth::kTorqueOff:
+      ++counts.torque_off;
+      return;
+    case FollowerHealth::kSilent:
+      ++counts.silent;
+      return;
   }
 }
 
@@ -270,6 +372,17 @@ void BridgePipeline::step(ArmRuntime& a, std::uint64_t t_ns, const std::optional
   ArmPipelineStats& s = stats_.arms[index(a.arm)];
   a.last_step_ns = std::max(a.last_step_ns, t_ns);
   ++s.steps;
+  // A follower that faults, goes limp or falls silent is not driven: the arm is disengaged (no motion
+  // command), counted by reason, and waits for an explicit engage.
+  if (moving(a.safety.state())) {
+    const FollowerHealth health = follower_health(a, t_ns);
+    if (health != FollowerHealth::kOk) {
+      a.safety.disengage();
+      a.engage_when_ready = false;
+      count(s.disengaged_by, health);
+      s.last_health_problem = health;
+    }
+  }
   const SafetyCommand& cmd = a.safety.step(t_ns, target);
   s.state = cmd.state;
   if (!s.follower_pose_known) return;  // never command a follower whose pose we have not seen

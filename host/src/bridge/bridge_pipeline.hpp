@@ -14,6 +14,14 @@
 // Nothing is commanded to an arm whose follower pose is unknown (no FollowerState yet): its first command
 // would otherwise be a jump to zero. Engaging such an arm is refused and counted.
 //
+// Follower health (docs/bridge.md, "Safety case"): each FollowerState's fault and torque-on flags and its
+// sequence are read; a state whose sequence is not newer than the last is counted and otherwise ignored
+// (it does not count as a sign of life). Engage is refused, and an engaged (engaging, stale-hold) arm is
+// disengaged, when its follower reports a fault, reports torque off (limp), or has sent no newer state for
+// follower_state_timeout; each with its own counter. After such a disengage, and after any e-stop (an
+// Estop frame, the bridge's own, or a LeaderState carrying the e-stop or fault-stop flag), the arm moves
+// again only after an explicit engage, whatever engage_on_start says.
+//
 // No allocation after construction; outputs go to a fixed-capacity buffer the caller drains.
 #pragma once
 
@@ -39,6 +47,16 @@ struct OutputFrame {
   hal::CanFrame frame{};
 };
 
+// Why an engage was refused or an engaged arm was disengaged by the follower's health.
+struct FollowerHealthCounts {
+  std::uint64_t pose_unknown = 0;  // no complete FollowerState yet (engage only)
+  std::uint64_t fault = 0;         // the follower reports a fault
+  std::uint64_t torque_off = 0;    // the follower reports torque off (limp)
+  std::uint64_t silent = 0;        // no newer FollowerState for follower_state_timeout
+};
+enum class FollowerHealth : std::uint8_t { kOk, kPoseUnknown, kFault, kTorqueOff, kSilent };
+const char* to_string(FollowerHealth h);
+
 struct ArmPipelineStats {
   std::uint64_t leader_frames = 0;  // LeaderState frames for this arm
   std::uint64_t leader_decode_errors = 0;
@@ -47,7 +65,7 @@ struct ArmPipelineStats {
   std::uint64_t steps = 0;
   std::uint64_t hold_steps = 0;  // steps without a new target
   std::uint64_t commands_sent = 0;
-  std::uint64_t engage_refused = 0;  // engage asked while the follower pose was unknown
+  std::uint64_t engage_refused = 0;  // engage asked and refused (all reasons; by reason below)
   std::uint64_t follower_states = 0;
   std::uint64_t follower_decode_errors = 0;
   std::uint64_t heartbeats = 0;
@@ -55,6 +73,21 @@ struct ArmPipelineStats {
   std::uint16_t last_leader_faults = 0;
   bool follower_pose_known = false;
   BridgeState state = BridgeState::kDisengaged;
+  // Follower health (D3): the last FollowerState's flags, states that were not newer, and the reasons.
+  bool follower_fault = false;
+  bool follower_torque_on = false;
+  std::uint64_t follower_states_old = 0;  // sequence not newer than the last: ignored
+  FollowerHealthCounts engage_refused_by{};
+  FollowerHealthCounts disengaged_by{};  // engaged/engaging/stale-hold arms disengaged by follower health
+  FollowerHealth last_health_problem = FollowerHealth::kOk;
+  // LeaderStates carrying the leader's e-stop or fault-stop flag; each cancels engage_on_start, and the first
+  // of a run disengages a moving arm (counted in leader_estop_disengages).
+  std::uint64_t leader_estop_states = 0;
+  std::uint64_t leader_estop_disengages = 0;
+  // Classic-CAN ClassicState A/B/C frames from this arm's leader: not supported (the bridge decodes only the
+  // CAN FD LeaderState); the report says "classic CAN leader frames: unsupported, configure the leader for
+  // CAN FD".
+  std::uint64_t classic_state_frames = 0;
   // Leader clock offset from the time sync (leader_us - host_us), valid once a reply arrived.
   bool clock_offset_known = false;
   std::int64_t leader_minus_host_us = 0;
@@ -109,6 +142,8 @@ class BridgePipeline {
     return arms_[index(arm)].validator.counters();
   }
   bool arm_enabled(link::Arm arm) const { return arms_[index(arm)].enabled; }
+  // The arm's safety state now (the stats' state is the one of the last step).
+  BridgeState safety_state(link::Arm arm) const { return arms_[index(arm)].safety.state(); }
   // The command last sent to an arm (for tests and the stats report).
   const link::FollowerCommand& last_command(link::Arm arm) const { return arms_[index(arm)].last_command; }
 
@@ -130,13 +165,23 @@ class BridgePipeline {
     std::uint64_t next_time_sync_ns = 0;
     std::uint32_t time_sync_sequence = 0;
     bool engage_when_ready = false;
+    bool has_trigger = true;
+    double gripper_leader_closed_rad = 0.0;  // what the map is given for a leader without a trigger
+    std::uint64_t follower_state_timeout_ns = 0;
+    bool have_follower_sequence = false;
+    std::uint16_t follower_sequence = 0;
+    std::uint64_t last_follower_state_ns = 0;
+    int follower_old_run = 0;  // consecutive sequences that looked old (a restarted follower count)
+    std::uint16_t follower_old_last = 0;
   };
   static std::size_t index(link::Arm arm) { return static_cast<std::size_t>(arm); }
 
   void on_leader_state(ArmRuntime& a, const hal::CanFrame& frame, std::uint64_t t_ns);
-  void on_follower_state(ArmRuntime& a, const hal::CanFrame& frame);
+  void on_follower_state(ArmRuntime& a, const hal::CanFrame& frame, std::uint64_t t_ns);
   void on_estop(const link::Estop& estop);
-  void on_control(const link::BridgeControl& control);
+  void on_control(const link::BridgeControl& control, std::uint64_t t_ns);
+  FollowerHealth follower_health(const ArmRuntime& a, std::uint64_t t_ns) const;
+  static void count(FollowerHealthCounts& counts, FollowerHealth h);
   void on_time_sync_reply(ArmRuntime& a, const link::TimeSyncReply& reply, std::uint64_t t_ns);
   static void start_clock(ArmRuntime& a, std::uint64_t t_ns);
   void step(ArmRuntime& a, std::uint64_t t_ns, const std::optional<Target>& target);

@@ -61,8 +61,10 @@ bool SimFollowerChannel::send(const hal::CanFrame& frame) {
     if (c.channel_count != config_.channel_count[i]) return true;  // not a command this follower can take
     integrate(arms_[i], config_.channel_count[i], now);
     ++arms_[i].commands;
-    // A follower controller moves only on commands it is meant to follow; disengaged and e-stop hold.
-    if (!frozen_ && (c.state == link::FollowerCommandState::kEngaging ||
+    // A follower controller moves only on commands it is meant to follow; disengaged and e-stop hold, and
+    // so does a faulted one. Limp (torque off), it cannot move at all.
+    if (!arms_[i].torque_on || arms_[i].fault) arms_[i].target_rad = arms_[i].pose_rad;
+    if (!frozen_ && arms_[i].torque_on && !arms_[i].fault && (c.state == link::FollowerCommandState::kEngaging ||
                      c.state == link::FollowerCommandState::kEngaged ||
                      c.state == link::FollowerCommandState::kStaleHold))
       for (int j = 0; j < c.channel_count; ++j)
@@ -76,12 +78,13 @@ bool SimFollowerChannel::receive(ReceivedCanFrame& out) {
   for (int n = 0; n < 2; ++n) {
     const auto i = static_cast<std::size_t>((next_arm_ + n) % 2);
     ArmSim& a = arms_[i];
-    if (!config_.arm_enabled[i] || now < a.next_state_ns) continue;
+    if (!config_.arm_enabled[i] || a.silent || now < a.next_state_ns) continue;
     a.next_state_ns = now + config_.state_period_ns;
     integrate(a, config_.channel_count[i], now);
     link::FollowerState s;
     s.sequence = ++a.state_sequence;
-    s.torque_on = true;
+    s.torque_on = a.torque_on;
+    s.fault = a.fault;
     s.channel_count = config_.channel_count[i];
     s.position_rad = a.pose_rad;
     if (link::encode(static_cast<link::Arm>(i), s, out.frame) != link::LinkStatus::kOk) continue;

@@ -4,6 +4,11 @@
 // the target within a tick when it is close). It starts at start_pose_rad, so a bridge run shows the
 // bumpless engage from wherever the follower was. An e-stop frame freezes it (torque kept, target = pose).
 // Time comes from the caller (now_ns), so a test can drive it with a virtual clock.
+//
+// Its FollowerState is truthful (D3): an increasing sequence, torque_on as the simulated servos have it,
+// fault when one was injected. A test can make it limp (torque off: it no longer follows and reports so),
+// faulted (it holds and reports the fault) or silent (it stops reporting), to drive the bridge's follower
+// health checks with the real pipeline.
 #pragma once
 
 #include <array>
@@ -44,6 +49,9 @@ class SimFollowerChannel final : public CanChannel {
     return arms_[static_cast<std::size_t>(arm)].pose_rad;
   }
   std::uint64_t commands_taken(link::Arm arm) const { return arms_[static_cast<std::size_t>(arm)].commands; }
+  void set_torque_on(link::Arm arm, bool on) { arms_[static_cast<std::size_t>(arm)].torque_on = on; }
+  void set_fault(link::Arm arm, bool fault) { arms_[static_cast<std::size_t>(arm)].fault = fault; }
+  void set_silent(link::Arm arm, bool silent) { arms_[static_cast<std::size_t>(arm)].silent = silent; }
 
  private:
   struct ArmSim {
@@ -53,6 +61,9 @@ class SimFollowerChannel final : public CanChannel {
     std::uint16_t state_sequence = 0;
     std::uint64_t next_state_ns = 0;
     std::uint64_t last_update_ns = 0;
+    bool torque_on = true;
+    bool fault = false;
+    bool silent = false;
   };
   void integrate(ArmSim& a, int channels, std::uint64_t now_ns) const;
 

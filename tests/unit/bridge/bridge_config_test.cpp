@@ -218,7 +218,7 @@ TEST(BridgeConfig, WrongTypesNameTheKey) {
 
 TEST(BridgeConfig, OutOfRangeValuesNameTheKey) {
   for (const double period : {0.0, -0.001, 0.2})
-    expect_error(with(kMinimal, "", "period_s", period), "period_s", "outside (0, 0.1]");
+    expect_error(with(kMinimal, "", "period_s", period), "period_s", "outside [0.0005, 0.1]");
   expect_error("period_s = nan\n" + kMinimal, "period_s", "must be finite");
   expect_error("stats_period_s = 0.0001\n" + kMinimal, "stats_period_s", "outside");
   expect_error("[realtime]\nfifo_priority = 100\n" + kMinimal, "realtime.fifo_priority", "outside 0..99");

@@ -2,11 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <vector>
 
 #include "bridge_test_config.hpp"
+#include "bridge_test_frames.hpp"
 
 namespace airec::host::bridge {
 namespace {
@@ -14,34 +16,10 @@ namespace {
 using link::Arm;
 constexpr std::uint64_t kMs = 1'000'000;
 
-hal::CanFrame leader_frame(Arm arm, std::uint16_t seq, double q, std::uint32_t leader_us = 0) {
-  link::LeaderState s;
-  s.sequence = seq;
-  s.leader_time_us = leader_us;
-  s.app_state = link::LeaderAppState::kRunning;
-  s.position_rad.fill(static_cast<float>(q));
-  s.position_rad[8] = 0.5f;  // gripper trigger half way
-  hal::CanFrame f;
-  EXPECT_EQ(link::encode(arm, s, f), link::LinkStatus::kOk);
-  return f;
-}
-
-hal::CanFrame follower_frame(Arm arm, double q) {
-  link::FollowerState s;
-  s.channel_count = 9;
-  s.torque_on = true;
-  s.position_rad.fill(q);
-  s.position_rad[8] = 0.4;  // the gripper where a half-way trigger maps it
-  hal::CanFrame f;
-  EXPECT_EQ(link::encode(arm, s, f), link::LinkStatus::kOk);
-  return f;
-}
-
-hal::CanFrame control_frame(link::BridgeControlCommand c, std::uint8_t mask = 0b11) {
-  hal::CanFrame f;
-  EXPECT_EQ(link::encode(link::BridgeControl{c, mask}, f), link::LinkStatus::kOk);
-  return f;
-}
+using testing::control_frame;
+using testing::follower_frame;
+using testing::g_follower_sequence;
+using testing::leader_frame;
 
 // Every output the pipeline produced, in order, as the loop would send them.
 std::vector<OutputFrame> g_sent;
@@ -88,6 +66,7 @@ TEST(BridgePipeline, CommandsNothingUntilTheFollowerPoseIsKnownAndRefusesToEngag
   EXPECT_TRUE(take_commands(p).empty());
   EXPECT_EQ(p.stats().arms[0].engage_refused, 1u);
   EXPECT_EQ(p.stats().arms[1].engage_refused, 1u);
+  EXPECT_EQ(p.stats().arms[0].engage_refused_by.pose_unknown, 1u);
   EXPECT_GT(p.stats().arms[0].steps, 40u);  // the filter ran; only its output was withheld
 }
 
@@ -109,6 +88,7 @@ TEST(BridgePipeline, DisengagedHoldsTheFollowerPoseThenEngagesBumplessly) {
   double last = -0.5;
   int engaged_at = -1;
   for (int i = 11; i < 11 + 6000 && engaged_at < 0; ++i) {
+    if (i % 10 == 0) feed(p, Bus::kFollower, follower_frame(Arm::kLeft, last), t);  // a follower tracking
     feed(p, Bus::kLeader, leader_frame(Arm::kLeft, static_cast<std::uint16_t>(i), 1.0), t += kMs);
     for (const auto& [arm, c] : take_commands(p)) {
       EXPECT_LE(c.target_rad[0] - last, 0.3e-3 + 1e-4) << "ramp faster than engage_speed at " << i;
@@ -132,6 +112,7 @@ TEST(BridgePipeline, StaleLeaderHoldsAndReturnsOnlyThroughTheRamp) {
   std::uint16_t seq = 0;
   for (int i = 0; i < 200; ++i) feed(p, Bus::kLeader, leader_frame(Arm::kLeft, ++seq, 0.0), t += kMs);
   ASSERT_EQ(p.stats().arms[0].state, BridgeState::kEngaged);
+  feed(p, Bus::kFollower, follower_frame(Arm::kLeft, 0.0), t);  // the follower is alive throughout
   take_commands(p);
   // The leader goes silent for 50 ms: the hold steps run on their own and the watchdog trips at 20 ms.
   advance(p, t + 50 * kMs);
@@ -226,14 +207,23 @@ TEST(BridgePipeline, ABurstOfStatesMovesTheFollowerNoFasterThanItsLimitsInWallTi
   for (int i = 0; i < 100; ++i) feed(p, Bus::kLeader, leader_frame(Arm::kLeft, ++seq, 0.0), t += kMs);
   ASSERT_EQ(p.stats().arms[0].state, BridgeState::kEngaged);
   take_commands(p);
-  // 50 states in the same nanosecond, the leader far away (a leader catching up after a stall): each is
-  // relayed at once, but together they may move the follower by one period's worth only.
+  // A burst of 50 states 2 us apart, the leader far away (a leader catching up after a stall, as a kernel
+  // stamps a queue drained at once): each is relayed at once, but together they may move the follower by one
+  // period's worth plus the 98 us they span, and every one of them only by its own 2 us.
   t += 5 * kMs;
-  for (int i = 0; i < 50; ++i) feed(p, Bus::kLeader, leader_frame(Arm::kLeft, ++seq, 1.0), t);
+  const double v_max = config.arms[0].safety.joints[0].max_velocity_rad_s;
+  double previous = p.last_command(Arm::kLeft).target_rad[0];
+  for (int i = 0; i < 50; ++i) {
+    feed(p, Bus::kLeader, leader_frame(Arm::kLeft, ++seq, 1.0), t);
+    const double q = p.last_command(Arm::kLeft).target_rad[0];
+    // The first moves for a period (5 ms since the last step, capped), the others for 2 us each.
+    EXPECT_LE(q - previous, v_max * (i == 0 ? 0.001 : 2e-6) + 1e-12) << "frame " << i;
+    previous = q;
+    t += 2'000;
+  }
   auto cmds = take_commands(p);
   ASSERT_GE(cmds.size(), 50u);
-  const double v_max = config.arms[0].safety.joints[0].max_velocity_rad_s;
-  EXPECT_LE(cmds.back().second.target_rad[0], v_max * 0.001 + 1e-4);
+  EXPECT_LE(cmds.back().second.target_rad[0], v_max * (0.001 + 49 * 2e-6) + 1e-4);
   // Then 10 ms of states at 1 kHz: at most 10 periods more.
   for (int i = 0; i < 10; ++i) feed(p, Bus::kLeader, leader_frame(Arm::kLeft, ++seq, 1.0), t += kMs);
   cmds = take_commands(p);
@@ -255,9 +245,13 @@ TEST(BridgePipeline, SameInputsGiveTheSameOutputsBitForBit) {
       x ^= x << 17;
       return x;
     };
+    g_follower_sequence = {};
     for (Arm arm : {Arm::kLeft, Arm::kRight}) feed(p, Bus::kFollower, follower_frame(arm, 0.1), t);
     for (int i = 0; i < 5000; ++i) {
       t += 200'000 + next() % 1'600'000;
+      if (i % 20 == 0)  // the follower reports (else it is silent after 250 ms and the arms disengage)
+        for (Arm arm : {Arm::kLeft, Arm::kRight})
+          feed(p, Bus::kFollower, follower_frame(arm, p.last_command(arm).target_rad[0]), t);
       const Arm arm = next() % 2 ? Arm::kLeft : Arm::kRight;
       feed(p, Bus::kLeader, leader_frame(arm, static_cast<std::uint16_t>(i), std::sin(i * 0.01)), t);
       for (const OutputFrame& o : g_sent) {
@@ -273,7 +267,92 @@ TEST(BridgePipeline, SameInputsGiveTheSameOutputsBitForBit) {
   EXPECT_EQ(a, b);
 }
 
+// Every command of an arm, unquantised (the pipeline's own double, before the wire's 1e-4 rad), with the
+// time it was made, and the arm's state changes between commands: what the adversarial test checks.
+struct MotionCheck {
+  std::array<double, 9> previous{};
+  // The command's velocity, as the filter has it: after a state change more than one start may explain a
+  // command, so every velocity that does is kept (at most 3 + 3).
+  std::array<std::vector<double>, 9> velocities{};
+  std::uint64_t previous_t = 0;
+  bool have = false;
+  std::array<double, 9> latest_pose{};  // the follower's last reported pose (as decoded)
+  std::array<double, 9> pose_before{};  // the pose the pipeline knew before the frame being handled
+  BridgeState observed = BridgeState::kDisengaged;
+  bool changed = false;               // a state change since the last command
+  std::array<double, 9> hold_pose{};  // the pose when the arm last became disengaged
+  std::array<double, 9> engage_pose{};  // the pose when it last engaged
+  std::uint64_t motion_commands = 0, disengaged_commands = 0, ramps_from_outside = 0;
+};
+
+// One command: a disengaged one is the follower's pose when the arm became disengaged, unclamped and
+// frozen; a motion command stays within the position limits (or, outside them, never goes further out)
+// and within the velocity and acceleration limits for the time it moved for (min(period, time since the
+// last command): the filter's dt), starting from the previous command or, after a state change, from
+// where the change left it (the frozen pose, or the follower's pose at an engage, at rest).
+void check_command(MotionCheck& m, const link::FollowerCommand& c, std::uint64_t t,
+                   const std::array<JointSafetyLimits, kMaxBridgeJoints>& limits, double period_s) {
+  const bool disengaged = c.state == link::FollowerCommandState::kDisengaged;
+  const double dt = m.have ? std::min(period_s, static_cast<double>(t - m.previous_t) * 1e-9) : period_s;
+  for (std::size_t j = 0; j < 9; ++j) {
+    const double q = c.target_rad[j];
+    ASSERT_TRUE(std::isfinite(q));
+    if (disengaged) {
+      ASSERT_EQ(q, m.hold_pose[j]) << "disengaged command, channel " << j;
+      continue;
+    }
+    const auto& l = limits[j];
+    auto outside = [&l](double x) { return std::max({0.0, x - l.upper_rad, l.lower_rad - x}); };
+    // The starts this command may have moved from: the previous command at its speed, or after a state
+    // change the frozen pose or the engage pose, at rest.
+    struct Start {
+      double q, v;
+    };
+    std::vector<Start> starts;
+    for (const double v : m.velocities[j]) starts.push_back({m.previous[j], v});
+    if (m.velocities[j].empty()) starts.push_back({m.previous[j], 0.0});
+    if (m.changed) {
+      starts.push_back({m.hold_pose[j], 0.0});
+      starts.push_back({m.engage_pose[j], 0.0});
+    }
+    std::vector<double> explained;
+    for (const Start& from : starts) {
+      if (outside(q) > outside(from.q) + 1e-12) continue;  // pushed further outside the limits
+      if (dt == 0.0) {
+        if (q == from.q) explained.push_back(from.v);
+        continue;
+      }
+      const double v = (q - from.q) / dt;
+      if (std::fabs(v) <= l.max_velocity_rad_s + 1e-9 &&
+          std::fabs(v - from.v) <= l.max_acceleration_rad_s2 * dt + 1e-9) {
+        explained.push_back(v);
+        if (j == 0 && outside(from.q) > 0.0) ++m.ramps_from_outside;
+      }
+    }
+    ASSERT_FALSE(explained.empty()) << "channel " << j << " state " << static_cast<int>(c.state) << ": "
+                                    << m.previous[j] << " -> " << q << " in " << dt << " s"
+                                    << (m.changed ? " after a state change" : "");
+    std::sort(explained.begin(), explained.end());
+    explained.erase(std::unique(explained.begin(), explained.end()), explained.end());
+    m.velocities[j] = explained;
+  }
+  if (disengaged) {
+    for (auto& v : m.velocities) v.assign(1, 0.0);
+    ++m.disengaged_commands;
+  } else {
+    ++m.motion_commands;
+  }
+  for (std::size_t j = 0; j < 9; ++j) m.previous[j] = c.target_rad[j];
+  m.previous_t = t;
+  m.have = true;
+  m.changed = false;
+}
+
 TEST(BridgePipeline, AdversarialLeaderTrafficNeverDrivesACommandOutsideItsLimitsOrSlew) {
+  // Random leader traffic (noise, wild and NaN joints, out-of-order sequences, e-stops and resets, engage
+  // and disengage, leader states flagged e-stop) and follower traffic (poses inside and outside the limits,
+  // fault and torque-off reports, silences), at random times including bursts of close timestamps: every
+  // command is checked for position, velocity and acceleration, and a disengaged one for being no motion.
   BridgeConfig config = testing::test_bridge_config();
   config.engage_on_start = true;
   BridgePipeline p(config);
@@ -284,56 +363,86 @@ TEST(BridgePipeline, AdversarialLeaderTrafficNeverDrivesACommandOutsideItsLimits
     x ^= x << 17;
     return x;
   };
-  for (Arm arm : {Arm::kLeft, Arm::kRight}) feed(p, Bus::kFollower, follower_frame(arm, 0.0), t);
-  std::array<std::array<double, 9>, 2> last{};
-  std::array<std::array<double, 9>, 2> last_v{};
-  std::array<std::uint64_t, 2> last_t{};
-  std::array<bool, 2> have{};
   const auto& limits = config.arms[0].safety.joints;
-  for (int i = 0; i < 200'000; ++i) {
-    t += next() % 2'000'000;
+  std::array<MotionCheck, 2> checks{};
+  // Each follower command frame, matched with the pipeline's unquantised command of that arm.
+  // A state change is seen when the arm's next command is taken, or after the frame that made it; a leader
+  // frame or a hold step never changes the pose the pipeline knows, so the pose at the change is the one
+  // before the frame being handled.
+  auto observe = [&](Arm arm) {
+    MotionCheck& m = checks[static_cast<std::size_t>(arm)];
+    if (p.safety_state(arm) == m.observed) return;
+    m.observed = p.safety_state(arm);
+    m.changed = true;
+    if (m.observed == BridgeState::kDisengaged) m.hold_pose = m.pose_before;
+    if (m.observed == BridgeState::kEngaging) m.engage_pose = m.pose_before;
+  };
+  auto take = [&](const OutputFrame& o, std::uint64_t when) {
+    if (o.bus != Bus::kFollower) return;
+    for (Arm arm : {Arm::kLeft, Arm::kRight}) {
+      link::FollowerCommand wire;
+      if (link::decode(arm, o.frame, wire) != link::LinkStatus::kOk) continue;
+      observe(arm);
+      const link::FollowerCommand& c = p.last_command(arm);
+      ASSERT_EQ(c.sequence, wire.sequence);  // one command per arm per step: this is the one sent
+      check_command(checks[static_cast<std::size_t>(arm)], c, when, limits, config.period_s);
+    }
+  };
+  auto send = [&](Bus bus, const hal::CanFrame& f) {
+    p.advance_to(t, take);
+    p.on_frame(bus, f, t);
+    for (const OutputFrame& o : p.outputs()) take(o, t);
+    p.clear_outputs();
+    for (Arm arm : {Arm::kLeft, Arm::kRight}) observe(arm);
+    for (MotionCheck& m : checks) m.pose_before = m.latest_pose;
+  };
+  auto follower_state = [&](Arm arm, double q, bool torque_on, bool fault) {
+    const hal::CanFrame f = follower_frame(arm, q, torque_on, fault);
+    link::FollowerState decoded;
+    ASSERT_EQ(link::decode(arm, f, decoded), link::LinkStatus::kOk);
+    for (std::size_t j = 0; j < 9; ++j) checks[static_cast<std::size_t>(arm)].latest_pose[j] = decoded.position_rad[j];
+    send(Bus::kFollower, f);
+  };
+  for (Arm arm : {Arm::kLeft, Arm::kRight}) follower_state(arm, 0.0, true, false);
+  for (MotionCheck& m : checks) m.hold_pose = m.latest_pose;  // the first hold is the first pose
+  for (int i = 0; i < 200'000 && !::testing::Test::HasFatalFailure(); ++i) {
+    // Mostly about a period apart; sometimes a burst (close but distinct stamps), sometimes a long gap.
+    const int timing = static_cast<int>(next() % 20);
+    t += timing == 0 ? 1 + next() % 5'000 : timing == 1 ? next() % 400'000'000 : next() % 2'000'000;
     const Arm arm = next() % 2 ? Arm::kLeft : Arm::kRight;
+    const int kind = static_cast<int>(next() % 100);
+    if (kind < 8) {  // the follower reports: mostly healthy, near the command; sometimes outside the limits
+      const double q = kind == 0 ? (next() % 2 ? 2.9 : -3.1) : (next() % 500) * 0.01 - 2.5;
+      follower_state(arm, q, kind != 1, kind == 2);
+      continue;
+    }
     hal::CanFrame f = leader_frame(arm, static_cast<std::uint16_t>(next()), (next() % 650) * 0.01 - 3.25);
-    switch (next() % 6) {
-      case 0:  // raw noise in the state frame
-        for (std::size_t b = 0; b < 64; ++b) f.data[b] = static_cast<std::uint8_t>(next());
-        break;
-      case 1: {  // a valid state with a wild joint: jumps, beyond reach, NaN
-        link::LeaderState s;
-        s.app_state = link::LeaderAppState::kRunning;
-        s.sequence = static_cast<std::uint16_t>(i);
-        for (auto& q : s.position_rad) q = static_cast<float>((next() % 6000) * 0.001 - 3.0);
-        if (next() % 4 == 0) s.position_rad[next() % 9] = std::nanf("");
-        link::encode(arm, s, f);
-        break;
-      }
-      case 2:  // a control frame now and then
-        f = control_frame(next() % 2 ? link::BridgeControlCommand::kEngage
-                                     : link::BridgeControlCommand::kDisengage);
-        break;
-      default:
-        break;
+    if (kind < 20) {  // raw noise in the state frame
+      for (std::size_t b = 0; b < 64; ++b) f.data[b] = static_cast<std::uint8_t>(next());
+    } else if (kind < 45) {  // a valid state with a wild joint: jumps, beyond reach, NaN, e-stop flag
+      link::LeaderState st;
+      st.app_state = link::LeaderAppState::kRunning;
+      st.sequence = static_cast<std::uint16_t>(i);
+      for (auto& q : st.position_rad) q = static_cast<float>((next() % 6000) * 0.001 - 3.0);
+      if (next() % 4 == 0) st.position_rad[next() % 9] = std::nanf("");
+      if (next() % 50 == 0) st.fault_flags = link::kFaultEstopLatched;
+      link::encode(arm, st, f);
+    } else if (kind < 50) {  // engage or disengage
+      f = control_frame(next() % 2 ? link::BridgeControlCommand::kEngage : link::BridgeControlCommand::kDisengage);
+    } else if (kind == 50 && next() % 4 == 0) {  // an e-stop latch or its reset
+      ASSERT_EQ(link::encode(link::Estop{next() % 2 == 0, 1}, f), link::LinkStatus::kOk);
     }
-    feed(p, Bus::kLeader, f, t);
-    for (const auto& [a, c] : take_commands(p)) {
-      const auto k = static_cast<std::size_t>(a);
-      for (std::size_t j = 0; j < 9; ++j) {
-        ASSERT_GE(c.target_rad[j], limits[j].lower_rad - 1e-4);
-        ASSERT_LE(c.target_rad[j], limits[j].upper_rad + 1e-4);
-        if (have[k]) {
-          // One step is at most one period of motion at the velocity limit, whatever the frame timing.
-          const double dq = c.target_rad[j] - last[k][j];
-          ASSERT_LE(std::fabs(dq), limits[j].max_velocity_rad_s * 0.001 + 2e-4) << "joint " << j;
-          (void)last_v;
-        }
-        last[k][j] = c.target_rad[j];
-      }
-      have[k] = true;
-      last_t[k] = t;
-    }
+    send(Bus::kLeader, f);
   }
-  // The traffic was noisy, not empty: the filter did move and did refuse.
-  EXPECT_GT(p.stats().arms[0].commands_sent, 10'000u);
+  // The traffic was noisy, not empty: the filter did move, did hold, did refuse, did ramp in from outside.
+  for (const MotionCheck& m : checks) {
+    EXPECT_GT(m.motion_commands, 10'000u);
+    EXPECT_GT(m.disengaged_commands, 1'000u);
+    EXPECT_GT(m.ramps_from_outside, 0u);
+  }
+  EXPECT_GT(p.stats().estops, 10u);
+  EXPECT_GT(p.stats().arms[0].disengaged_by.fault + p.stats().arms[0].disengaged_by.torque_off, 10u);
+  EXPECT_GT(p.stats().arms[0].disengaged_by.silent, 0u);
   EXPECT_GT(p.validator_counters(Arm::kLeft).refused + p.stats().arms[0].leader_decode_errors, 10'000u);
 }
 

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -115,37 +116,56 @@ TEST(SafetyFilter, ClipsAreLoggedWithTheRawValue) {
 }
 
 // The property: whatever the leader sends - noise, jumps, NaN, out-of-range values, gaps, stale and reordered
-// frames, e-stops - every command is inside the position limits and its velocity and acceleration bounds.
+// frames, e-stops - and whatever the operator and the follower do - engage, disengage, reset, a follower pose
+// reported at any time, inside or outside the limits - every motion command (engaging, engaged, stale hold,
+// e-stop) stays within the position limits (or, if it started outside them, never goes further out) and
+// within its velocity and acceleration bounds, starting after an engage from the follower's latest pose at
+// rest; every disengaged command is the follower's pose from when it became disengaged, unclamped.
 TEST(SafetyFilter, AMillionAdversarialInputsNeverLeaveTheLimits) {
   SafetyFilter f;
   const SafetyConfig c = config(3);
   ASSERT_TRUE(f.configure(c));
   std::mt19937_64 rng(2026);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  f.set_follower_pose(pose(0.1, -0.3, 0.5));
+  Pose follower = pose(0.1, -0.3, 0.5);
+  f.set_follower_pose(follower);
+  Pose hold = follower;
   f.engage();
-  Pose target = pose(0, 0, 0), previous_cmd = pose(0.1, -0.3, 0.5), previous_v{};
+  Pose target = pose(0, 0, 0), previous_cmd = follower, previous_v{};
   std::vector<Pose> history;
   std::uint64_t t = 0;
-  double worst_v_excess = -1, worst_a_excess = -1;
+  double worst_v_excess = -1, worst_a_excess = -1, worst_outward = -1;
+  std::uint64_t disengaged_ticks = 0, ramps_from_outside = 0;
+  auto outside = [&c](int j, double x) {
+    const auto& l = c.joints[static_cast<std::size_t>(j)];
+    return std::max({0.0, x - l.upper_rad, l.lower_rad - x});
+  };
   for (int i = 0; i < 1'000'000; ++i) {
     t += kTick_ns;
     const int kind = static_cast<int>(rng() % 100);
     std::optional<Pose> in;
-    if (kind < 60) {  // a plausible, noisy leader
+    const BridgeState before = f.state();
+    if (kind < 55) {  // a plausible, noisy leader
       for (int j = 0; j < 3; ++j) target[static_cast<std::size_t>(j)] += 0.01 * u(rng);
       in = target;
-    } else if (kind < 65) {  // a jump anywhere, even far out of range
+    } else if (kind < 60) {  // a jump anywhere, even far out of range
       for (int j = 0; j < 3; ++j) target[static_cast<std::size_t>(j)] = 10.0 * u(rng);
       in = target;
-    } else if (kind < 70) {  // NaN or infinity in one joint
+    } else if (kind < 65) {  // NaN or infinity in one joint
       in = target;
       (*in)[rng() % 3] =
           rng() % 2 ? std::numeric_limits<double>::quiet_NaN() : std::numeric_limits<double>::infinity();
-    } else if (kind < 75 && !history.empty()) {  // a reordered, older frame
+    } else if (kind < 70 && !history.empty()) {  // a reordered, older frame
       in = history[rng() % history.size()];
-    } else if (kind < 95) {  // nothing this tick (sometimes long gaps)
+    } else if (kind < 90) {  // nothing this tick (sometimes long gaps)
       if (rng() % 1000 == 0) t += (rng() % 50) * kTick_ns;
+    } else if (kind < 94) {  // the follower reports its pose: near the command, or outside the limits
+      for (int j = 0; j < 3; ++j)
+        follower[static_cast<std::size_t>(j)] =
+            rng() % 20 == 0 ? 2.0 * u(rng) + (u(rng) > 0 ? 1.0 : -1.0) : previous_cmd[static_cast<std::size_t>(j)] + 0.05 * u(rng);
+      f.set_follower_pose(follower);
+    } else if (kind == 94 && rng() % 20 == 0) {
+      f.disengage();
     } else if (kind == 99 && rng() % 100 == 0) {
       f.estop();
     } else if (kind == 98 && rng() % 50 == 0) {
@@ -154,17 +174,36 @@ TEST(SafetyFilter, AMillionAdversarialInputsNeverLeaveTheLimits) {
     } else {
       f.engage();
     }
+    // Where this tick's command starts from: a state change to disengaged freezes the follower's pose; an
+    // engage from disengaged starts at the follower's pose, at rest.
+    if (f.state() == BridgeState::kDisengaged && before != BridgeState::kDisengaged) hold = follower;
+    if (f.state() == BridgeState::kEngaging &&
+        (before == BridgeState::kDisengaged || before == BridgeState::kEstop)) {  // (reset, then engage)
+      previous_cmd = follower;
+      previous_v = Pose{};
+    }
+    if (f.state() == BridgeState::kEstop && before == BridgeState::kDisengaged) previous_v = Pose{};
     if (history.size() < 64)
       history.push_back(target);
     else
       history[rng() % 64] = target;
     const SafetyCommand& out = f.step(t, in);
+    if (out.state == BridgeState::kDisengaged) {
+      ++disengaged_ticks;
+      for (int j = 0; j < 3; ++j) {
+        const auto k = static_cast<std::size_t>(j);
+        ASSERT_EQ(out.command_rad[k], hold[k]) << "tick " << i;  // unclamped, frozen: no motion command
+        previous_cmd[k] = out.command_rad[k];
+        previous_v[k] = 0.0;
+      }
+      continue;
+    }
     for (int j = 0; j < 3; ++j) {
       const auto k = static_cast<std::size_t>(j);
       const auto& l = c.joints[k];
       ASSERT_TRUE(std::isfinite(out.command_rad[k])) << "tick " << i;
-      ASSERT_GE(out.command_rad[k], l.lower_rad) << "tick " << i;
-      ASSERT_LE(out.command_rad[k], l.upper_rad) << "tick " << i;
+      worst_outward = std::max(worst_outward, outside(j, out.command_rad[k]) - outside(j, previous_cmd[k]));
+      if (outside(j, previous_cmd[k]) > 0.0 && out.command_rad[k] != previous_cmd[k]) ++ramps_from_outside;
       const double v = (out.command_rad[k] - previous_cmd[k]) / c.period_s;
       worst_v_excess = std::max(worst_v_excess, std::fabs(v) - l.max_velocity_rad_s);
       worst_a_excess =
@@ -173,10 +212,13 @@ TEST(SafetyFilter, AMillionAdversarialInputsNeverLeaveTheLimits) {
       previous_cmd[k] = out.command_rad[k];
     }
   }
+  EXPECT_LE(worst_outward, 0.0);
   EXPECT_LE(worst_v_excess, 1e-9);
   EXPECT_LE(worst_a_excess, 1e-6);
   EXPECT_GT(f.counters().rejected_targets, 10000u);
   EXPECT_GT(f.counters().stale_events, 0u);
+  EXPECT_GT(disengaged_ticks, 1000u);
+  EXPECT_GT(ramps_from_outside, 100u);
 }
 
 TEST(SafetyFilter, IrregularFrameTimingNeverBeatsTheVelocityLimitInWallTime) {
@@ -191,7 +233,12 @@ TEST(SafetyFilter, IrregularFrameTimingNeverBeatsTheVelocityLimitInWallTime) {
   for (int i = 0; i < 200'000; ++i) {
     // Early, late, bunched (several in the same nanosecond) and now and then a long gap.
     const int kind = static_cast<int>(rng() % 10);
-    const std::uint64_t dt = kind < 3 ? 0 : kind < 9 ? rng() % (2 * kTick_ns) : (rng() % 100) * kTick_ns;
+    // A burst is many frames with close but distinct stamps (a queue drained at once), as well as some in
+    // the same nanosecond.
+    const std::uint64_t dt = kind < 1   ? 0
+                             : kind < 3 ? 1 + rng() % 2'000
+                             : kind < 9 ? rng() % (2 * kTick_ns)
+                                        : (rng() % 100) * kTick_ns;
     t += dt;
     const double goal = (rng() % 2) ? 2.0 : -2.0;  // always far: the limit is what moves it
     const SafetyCommand& out = f.step(t, pose(goal, -goal, goal));
