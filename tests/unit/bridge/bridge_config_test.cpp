@@ -288,6 +288,61 @@ TEST(BridgeConfig, DynamixelSettingsAreChecked) {
                "a Dynamixel follower needs");
 }
 
+// ---- Issue 9: the bounds and cross-field checks of the safety holes.
+
+TEST(BridgeConfig, SafetyBoundsOfIssue9AreCheckedAndNamed) {
+  const std::string safety = "arm.left.safety";
+  // Item 11: a tolerance that skips the ramp.
+  expect_error(kMinimal + "[arm.left.safety]\nengaged_tolerance_rad = 10\n", safety + ".engaged_tolerance_rad",
+               "skipping the bumpless ramp");
+  EXPECT_NO_THROW(parse_bridge_config(kMinimal + "[arm.left.safety]\nengaged_tolerance_rad = 0.05\n", "t"));
+  // Item 14: period_s has a lower bound.
+  expect_error("period_s = 0.000001\n" + kMinimal, "period_s", "outside [0.0005, 0.1]");
+  // Item 7: the follower state timeout: default from the follower's report rate, bounded both ways.
+  EXPECT_EQ(parse_bridge_config(kMinimal, "t").arms[0].follower_state_timeout_ns, 250'000'000u);
+  expect_error(kMinimal + "[arm.left.safety]\nfollower_state_timeout_ms = 1\n",
+               safety + ".follower_state_timeout_ms", "under two of the follower's report intervals");
+  expect_error(kMinimal + "[arm.left.safety]\nfollower_state_timeout_ms = 60000\n",
+               safety + ".follower_state_timeout_ms", "driven blind");
+  expect_error("[follower]\nkind = \"can\"\n" + kMinimal + "[arm.left.safety]\nfollower_state_timeout_ms = 150\n",
+               safety + ".follower_state_timeout_ms", "10 Hz while disengaged");
+  // A Dynamixel follower reports every 50 commands: at 20 Hz the default grows to two such intervals.
+  const std::string slow_dxl =
+      "period_s = 0.05\n" +
+      with(with(dynamixel_minimal(), "arm.left", "safety", toml::table{{"stale_timeout_ms", 200}}),
+           "arm.left.dynamixel", "bus_watchdog_ms", 200);
+  EXPECT_EQ(parse_bridge_config(slow_dxl, "t").arms[0].follower_state_timeout_ns, 7'500'000'000u);
+  expect_error(with(dynamixel_minimal(), "arm.left", "safety", toml::table{{"follower_state_timeout_ms", 100}}),
+               safety + ".follower_state_timeout_ms", "every 50 commands");
+  // Item 14: actuator offsets and tandem partners.
+  const std::string a0 = "arm.left.actuator[0]";
+  expect_error(with(dynamixel_minimal(), a0, "offset_rad", 1e12), a0 + ".offset_rad", "half a turn");
+  expect_error(with(dynamixel_minimal(), a0, "offset_rad", 3.0), a0 + ".offset_rad", "more than one turn");
+  const std::string tandem = dynamixel_minimal() +
+                             "[[arm.left.actuator]]\njoint = 0\nsign = -1\noffset_rad = 2.0\ndynamixel_id = 3\n";
+  expect_error(with(tandem, a0, "offset_rad", 1.5), "arm.left.actuator[2].offset_rad",
+               "tandem partner of actuator[0] on joint 0");
+  EXPECT_NO_THROW(parse_bridge_config(with(tandem, "arm.left.actuator[2]", "offset_rad", 0.5), "t"));
+  // Item 13: no classic-CAN fallback on the leader bus.
+  expect_error("[leader_bus]\nfd = false\n" + kMinimal, "leader_bus.fd", "must be CAN FD");
+}
+
+TEST(BridgeConfig, ALeaderWithoutATriggerIsConfiguredSo) {
+  // D4: leader_has_trigger = false: no trigger keys, the validator does not look at the slot.
+  std::string text = kMinimal;
+  const std::string trigger_keys = "leader_closed_rad = 0.6\nleader_open_rad = 0.0\n";
+  text.replace(text.find(trigger_keys), trigger_keys.size(), "leader_has_trigger = false\n");
+  const BridgeConfig c = parse_bridge_config(text, "t");
+  EXPECT_FALSE(c.arms[0].leader.has_trigger);
+  EXPECT_TRUE(parse_bridge_config(kMinimal, "t").arms[0].leader.has_trigger);
+  expect_error(with(text, "arm.left.gripper", "leader_open_rad", 0.0), "arm.left.gripper.leader_open_rad",
+               "no trigger");
+  // With a trigger its range is what the validator checks (item 12).
+  const BridgeConfig shipped = load_bridge_config(kExamplePath);
+  EXPECT_TRUE(shipped.arms[0].leader.has_trigger);
+  EXPECT_DOUBLE_EQ(shipped.arms[0].leader.upper_rad[8], 0.65);
+}
+
 // ---- Inconsistent values.
 
 TEST(BridgeConfig, InconsistentValuesNameTheKey) {
