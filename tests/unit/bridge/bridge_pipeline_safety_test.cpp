@@ -255,6 +255,7 @@ TEST(BridgePipelineSafety, AFortySecondLeaderEstopDoesNotLockOutTheStatesAfterIt
   Driver d(left_only());
   std::uint64_t t = 0;
   std::uint16_t seq = 0;
+  for (int i = 0; i < 100; ++i) d.feed(Bus::kLeader, leader_frame(Arm::kLeft, ++seq, 0.0), t += kMs);
   for (int i = 0; i < 40'000; ++i) {
     if (i % 50 == 0) d.feed(Bus::kFollower, follower_frame(Arm::kLeft, 0.0), t);
     d.feed(Bus::kLeader, leader_frame(Arm::kLeft, ++seq, 0.0, 0, link::kFaultEstopLatched), t += kMs);
