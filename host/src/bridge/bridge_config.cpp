@@ -394,10 +394,11 @@ void read_actuators(const Section& arm_section, const ArmContext& ctx, ArmBridge
       const double lo = entry.sign * l.lower_rad + entry.offset_rad;
       const double hi = entry.sign * l.upper_rad + entry.offset_rad;
       if (std::min(lo, hi) < -std::numbers::pi || std::max(lo, hi) > std::numbers::pi)
-        s.fail("offset_rad", "the servo angle sign * q + offset_rad spans [" + num(std::min(lo, hi)) + ", " +
-                                 num(std::max(lo, hi)) + "] rad over " +
-                                 (channel == n ? std::string("the gripper's") : "joint " + std::to_string(channel) + "'s") +
-                                 " limits: more than one turn around the servo's centre ([-pi, pi])");
+        s.fail("offset_rad",
+               "the servo angle sign * q + offset_rad spans [" + num(std::min(lo, hi)) + ", " +
+                   num(std::max(lo, hi)) + "] rad over " +
+                   (channel == n ? std::string("the gripper's") : "joint " + std::to_string(channel) + "'s") +
+                   " limits: more than one turn around the servo's centre ([-pi, pi])");
       // Tandem partners (two servos on one joint) are mounted at most half a turn apart: seen from the
       // joint (sign * angle), the two servos differ by sign_a * offset_a - sign_b * offset_b whatever q.
       for (std::size_t b2 = 0; b2 < a; ++b2) {
@@ -405,10 +406,11 @@ void read_actuators(const Section& arm_section, const ArmContext& ctx, ArmBridge
         if (partner.joint != entry.joint) continue;
         const double apart = entry.sign * entry.offset_rad - partner.sign * partner.offset_rad;
         if (std::fabs(apart) > std::numbers::pi)
-          s.fail("offset_rad", "tandem partner of actuator[" + std::to_string(b2) + "] on " +
-                                   (channel == n ? std::string("the gripper") : "joint " + std::to_string(channel)) +
-                                   " but " + num(std::fabs(apart)) +
-                                   " rad apart (sign * offset_rad): more than half a turn");
+          s.fail("offset_rad",
+                 "tandem partner of actuator[" + std::to_string(b2) + "] on " +
+                     (channel == n ? std::string("the gripper") : "joint " + std::to_string(channel)) +
+                     " but " + num(std::fabs(apart)) +
+                     " rad apart (sign * offset_rad): more than half a turn");
       }
     }
     const auto id = s.integer("dynamixel_id");
@@ -460,29 +462,30 @@ void read_safety(const Section& s, const ArmContext& ctx, ArmBridgeConfig& arm) 
                                    " ms: the arm would follow a dead leader's last target that long");
   c.stale_timeout_ns = static_cast<std::uint64_t>(std::llround(stale_ms * 1e6));
 
-  const double slowest_state_s = ctx.follower == FollowerKind::kDynamixel ? kDynamixelStatePeriods * ctx.period_s
-                                 : ctx.follower == FollowerKind::kCan
-                                     ? std::max(ctx.period_s, kCanFollowerSlowestState_s)
-                                     : ctx.period_s;
+  const double slowest_state_s =
+      ctx.follower == FollowerKind::kDynamixel ? kDynamixelStatePeriods * ctx.period_s
+      : ctx.follower == FollowerKind::kCan     ? std::max(ctx.period_s, kCanFollowerSlowestState_s)
+                                               : ctx.period_s;
   const double min_follower_ms = 2e3 * slowest_state_s;
-  const double follower_ms = s.number("follower_state_timeout_ms",
-                                      std::max(kDefaultFollowerStateTimeout_ms, min_follower_ms));
+  const double follower_ms =
+      s.number("follower_state_timeout_ms", std::max(kDefaultFollowerStateTimeout_ms, min_follower_ms));
   positive(s, "follower_state_timeout_ms", follower_ms);
   const char* kind = ctx.follower == FollowerKind::kDynamixel ? "a Dynamixel follower reports every 50 "
                                                                 "commands, 75 periods with the leader silent"
-                     : ctx.follower == FollowerKind::kCan ? "a CAN follower may report at 10 Hz while disengaged"
-                                                          : "the simulated follower reports every period";
+                     : ctx.follower == FollowerKind::kCan
+                         ? "a CAN follower may report at 10 Hz while disengaged"
+                         : "the simulated follower reports every period";
   if (follower_ms < min_follower_ms)
-    s.fail("follower_state_timeout_ms", num(follower_ms) + " ms is under two of the follower's report intervals (" +
-                                            num(min_follower_ms) + " ms; " + kind +
-                                            "): a healthy follower would be taken for silent");
+    s.fail("follower_state_timeout_ms",
+           num(follower_ms) + " ms is under two of the follower's report intervals (" + num(min_follower_ms) +
+               " ms; " + kind + "): a healthy follower would be taken for silent");
   if (follower_ms > kMaxFollowerStateTimeout_ms)
     s.fail("follower_state_timeout_ms",
            num(follower_ms) + " ms is above " + num(kMaxFollowerStateTimeout_ms) +
                " ms: a dead follower controller would be driven blind that long" +
-               (min_follower_ms > kMaxFollowerStateTimeout_ms ? std::string(" (and ") + kind +
-                                                                   ": shorten period_s)"
-                                                             : std::string()));
+               (min_follower_ms > kMaxFollowerStateTimeout_ms
+                    ? std::string(" (and ") + kind + ": shorten period_s)"
+                    : std::string()));
   arm.follower_state_timeout_ns = static_cast<std::uint64_t>(std::llround(follower_ms * 1e6));
 }
 

@@ -31,7 +31,8 @@ LeaderVerdict LeaderValidator::check(const link::LeaderState& s) {
     // Sequence numbers wrap at 2^16: newer means less than half the range ahead.
     const auto ahead = static_cast<std::int16_t>(static_cast<std::uint16_t>(s.sequence - last_sequence_));
     if (ahead <= 0) {
-      old_run_ = old_run_ > 0 && s.sequence == static_cast<std::uint16_t>(old_run_last_ + 1u) ? old_run_ + 1 : 1;
+      old_run_ =
+          old_run_ > 0 && s.sequence == static_cast<std::uint16_t>(old_run_last_ + 1u) ? old_run_ + 1 : 1;
       old_run_last_ = s.sequence;
       if (old_run_ < kResyncRun) {
         ++counters_.duplicates_or_old;

@@ -95,7 +95,6 @@ class SafetyFilter {
   double limited_step(int j, double goal_rad, double max_speed_rad_s, double dt_s);
   void hold_follower_pose();  // disengaged: command := the follower's latest pose, at rest
 
-
   SafetyConfig config_{};
   BridgeState state_ = BridgeState::kDisengaged;
   std::array<double, kMaxBridgeJoints> command_{};

@@ -64,9 +64,10 @@ bool SimFollowerChannel::send(const hal::CanFrame& frame) {
     // A follower controller moves only on commands it is meant to follow; disengaged and e-stop hold, and
     // so does a faulted one. Limp (torque off), it cannot move at all.
     if (!arms_[i].torque_on || arms_[i].fault) arms_[i].target_rad = arms_[i].pose_rad;
-    if (!frozen_ && arms_[i].torque_on && !arms_[i].fault && (c.state == link::FollowerCommandState::kEngaging ||
-                     c.state == link::FollowerCommandState::kEngaged ||
-                     c.state == link::FollowerCommandState::kStaleHold))
+    if (!frozen_ && arms_[i].torque_on && !arms_[i].fault &&
+        (c.state == link::FollowerCommandState::kEngaging ||
+         c.state == link::FollowerCommandState::kEngaged ||
+         c.state == link::FollowerCommandState::kStaleHold))
       for (int j = 0; j < c.channel_count; ++j)
         arms_[i].target_rad[static_cast<std::size_t>(j)] = c.target_rad[static_cast<std::size_t>(j)];
   }

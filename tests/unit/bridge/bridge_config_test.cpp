@@ -293,8 +293,8 @@ TEST(BridgeConfig, DynamixelSettingsAreChecked) {
 TEST(BridgeConfig, SafetyBoundsOfIssue9AreCheckedAndNamed) {
   const std::string safety = "arm.left.safety";
   // Item 11: a tolerance that skips the ramp.
-  expect_error(kMinimal + "[arm.left.safety]\nengaged_tolerance_rad = 10\n", safety + ".engaged_tolerance_rad",
-               "skipping the bumpless ramp");
+  expect_error(kMinimal + "[arm.left.safety]\nengaged_tolerance_rad = 10\n",
+               safety + ".engaged_tolerance_rad", "skipping the bumpless ramp");
   EXPECT_NO_THROW(parse_bridge_config(kMinimal + "[arm.left.safety]\nengaged_tolerance_rad = 0.05\n", "t"));
   // Item 14: period_s has a lower bound.
   expect_error("period_s = 0.000001\n" + kMinimal, "period_s", "outside [0.0005, 0.1]");
@@ -304,22 +304,24 @@ TEST(BridgeConfig, SafetyBoundsOfIssue9AreCheckedAndNamed) {
                safety + ".follower_state_timeout_ms", "under two of the follower's report intervals");
   expect_error(kMinimal + "[arm.left.safety]\nfollower_state_timeout_ms = 60000\n",
                safety + ".follower_state_timeout_ms", "driven blind");
-  expect_error("[follower]\nkind = \"can\"\n" + kMinimal + "[arm.left.safety]\nfollower_state_timeout_ms = 150\n",
-               safety + ".follower_state_timeout_ms", "10 Hz while disengaged");
+  expect_error(
+      "[follower]\nkind = \"can\"\n" + kMinimal + "[arm.left.safety]\nfollower_state_timeout_ms = 150\n",
+      safety + ".follower_state_timeout_ms", "10 Hz while disengaged");
   // A Dynamixel follower reports every 50 commands: at 20 Hz the default grows to two such intervals.
-  const std::string slow_dxl =
-      "period_s = 0.05\n" +
-      with(with(dynamixel_minimal(), "arm.left", "safety", toml::table{{"stale_timeout_ms", 200}}),
-           "arm.left.dynamixel", "bus_watchdog_ms", 200);
+  const std::string slow_dxl = "period_s = 0.05\n" + with(with(dynamixel_minimal(), "arm.left", "safety",
+                                                               toml::table{{"stale_timeout_ms", 200}}),
+                                                          "arm.left.dynamixel", "bus_watchdog_ms", 200);
   EXPECT_EQ(parse_bridge_config(slow_dxl, "t").arms[0].follower_state_timeout_ns, 7'500'000'000u);
-  expect_error(with(dynamixel_minimal(), "arm.left", "safety", toml::table{{"follower_state_timeout_ms", 100}}),
-               safety + ".follower_state_timeout_ms", "every 50 commands");
+  expect_error(
+      with(dynamixel_minimal(), "arm.left", "safety", toml::table{{"follower_state_timeout_ms", 100}}),
+      safety + ".follower_state_timeout_ms", "every 50 commands");
   // Item 14: actuator offsets and tandem partners.
   const std::string a0 = "arm.left.actuator[0]";
   expect_error(with(dynamixel_minimal(), a0, "offset_rad", 1e12), a0 + ".offset_rad", "half a turn");
   expect_error(with(dynamixel_minimal(), a0, "offset_rad", 3.0), a0 + ".offset_rad", "more than one turn");
-  const std::string tandem = dynamixel_minimal() +
-                             "[[arm.left.actuator]]\njoint = 0\nsign = -1\noffset_rad = 2.0\ndynamixel_id = 3\n";
+  const std::string tandem =
+      dynamixel_minimal() +
+      "[[arm.left.actuator]]\njoint = 0\nsign = -1\noffset_rad = 2.0\ndynamixel_id = 3\n";
   expect_error(with(tandem, a0, "offset_rad", 1.5), "arm.left.actuator[2].offset_rad",
                "tandem partner of actuator[0] on joint 0");
   EXPECT_NO_THROW(parse_bridge_config(with(tandem, "arm.left.actuator[2]", "offset_rad", 0.5), "t"));

@@ -294,7 +294,8 @@ TEST(BridgePipelineSafety, TheTriggerIsCheckedAndALeaderWithoutOneLeavesTheGripp
   b.feed(Bus::kFollower, follower_frame(Arm::kLeft, 0.0), t);  // its gripper at 0.4
   std::uint16_t seq = 0;
   for (int i = 0; i < 1000; ++i) {
-    if (i % 10 == 0) b.feed(Bus::kFollower, follower_frame(Arm::kLeft, b.p.last_command(Arm::kLeft).target_rad[0]), t);
+    if (i % 10 == 0)
+      b.feed(Bus::kFollower, follower_frame(Arm::kLeft, b.p.last_command(Arm::kLeft).target_rad[0]), t);
     st.sequence = ++seq;
     st.position_rad.fill(0.1f);
     st.position_rad[8] = std::nanf("");  // D4: no trigger servo
@@ -304,7 +305,7 @@ TEST(BridgePipelineSafety, TheTriggerIsCheckedAndALeaderWithoutOneLeavesTheGripp
   EXPECT_EQ(b.p.validator_counters(Arm::kLeft).refused, 0u);
   EXPECT_EQ(b.p.stats().arms[0].mapped_invalid, 0u);
   ASSERT_EQ(b.left.back().state, link::FollowerCommandState::kEngaged);
-  EXPECT_NEAR(b.left.back().target_rad[0], 0.1, 0.011);  // the joints follow
+  EXPECT_NEAR(b.left.back().target_rad[0], 0.1, 0.011);                  // the joints follow
   for (const auto& c : b.left) EXPECT_NEAR(c.target_rad[8], 0.4, 1e-4);  // the gripper holds
 }
 
@@ -314,7 +315,8 @@ TEST(BridgePipelineSafety, ClassicStateFramesAreCountedAsUnsupported) {
   hal::CanFrame f;
   f.fd = false;
   f.length_bytes = 8;
-  for (const auto m : {link::Message::kClassicStateA, link::Message::kClassicStateB, link::Message::kClassicStateC}) {
+  for (const auto m :
+       {link::Message::kClassicStateA, link::Message::kClassicStateB, link::Message::kClassicStateC}) {
     f.id = link::frame_id(Arm::kRight, m);
     d.feed(Bus::kLeader, f, kMs);
   }

@@ -279,8 +279,8 @@ struct MotionCheck {
   std::array<double, 9> latest_pose{};  // the follower's last reported pose (as decoded)
   std::array<double, 9> pose_before{};  // the pose the pipeline knew before the frame being handled
   BridgeState observed = BridgeState::kDisengaged;
-  bool changed = false;               // a state change since the last command
-  std::array<double, 9> hold_pose{};  // the pose when the arm last became disengaged
+  bool changed = false;                 // a state change since the last command
+  std::array<double, 9> hold_pose{};    // the pose when the arm last became disengaged
   std::array<double, 9> engage_pose{};  // the pose when it last engaged
   std::uint64_t motion_commands = 0, disengaged_commands = 0, ramps_from_outside = 0;
 };
@@ -400,7 +400,8 @@ TEST(BridgePipeline, AdversarialLeaderTrafficNeverDrivesACommandOutsideItsLimits
     const hal::CanFrame f = follower_frame(arm, q, torque_on, fault);
     link::FollowerState decoded;
     ASSERT_EQ(link::decode(arm, f, decoded), link::LinkStatus::kOk);
-    for (std::size_t j = 0; j < 9; ++j) checks[static_cast<std::size_t>(arm)].latest_pose[j] = decoded.position_rad[j];
+    for (std::size_t j = 0; j < 9; ++j)
+      checks[static_cast<std::size_t>(arm)].latest_pose[j] = decoded.position_rad[j];
     send(Bus::kFollower, f);
   };
   for (Arm arm : {Arm::kLeft, Arm::kRight}) follower_state(arm, 0.0, true, false);
@@ -428,7 +429,8 @@ TEST(BridgePipeline, AdversarialLeaderTrafficNeverDrivesACommandOutsideItsLimits
       if (next() % 50 == 0) st.fault_flags = link::kFaultEstopLatched;
       link::encode(arm, st, f);
     } else if (kind < 50) {  // engage or disengage
-      f = control_frame(next() % 2 ? link::BridgeControlCommand::kEngage : link::BridgeControlCommand::kDisengage);
+      f = control_frame(next() % 2 ? link::BridgeControlCommand::kEngage
+                                   : link::BridgeControlCommand::kDisengage);
     } else if (kind == 50 && next() % 4 == 0) {  // an e-stop latch or its reset
       ASSERT_EQ(link::encode(link::Estop{next() % 2 == 0, 1}, f), link::LinkStatus::kOk);
     }

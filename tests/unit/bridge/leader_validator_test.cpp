@@ -95,7 +95,8 @@ TEST(LeaderValidator, ALongEstopDoesNotLockOutTheFramesAfterIt) {
 // single reordered or duplicated frame never is.
 TEST(LeaderValidator, ResynchronisesOnARunOfConsecutiveFramesAfterALeaderReboot) {
   LeaderValidator v(config());
-  for (std::uint16_t seq = 30'000; seq < 30'100; ++seq) ASSERT_EQ(v.check(state(seq)), LeaderVerdict::kAccepted);
+  for (std::uint16_t seq = 30'000; seq < 30'100; ++seq)
+    ASSERT_EQ(v.check(state(seq)), LeaderVerdict::kAccepted);
   EXPECT_EQ(v.check(state(29'990)), LeaderVerdict::kDuplicateOrOld);  // reordered: refused
   EXPECT_EQ(v.check(state(30'099)), LeaderVerdict::kDuplicateOrOld);  // duplicate: refused
   EXPECT_EQ(v.check(state(30'100)), LeaderVerdict::kAccepted);

@@ -162,7 +162,8 @@ TEST(SafetyFilter, AMillionAdversarialInputsNeverLeaveTheLimits) {
     } else if (kind < 94) {  // the follower reports its pose: near the command, or outside the limits
       for (int j = 0; j < 3; ++j)
         follower[static_cast<std::size_t>(j)] =
-            rng() % 20 == 0 ? 2.0 * u(rng) + (u(rng) > 0 ? 1.0 : -1.0) : previous_cmd[static_cast<std::size_t>(j)] + 0.05 * u(rng);
+            rng() % 20 == 0 ? 2.0 * u(rng) + (u(rng) > 0 ? 1.0 : -1.0)
+                            : previous_cmd[static_cast<std::size_t>(j)] + 0.05 * u(rng);
       f.set_follower_pose(follower);
     } else if (kind == 94 && rng() % 20 == 0) {
       f.disengage();
