@@ -191,11 +191,9 @@ CanBusConfig read_bus(const Section& s, CanBusConfig bus) {
                             bus.interface + "\"");
   }
   bus.fd = s.boolean("fd", bus.fd);
-  if (bus.fd && bus.backend == CanBackend::kSlcan)
-    s.fail("fd",
-           "the slcan backend speaks classic CAN (LAWICEL) only; set fd = false (or flash the adapter with "
-           "candleLight "
-           "firmware with backend = \"socketcan\")");
+  // slcan with fd = true speaks the CANable 2.0 dialect (d/D/b/B frames, the data rate set with Y): what an
+  // slcan leader bus needs, the leader's state being one CAN FD frame. Tested against an emulated adapter
+  // (tests/bridge/fake_slcan_leaders.cpp), not yet on a real CANable 2.0.
   if (const auto baud = s.integer("slcan_serial_baud")) {
     if (!one_of(kSerialBauds, *baud))
       s.fail("slcan_serial_baud",
@@ -600,8 +598,7 @@ BridgeConfig parse_bridge_config(const std::string& toml_text, const std::string
   if (!c.leader_bus.fd)
     leader_bus.fail(leader_bus.has("fd") ? "fd" : "backend",
                     "the leader bus must be CAN FD: the bridge does not decode the classic-CAN fallback "
-                    "(configure the leader for CAN FD; an slcan adapter carries classic CAN only, use a "
-                    "SocketCAN FD adapter such as candleLight or PEAK)");
+                    "(configure the leader for CAN FD, and the adapter too: fd = true)");
   c.follower = read_follower_kind(top.table("follower"));
   const Section follower_bus = top.table("follower_bus");
   c.follower_bus = read_bus(follower_bus, c.follower_bus);

@@ -244,7 +244,7 @@ TEST(BridgeConfig, OutOfRangeValuesNameTheKey) {
   expect_error(kMinimal + "[arm.left.safety]\nengaged_tolerance_rad = -0.01\n",
                "arm.left.safety.engaged_tolerance_rad", "positive");
   expect_error(kMinimal +
-                   "[leader_bus]\nbackend = \"slcan\"\ninterface = \"/dev/ttyACM0\"\nfd = false\n"
+                   "[leader_bus]\nbackend = \"slcan\"\ninterface = \"/dev/ttyACM0\"\nfd = true\n"
                    "slcan_bitrate_kbit = 300\n",
                "leader_bus.slcan_bitrate_kbit", "not an slcan bit rate");
   expect_error(kMinimal + "[leader_bus]\nslcan_serial_baud = 12345\n", "leader_bus.slcan_serial_baud",
@@ -394,8 +394,8 @@ TEST(BridgeConfig, InconsistentValuesNameTheKey) {
   expect_error("[follower]\nkind = \"can\"\n[follower_bus]\ninterface = \"can0\"\n" + kMinimal,
                "follower_bus.interface", "is the leader bus too");
   expect_error("[follower]\nkind = \"robot\"\n" + kMinimal, "follower.kind", "not a follower kind");
-  expect_error("[leader_bus]\nbackend = \"slcan\"\ninterface = \"/dev/ttyACM0\"\n" + kMinimal,
-               "leader_bus.fd", "classic CAN (LAWICEL) only");
+  expect_error("[leader_bus]\nbackend = \"slcan\"\ninterface = \"/dev/ttyACM0\"\nfd = false\n" + kMinimal,
+               "leader_bus.fd", "must be CAN FD");
   expect_error("[leader_bus]\ninterface = \"/dev/ttyACM0\"\n" + kMinimal, "leader_bus.interface",
                "not a network interface name");
   expect_error("[leader_bus]\nbackend = \"pcan\"\n" + kMinimal, "leader_bus.backend", "not a CAN backend");
