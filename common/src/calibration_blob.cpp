@@ -301,12 +301,12 @@ BlobStatus check_calibration_data(const CalibrationData& d, int* offending_joint
     const BlobStatus s = check_servo(d, joint);
     if (s != BlobStatus::kOk) return fail(s);
   }
-  // SHC is a soft pull: its limit is bounded by what the joint's servo can give at all.
+  // SHC is a soft pull: its limit is bounded by what the joint's servo can give at all (shc_limit_allowed,
+  // the rule LeaderCore::configure applies to every other source of L).
   for (joint = 0; joint < n; ++joint) {
     const auto k = static_cast<std::size_t>(joint);
     const ShcJointConfig<float>& s = d.shc.joints[k];
-    const float stall_Nm = find_actuator_spec(d.servos[k].model_number)->stall_torque_Nm;
-    if (s.limit_Nm < kBlobMinShcLimit_Nm || s.limit_Nm > stall_Nm ||
+    if (!shc_limit_allowed(*find_actuator_spec(d.servos[k].model_number), s.limit_Nm) ||
         s.kp_Nm_per_rad > kBlobMaxKp_Nm_per_rad || s.kd_Nm_s_per_rad > kBlobMaxKd_Nm_s_per_rad)
       return fail(BlobStatus::kShcParametersInvalid);
   }

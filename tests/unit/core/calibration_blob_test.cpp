@@ -383,6 +383,48 @@ TEST(CalibrationBlob, UrdfBuiltBlobConfiguresTheLeaderCore) {
   }
 }
 
+// Issue 9 item 8: one rule for L. The blob's verdict and LeaderCore::configure's (which the host link's
+// LimitsUpdate and every configuration of the leader pass through) are shc_limit_allowed's, value for value,
+// on both servo models, around both ends of the allowed range and beyond what the CAN field can carry.
+TEST(CalibrationBlob, TheBlobAndTheCoreRefuseTheSameShcLimits) {
+  const CalibrationData base = leader_data();
+  core::LeaderCoreConfig<float> base_config;
+  ASSERT_EQ(core::make_leader_core_config(base, base_config), BlobStatus::kOk);
+  for (const core::ActuatorSpec* spec : {&core::kXm430W350, &core::kXm540W150}) {
+    const float stall = spec->stall_torque_Nm;
+    const float lo = core::kMinShcLimit_Nm;
+    const std::vector<float> limits = {0.0f,  std::nextafter(lo, 0.0f), lo, 0.05f * stall, stall,
+                                       std::nextafter(stall, 10.0f), 4.2f, 6.5535f, -0.2f,
+                                       std::numeric_limits<float>::quiet_NaN()};
+    int accepted = 0;
+    for (const float limit : limits) {
+      CalibrationData d = base;
+      d.servos[3].model_number = spec->model_number;
+      d.servos[3].current_limit_lsb = static_cast<std::uint16_t>(spec->current_limit_lsb);
+      d.shc.joints[3].limit_Nm = limit;
+      const bool allowed = core::shc_limit_allowed(*spec, limit);
+      accepted += allowed;
+      int joint = -1;
+      const BlobStatus blob = core::check_calibration_data(d, &joint);
+      EXPECT_EQ(blob == BlobStatus::kOk, allowed) << spec->model_name << " L=" << limit << ": "
+                                                  << core::to_string(blob);
+      if (!allowed) {
+        EXPECT_TRUE(blob == BlobStatus::kShcParametersInvalid || blob == BlobStatus::kNotFinite) << limit;
+        EXPECT_EQ(joint, 3);
+      }
+      core::LeaderCoreConfig<float> config = base_config;
+      config.actuators[3] = *spec;
+      config.shc.joints[3].limit_Nm = limit;
+      core::LeaderCore<float> leader;
+      EXPECT_EQ(leader.configure(base.arm, config) == core::Status::kOk, allowed)
+          << spec->model_name << " L=" << limit;
+    }
+    // The lower bound, the paper's 5 % and the stall torque itself; on the XM540 (7.3 N.m) also 4.2 and the
+    // largest LimitsUpdate value, 6.5535 N.m.
+    EXPECT_EQ(accepted, spec == &core::kXm430W350 ? 3 : 5) << spec->model_name;
+  }
+}
+
 TEST(CalibrationBlob, IdentifiedGravityParametersAreTheOnesUsed) {
   CalibrationData d = leader_data();
   for (int i = 0; i < 8; ++i) {  // as if the calibration had found every link twice as heavy

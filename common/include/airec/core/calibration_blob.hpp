@@ -95,9 +95,7 @@ inline constexpr float kBlobMaxVelocity_rad_s = 100.0f;
 inline constexpr float kBlobMaxEffort_Nm = 1000.0f;
 inline constexpr float kBlobMaxKp_Nm_per_rad = 1000.0f;
 inline constexpr float kBlobMaxKd_Nm_s_per_rad = 100.0f;
-// Below one Goal Current LSB of any known servo (XM430-W350: 2.69 mA x 1.78 N.m/A = 4.8 mN.m) SHC rounds to
-// nothing, and the ramp sizing divides by L.
-inline constexpr float kBlobMinShcLimit_Nm = 1.0e-3f;
+// L: shc_limit_allowed (soft_homing.hpp), the same function the host link's LimitsUpdate passes through.
 // Axis norm and rotation orthonormality: float rounding of a double URDF is ~1e-7; 1e-3 is not a rotation.
 inline constexpr float kBlobUnitTolerance = 1.0e-3f;
 inline constexpr std::uint8_t kBlobMaxServoId = 252;  // Dynamixel: 253 and 255 collide with the header

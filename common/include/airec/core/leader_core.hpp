@@ -61,6 +61,10 @@ class LeaderCore {
       const ActuatorSpec& a = config.actuators[static_cast<std::size_t>(i)];
       if (!(a.torque_constant_Nm_per_A > 0.0f) || !(a.current_lsb_mA > 0.0f)) return Status::kBadParameter;
     }
+    // The blob's L rule, here too: every configuration of the leader's SHC (boot, the host link's
+    // LimitsUpdate, the servos' return) passes through this function.
+    s = check_shc_limits(config.shc, config.actuators);
+    if (s != Status::kOk) return s;
     const NeutralPostureReport<Scalar> neutral =
         check_neutral_posture(gravity_, config.shc.neutral_rad, Scalar(0), Scalar(0));
     if (neutral.status != Status::kOk) return neutral.status;

@@ -9,7 +9,9 @@
 // alpha = 0 is the paper's choice (symmetric limits, gravity-neutral qn); alpha = 1 shifts the band by the
 // gravity torque at the neutral posture. beta_i and gamma ramp between 0 and 1 when SHC (globally or per
 // joint) or the feed-forward is switched, in enough ticks that no transition steps a joint's command by more
-// than L_i. Units: rad, rad/s, N.m; actuator units come from actuator.hpp. See docs/shc.md.
+// than L_i, and from 0 again after the caller held the output at zero (restart_ramps_from_zero: e-stop
+// release, configure, fault-stop recovery). Units: rad, rad/s, N.m; actuator units come from actuator.hpp.
+// See docs/shc.md.
 #pragma once
 
 #include <algorithm>
@@ -43,6 +45,19 @@ struct ShcConfig {
 // The paper's default limit: this fraction of the actuator's maximum (stall) torque.
 inline constexpr float kDefaultShcLimitFraction = 0.05f;
 
+// The one rule for a joint's SHC limit L, wherever L comes from (the calibration blob, the host link's
+// LimitsUpdate, LeaderCore::configure, `airec calib blob`): SHC is a soft pull, so L is bounded by what the
+// joint's servo can give at all, its stall torque (the "maximum torque" of which the paper's default is 5 %),
+// and from below by kMinShcLimit_Nm. Written so that NaN fails.
+// Below one Goal Current LSB of any known servo (XM430-W350: 2.69 mA x 1.78 N.m/A = 4.8 mN.m) SHC rounds to
+// nothing, and the ramp sizing divides by L (2026-12-12).
+inline constexpr float kMinShcLimit_Nm = 1.0e-3f;
+template <typename Scalar>
+constexpr bool shc_limit_allowed(const ActuatorSpec& actuator, Scalar limit_Nm) {
+  return limit_Nm >= static_cast<Scalar>(kMinShcLimit_Nm) &&
+         limit_Nm <= static_cast<Scalar>(actuator.stall_torque_Nm);
+}
+
 template <typename Scalar>
 struct ShcOutput {
   JointVec<Scalar> command_Nm = JointVec<Scalar>::Zero();  // what the actuator should produce
@@ -70,6 +85,23 @@ Status check_shc_config(const ShcConfig<Scalar>& config, int* offending_joint = 
         std::isfinite(j.kp_Nm_per_rad) && std::isfinite(j.kd_Nm_s_per_rad) && std::isfinite(j.limit_Nm);
     if (!finite || j.kp_Nm_per_rad < Scalar(0) || j.kd_Nm_s_per_rad < Scalar(0) ||
         !(j.limit_Nm > Scalar(0))) {
+      if (offending_joint != nullptr) *offending_joint = i;
+      return Status::kBadParameter;
+    }
+  }
+  return Status::kOk;
+}
+
+// shc_limit_allowed for every joint of a configuration against the actuator at that joint. offending_joint
+// (if given) is the first joint whose L is refused, -1 otherwise.
+template <typename Scalar>
+Status check_shc_limits(const ShcConfig<Scalar>& config, const std::array<ActuatorSpec, kMaxJoints>& actuators,
+                        int* offending_joint = nullptr) {
+  if (offending_joint != nullptr) *offending_joint = -1;
+  if (config.joint_count < 1 || config.joint_count > kMaxJoints) return Status::kBadJointCount;
+  for (int i = 0; i < config.joint_count; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    if (!shc_limit_allowed(actuators[k], config.joints[k].limit_Nm)) {
       if (offending_joint != nullptr) *offending_joint = i;
       return Status::kBadParameter;
     }
@@ -119,6 +151,15 @@ class SoftHomingController {
     feedforward_enabled_ = config.gravity_feedforward;
     configured_ = true;
     return Status::kOk;
+  }
+
+  // For a caller that held the output at zero instead of stepping (an e-stop, a fault stop, waiting for
+  // readings after a configure, no servos): the ramps start again from 0, so that the first step() after the
+  // hold ramps the output in as switching on does, instead of stepping from 0 to beta*u + gamma*tau_g(q) in
+  // one tick. The switches (global, per joint, feed-forward) stay as they are.
+  void restart_ramps_from_zero() {
+    for (int i = 0; i < config_.joint_count; ++i) beta_[i] = Scalar(0);
+    gamma_ = Scalar(0);
   }
 
   void set_enabled(bool on) { globally_enabled_ = on; }
