@@ -106,6 +106,20 @@ class LeaderApp {
     return core::Status::kOk;
   }
 
+  // configure() again on the configuration the core runs now: the host's limit and neutral updates and its
+  // SHC switches (global, per joint, feed-forward: its last ShcCommand) are kept, not replaced by the blob's.
+  // For the board's main loop when the servos come back after a dead bus. The output ramps in from zero.
+  core::Status configure_again() {
+    core::LeaderCoreConfig<float> next = core_.config();
+    const core::SoftHomingController<float>& shc = core_.shc();
+    next.shc.gravity_feedforward = shc.gravity_feedforward();
+    for (int j = 0; j < joint_count_; ++j)
+      next.shc.joints[static_cast<std::size_t>(j)].enabled = shc.config().joints[static_cast<std::size_t>(j)].enabled;
+    // The model is the one the core holds (LeaderCore::configure copies it onto itself, as the host link's
+    // updates do); the global SHC switch survives a reconfiguration of the core.
+    return configure(core_.gravity().model(), next);
+  }
+
   void set_shc_enabled(bool on) { core_.shc().set_enabled(on); }
 
   // Boot's safe state: nothing of any earlier configuration runs. Every Goal Current is 0 and no joint is
@@ -235,6 +249,9 @@ class LeaderApp {
       }
     } else {
       currents_.fill(0);
+      // Held at zero: the way back (e-stop release, readings valid after configure()) ramps in from zero
+      // like a switch-on, never stepping a joint's command by more than L (docs/shc.md).
+      core_.shc().restart_ramps_from_zero();
     }
     stages_.check_in(kStageControl);
   }

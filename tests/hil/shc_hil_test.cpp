@@ -6,7 +6,10 @@
 #include <cmath>
 #include <cstdio>
 
+#include "airec/dxl/control_table.hpp"
+#include "airec/sim/can_bus.hpp"
 #include "airec/sim/posture_metrics.hpp"
+#include "app/host_link.hpp"
 #include "leader_session.hpp"
 
 namespace airec::test {
@@ -217,6 +220,182 @@ TEST(ShcHil, ServoNativeFormBehavesLikeTheExplicitForm) {
     const double limit_lsb = static_cast<double>(b.core_config().shc.joints[i].limit_Nm) / kLsbTorque_Nm;
     EXPECT_LE(std::abs(b.servo(i).present_current_lsb()), limit_lsb + 1.0) << "servo " << i + 1;
   }
+}
+
+
+// --- Issue 9: the ways back to a non-zero output, and the limit L from the host link, on the real parts:
+// LeaderApp over the Dynamixel codec on the simulated servos, its HostLink on the in-memory CAN bus, the host
+// side played by the test with the protocol code the bridge uses.
+
+using Link =
+    firmware::HostLink<sim::CanBusPort, std::remove_reference_t<decltype(std::declval<HilRig&>().app())>>;
+
+// Each tick, what every joint's servo holds in its Goal Current register: the bytes the loop's Sync Write
+// put on the simulated bus, as the servo decoded them.
+struct ShcLinkRig {
+  HilRig session;
+  sim::CanBus bus;
+  sim::CanBusPort& leader_port = bus.add_port();
+  sim::CanBusPort& host_port = bus.add_port(4096);
+  Link link{leader_port, session.app(), firmware::HostLinkConfig{link::Arm::kLeft}};
+  std::vector<std::array<std::int32_t, 8>> goal_currents_lsb;  // per tick, per joint
+  std::vector<bool> transitioning;                              // per tick, the core's ramp flag
+
+  explicit ShcLinkRig(const HilOptions& o = {}) : session(o) {
+    session.set_on_tick([this] {
+      link.after_tick(session.world().now_ns());
+      hal::CanFrame f;
+      while (host_port.receive(f)) {
+      }
+      std::array<std::int32_t, 8> g{};
+      for (std::size_t i = 0; i < 8; ++i) g[i] = session.servo(i).register_signed(dxl::xm::kGoalCurrent);
+      goal_currents_lsb.push_back(g);
+      transitioning.push_back(session.app().last_command().shc.transitioning);
+    });
+  }
+  template <typename Message>
+  void send(const Message& m) {
+    hal::CanFrame f;
+    ASSERT_EQ(link::encode(link::Arm::kLeft, m, f), link::LinkStatus::kOk);
+    ASSERT_TRUE(host_port.send(f));
+  }
+  void send_estop(bool latch) {
+    hal::CanFrame f;
+    link::encode(link::Estop{latch, 1}, f);
+    ASSERT_TRUE(host_port.send(f));
+  }
+  // L_i in Goal Current LSB (the servo's current units): the size of the largest step the rule allows.
+  double limit_lsb(int joint) const { return static_cast<double>(session.limit_Nm(joint)) / kLsbTorque_Nm; }
+};
+
+// The rule (docs/shc.md, "Switching without a jolt"): no transition steps a joint's command, the whole of it
+// (beta*u + gamma*tau_g(q), the gravity feed-forward included), by more than L_i in one tick. On the bus, in
+// Goal Current units: |I_i[k] - I_i[k-1]| <= L_i / (Kt * 2.69 mA) + 1 LSB, the 1 LSB being the rounding of the
+// two commands to whole LSB (each within 0.5). What else changes the command from one tick to the next (the
+// arm's own motion through u and tau_g(q)) stays far below an LSB a tick here: the arm is at rest or creeping
+// when the ramps run. Returns the worst step over the ticks [from, to), per joint, in LSB.
+std::array<double, 8> worst_steps_lsb(const ShcLinkRig& rig, std::size_t from, std::size_t to) {
+  std::array<double, 8> worst{};
+  for (std::size_t k = std::max<std::size_t>(from, 1); k < to && k < rig.goal_currents_lsb.size(); ++k)
+    for (std::size_t i = 0; i < 8; ++i)
+      worst[i] = std::max(worst[i], std::fabs(static_cast<double>(rig.goal_currents_lsb[k][i] -
+                                                                  rig.goal_currents_lsb[k - 1][i])));
+  return worst;
+}
+
+void expect_steps_within_the_limit(const ShcLinkRig& rig, std::size_t from, std::size_t to, const char* what) {
+  const auto worst = worst_steps_lsb(rig, from, to);
+  std::printf("  %s: worst Goal Current step per joint (LSB, limit L + 1 = %.1f):", what, rig.limit_lsb(0) + 1);
+  for (double w : worst) std::printf(" %.0f", w);
+  std::printf("\n");
+  for (int i = 0; i < 8; ++i)
+    EXPECT_LE(worst[static_cast<std::size_t>(i)], rig.limit_lsb(i) + 1.0) << what << ", joint " << i + 1;
+}
+
+// The feed-forward carries the arm's weight: at the working posture, tau_g on the shoulder and elbow is
+// several times L, so an output that came back in one tick would step by more than L there.
+TEST(ShcHil, EstopReleaseRampsTheGoalCurrentsOnTheBus) {
+  ShcLinkRig rig;
+  rig.session.run_ticks(1000);  // SHC and the feed-forward ramped in and settled
+  ASSERT_EQ(rig.session.app().state(), firmware::AppState::kRunning);
+  rig.send_estop(true);
+  rig.session.run_ticks(300);  // limp: the arm sinks and comes to rest against friction and its stops
+  ASSERT_TRUE(rig.session.app().estop_latched());
+  for (std::size_t i = 0; i < 8; ++i) ASSERT_EQ(rig.goal_currents_lsb.back()[i], 0) << "joint " << i + 1;
+  const std::size_t released_at = rig.goal_currents_lsb.size();
+  rig.send_estop(false);
+  rig.session.run_ticks(1000);
+  ASSERT_FALSE(rig.session.app().estop_latched());
+  expect_steps_within_the_limit(rig, released_at - 1, rig.goal_currents_lsb.size(), "e-stop release");
+  // It did come back (the test is not passing on zeros): a ramp ran, and the feed-forward and homing carry
+  // the arm again with currents well beyond one step's worth on the shoulder.
+  // The release frame is applied after tick released_at (the host link runs after the control tick); the
+  // next tick is the first with output again, and a ramp.
+  EXPECT_TRUE(rig.transitioning[released_at + 1]);
+  EXPECT_FALSE(rig.transitioning.back());
+  int largest = 0;
+  for (std::size_t i = 0; i < 8; ++i) largest = std::max(largest, std::abs(rig.goal_currents_lsb.back()[i]));
+  EXPECT_GT(largest, rig.limit_lsb(0) + 1.0);
+}
+
+// Fault-stop recovery, as on the STM32 board when its servos come back after a dead bus: every servo off the
+// bus, LeaderApp latches its no-servos fault stop (Goal Current 0, a read retried every 100 ms); the servos
+// return, the retry is answered, and the board configures the loop again on what it ran
+// (LeaderApp::configure_again). From the zero output on, the way back ramps. And the host's last ShcCommand
+// stands: SHC switched off by the host stays off through the same recovery.
+void lose_and_regain_the_servos(ShcLinkRig& rig) {
+  sim::FaultConfig gone;
+  gone.vanished = true;
+  for (std::size_t i = 0; i < HilRig::kServos; ++i) rig.session.bus().set_faults(i, gone);
+  rig.session.run_ticks(300);
+  ASSERT_TRUE(rig.session.app().no_servos());
+  ASSERT_EQ(rig.session.app().state(), firmware::AppState::kFaultStop);
+  for (std::size_t i = 0; i < HilRig::kServos; ++i) rig.session.bus().set_faults(i, sim::FaultConfig{});
+  for (int t = 0; t < 200 && !rig.session.app().servos_answered_again(); ++t) rig.session.run_ticks(1);
+  ASSERT_TRUE(rig.session.app().servos_answered_again());
+  rig.session.run_ticks(1);  // one more Sync Write of zeros, now heard by every servo
+  for (std::size_t i = 0; i < 8; ++i) ASSERT_EQ(rig.goal_currents_lsb.back()[i], 0) << "joint " << i + 1;
+  ASSERT_EQ(rig.session.app().configure_again(), core::Status::kOk);
+}
+
+TEST(ShcHil, FaultStopRecoveryRampsTheGoalCurrentsOnTheBusAndKeepsTheHostsShcCommand) {
+  ShcLinkRig rig;
+  rig.session.run_ticks(1000);
+  ASSERT_NO_FATAL_FAILURE(lose_and_regain_the_servos(rig));
+  const std::size_t from_zero = rig.goal_currents_lsb.size() - 1;
+  rig.session.run_ticks(1000);
+  EXPECT_EQ(rig.session.app().state(), firmware::AppState::kRunning);
+  EXPECT_TRUE(rig.session.app().leader_core().shc().enabled());
+  expect_steps_within_the_limit(rig, from_zero, rig.goal_currents_lsb.size(), "fault-stop recovery");
+  EXPECT_TRUE(rig.transitioning[from_zero + 1]);
+  EXPECT_FALSE(rig.transitioning.back());
+  int largest = 0;
+  for (std::size_t i = 0; i < 8; ++i) largest = std::max(largest, std::abs(rig.goal_currents_lsb.back()[i]));
+  EXPECT_GT(largest, rig.limit_lsb(0) + 1.0);
+
+  // The host turns SHC off, one joint's homing and the feed-forward with it; the servos go and come back.
+  rig.send(link::ShcCommand{false, 0, static_cast<std::uint16_t>(0xFFFF & ~(1u << 2))});
+  rig.session.run_ticks(500);
+  ASSERT_FALSE(rig.session.app().last_command().shc.transitioning);
+  ASSERT_NO_FATAL_FAILURE(lose_and_regain_the_servos(rig));
+  const std::size_t again_at = rig.goal_currents_lsb.size();
+  rig.session.run_ticks(500);
+  EXPECT_EQ(rig.session.app().state(), firmware::AppState::kRunning);
+  const auto& shc = rig.session.app().leader_core().shc();
+  EXPECT_FALSE(shc.enabled());
+  EXPECT_FALSE(shc.gravity_feedforward());
+  EXPECT_FALSE(shc.config().joints[2].enabled);
+  EXPECT_TRUE(shc.config().joints[3].enabled);
+  for (std::size_t k = again_at; k < rig.goal_currents_lsb.size(); ++k)
+    for (std::size_t i = 0; i < 8; ++i) ASSERT_EQ(rig.goal_currents_lsb[k][i], 0) << "tick " << k;
+}
+
+// Item 8: L from the host link passes the blob's rule (shc_limit_allowed: at most the servo's stall torque),
+// not only L > 0. The CAN field carries up to 6.5535 N.m.
+TEST(ShcHil, ALimitsUpdateAboveTheServosStallTorqueIsRefusedAndTheLimitKept) {
+  ShcLinkRig rig;
+  rig.session.run_ticks(300);
+  rig.send(link::ShcCommand{false, 0xFF, 0xFFFF});  // limit updates apply only with SHC off and settled
+  rig.session.run_ticks(300);
+  ASSERT_FALSE(rig.session.app().last_command().shc.transitioning);
+  const auto& core = rig.session.app().leader_core();
+  const float before_Nm = core.config().shc.joints[4].limit_Nm;
+  link::LimitsUpdate u;
+  for (std::size_t j = 0; j < 8; ++j) u.limit_Nm[j] = core.config().shc.joints[j].limit_Nm;
+  u.limit_Nm[4] = 5.0f;  // XM430-W350: stall torque 4.1 N.m
+  rig.send(u);
+  rig.session.run_ticks(2);
+  EXPECT_EQ(rig.link.statistics().commands_refused, 1u);
+  EXPECT_EQ(core.config().shc.joints[4].limit_Nm, before_Nm);
+  EXPECT_FLOAT_EQ(rig.session.app().leader_core().shc().upper_limit_Nm(4), before_Nm);
+  // At the cap itself the update is taken: the rule is the cap, not a refusal of every change.
+  u.limit_Nm[4] = 4.1f;
+  rig.send(u);
+  rig.session.run_ticks(2);
+  EXPECT_EQ(rig.link.statistics().commands_refused, 1u);
+  EXPECT_NEAR(core.config().shc.joints[4].limit_Nm, 4.1f, 1e-4f);
+  EXPECT_FALSE(core::shc_limit_allowed(core::kXm430W350, 5.0f));
+  EXPECT_TRUE(core::shc_limit_allowed(core::kXm430W350, u.limit_Nm[4]));
 }
 
 }  // namespace

@@ -158,8 +158,8 @@ __attribute__((noinline)) std::uint16_t set_up_servos() {
   return pending;
 }
 
-// The joint bus on the chosen IDs and the blob's angle maps, then (when booted) the application on the blob.
-bool configure_loop() {
+// The joint bus on the chosen IDs and the blob's angle maps.
+bool configure_joint_bus() {
   fw::DxlJointBusConfig jb;
   const bool running = g_boot_decision.running();
   jb.joint_count = running ? g_calibration.data.arm.joint_count : 8;
@@ -172,8 +172,14 @@ bool configure_loop() {
   // loses all nine joints for that tick, not one (docs/dynamixel.md). kSyncRead stays selectable.
   jb.read_mode = dxl::ReadMode::kFastSyncRead;
   jb.return_delay_us = 0;  // reply timeout computed by ArmBus from 4 Mbit/s
-  if (g_joint_bus.configure(jb) != dxl::Result::kOk) return false;
-  if (!running) return true;  // the safe state: read (for the host), never drive
+  return g_joint_bus.configure(jb) == dxl::Result::kOk;
+}
+
+// At boot: the joint bus, then (when booted) the application on the blob, SHC on (until the host says
+// otherwise).
+bool configure_loop() {
+  if (!configure_joint_bus()) return false;
+  if (!g_boot_decision.running()) return true;  // the safe state: read (for the host), never drive
   if (g_app.configure(g_calibration.data.arm, g_calibration.config) != core::Status::kOk) return false;
   g_app.set_shc_enabled(true);
   return true;
@@ -196,10 +202,12 @@ __attribute__((noinline)) void control_period() {
 }
 
 // The servos came back after a dead bus (LeaderApp's no-servos state): their power was off, so they lost
-// their settings. Set them up again and start the loop afresh (configure() clears the latch).
+// their settings. Set them up again and start the loop afresh (configure_again() clears the latch) on what it
+// ran before: the host's last ShcCommand (SHC on or off, joint enables, feed-forward) and its limit and
+// neutral updates stand; the blob's defaults do not come back. The output ramps in from zero.
 __attribute__((noinline)) void servos_came_back() {
   g_boot.servos_not_set_up = set_up_servos();
-  if (!configure_loop()) stay_safe();
+  if (!configure_joint_bus() || g_app.configure_again() != core::Status::kOk) stay_safe();
   g_app.restart_loop_accounting();
 }
 

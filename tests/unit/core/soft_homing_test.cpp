@@ -112,6 +112,41 @@ TEST(SoftHoming, SwitchingNeverStepsTheCommandByMoreThanTheLimit) {
   EXPECT_DOUBLE_EQ(out.command_Nm[1], 0.0);
 }
 
+// After a hold at zero output (the application's e-stop, configure(), fault stop), the way back ramps: from
+// 0, no tick steps a joint's command by more than L, though the full command (|-0.2 + 2.9| = 2.7 N.m with the
+// feed-forward) is 13 L; and it gets there, with the switches as they were.
+TEST(SoftHoming, RestartingTheRampsFromZeroRampsTheWayBack) {
+  ShcConfig<double> c = two_joint_config();
+  c.gravity_feedforward = true;
+  JointVec<double> bound = JointVec<double>::Constant(3.0);
+  SoftHomingController<double> shc;
+  ASSERT_EQ(shc.configure(c, JointVec<double>::Zero(), bound), Status::kOk);
+  shc.set_enabled(true);
+  JointVec<double> q = JointVec<double>::Zero(), tg = JointVec<double>::Zero();
+  q[0] = 3.0;
+  q[1] = -3.0;
+  tg[0] = 2.9;
+  tg[1] = -0.9;
+  ShcOutput<double> out;
+  settle(shc, q, JointVec<double>::Zero(), tg, out);
+  const JointVec<double> full = out.command_Nm;
+  ASSERT_NEAR(full[0], 2.7, 1e-12);
+  shc.restart_ramps_from_zero();  // the caller wrote 0 meanwhile
+  JointVec<double> prev = JointVec<double>::Zero();
+  int ticks = 0;
+  do {
+    shc.step(q, JointVec<double>::Zero(), tg, out);
+    for (int i = 0; i < 2; ++i)
+      EXPECT_LE(std::fabs(out.command_Nm[i] - prev[i]), 0.2 + 1e-12) << "tick " << ticks << " joint " << i;
+    prev = out.command_Nm;
+    ++ticks;
+  } while (out.transitioning && ticks < 100000);
+  EXPECT_GT(ticks, 13);
+  EXPECT_TRUE(shc.enabled());
+  EXPECT_TRUE(shc.gravity_feedforward());
+  for (int i = 0; i < 2; ++i) EXPECT_NEAR(out.command_Nm[i], full[i], 1e-12);
+}
+
 TEST(SoftHoming, FeedForwardIsAddedOutsideTheClamp) {
   ShcConfig<double> c = two_joint_config();
   c.gravity_feedforward = true;
