@@ -156,21 +156,49 @@ void check_board() {
                      b.dynamixel_uart.baud_divider() == 25u,
                  "board: UART0 at 1 Mbit/s (BAUDDIV 25)");
 
-  // SysTick: ten ticks take at least nine periods, the clock never goes backwards.
+  // SysTick: each wait_for_next_tick() ends at a tick interrupt, each interrupt adds one to the count, and the
+  // clock never goes backwards. "Ten waits, ten ticks" holds on instruction time only (silicon, QEMU with
+  // -icount): QEMU without -icount runs the SysTick on the host's clock, and a QEMU preempted by a loaded host
+  // delivers the periods it missed late, back to back, so one wait can see two interrupts (the ISR of the
+  // second tail-chains onto the first). That made this check fail under load (issue 9 item 17: "11 ticks
+  // counted, 0 between waits", 2026-12-17). So the image checks what holds on any clock -- every wait ends
+  // at a tick, none early -- and reports the counts; tests/firmware/build_and_run.sh, on -icount time,
+  // requires exactly one tick per wait and none between waits. The count before each wait is read with
+  // interrupts masked, so no tick can land between it and the wait's own read (the wait's WFI wakes on the
+  // masked interrupt, and the wait unmasks it).
   const std::uint32_t t0 = b.clock.ticks();
   const std::uint64_t ns0 = b.clock.now_ns();
   std::uint64_t previous = ns0;
   bool monotonic = true;
+  bool each_wait_ended_at_a_tick = true;
+  std::uint32_t between_waits = 0;
+  std::uint32_t largest_step = 0;
+  std::uint32_t last = t0;
   for (int i = 0; i < 10; ++i) {
-    b.clock.wait_for_next_tick();
+    asm volatile("cpsid i" ::: "memory");
+    const std::uint32_t before = b.clock.ticks();
+    between_waits += before - last;
+    last = b.clock.wait_for_next_tick();  // unmasks
+    const std::uint32_t step = last - before;
+    each_wait_ended_at_a_tick = each_wait_ended_at_a_tick && step >= 1u;
+    largest_step = step > largest_step ? step : largest_step;
     for (int r = 0; r < 50; ++r) {
       const std::uint64_t now = b.clock.now_ns();
       monotonic = monotonic && now >= previous;
       previous = now;
     }
   }
+  const std::uint32_t end = b.clock.ticks();
   const std::uint64_t elapsed = b.clock.now_ns() - ns0;
-  g_checks.check(b.clock.ticks() - t0 == 10u, "board: SysTick interrupt counts ticks");
+  between_waits += end - last;
+  sh::write0("INFO SysTick: 10 waits, ");
+  sh::write_uint(end - t0);
+  sh::write0(" ticks counted, ");
+  sh::write_uint(between_waits);
+  sh::write0(" between waits, at most ");
+  sh::write_uint(largest_step);
+  sh::write0(" in one wait\n");
+  g_checks.check(each_wait_ended_at_a_tick && end - t0 >= 10u, "board: SysTick interrupt counts ticks");
   g_checks.check(monotonic && elapsed >= 9'000'000u, "board: now_ns() monotonic and advancing 1 ms per tick");
 
   // Watchdog logic on a private instance (the board's one is armed for the loop below and must not expire).

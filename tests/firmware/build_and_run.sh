@@ -155,6 +155,11 @@ step_run() {
   ! grep -q '^FAIL ' "$log" || { echo "RUN FAIL: a check failed"; status=1; }
   # Under -icount the loop's timing is deterministic: no tick may overrun or miss its deadline.
   if grep '^INFO loop' "$log" | grep -qv 'overruns=0 missed=0'; then echo "RUN FAIL: overrun or missed deadline"; status=1; fi
+  # And on instruction time each SysTick wait ends at exactly the next tick: ten waits, ten ticks, none
+  # between them (the image itself also runs on QEMU's host-clock time, which under load delivers missed
+  # ticks late and back to back, so it checks only that every wait ended at a tick; selftest_main.cpp).
+  grep -q '^INFO SysTick: 10 waits, 10 ticks counted, 0 between waits, at most 1 in one wait$' "$log" ||
+    { echo "RUN FAIL: on -icount time the SysTick waits did not see exactly one tick each"; status=1; }
   rm -f "$log"
   [ $status -eq 0 ] && echo "RUN OK (qemu exit 0, PASS marker)"
   return $status
