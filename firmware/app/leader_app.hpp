@@ -114,7 +114,8 @@ class LeaderApp {
     const core::SoftHomingController<float>& shc = core_.shc();
     next.shc.gravity_feedforward = shc.gravity_feedforward();
     for (int j = 0; j < joint_count_; ++j)
-      next.shc.joints[static_cast<std::size_t>(j)].enabled = shc.config().joints[static_cast<std::size_t>(j)].enabled;
+      next.shc.joints[static_cast<std::size_t>(j)].enabled =
+          shc.config().joints[static_cast<std::size_t>(j)].enabled;
     // The model is the one the core holds (LeaderCore::configure copies it onto itself, as the host link's
     // updates do); the global SHC switch survives a reconfiguration of the core.
     return configure(core_.gravity().model(), next);

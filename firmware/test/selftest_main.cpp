@@ -156,11 +156,11 @@ void check_board() {
                      b.dynamixel_uart.baud_divider() == 25u,
                  "board: UART0 at 1 Mbit/s (BAUDDIV 25)");
 
-  // SysTick: each wait_for_next_tick() ends at a tick interrupt, each interrupt adds one to the count, and the
-  // clock never goes backwards. "Ten waits, ten ticks" holds on instruction time only (silicon, QEMU with
-  // -icount): QEMU without -icount runs the SysTick on the host's clock, and a QEMU preempted by a loaded host
-  // delivers the periods it missed late, back to back, so one wait can see two interrupts (the ISR of the
-  // second tail-chains onto the first). That made this check fail under load (issue 9 item 17: "11 ticks
+  // SysTick: each wait_for_next_tick() ends at a tick interrupt, each interrupt adds one to the count, and
+  // the clock never goes backwards. "Ten waits, ten ticks" holds on instruction time only (silicon, QEMU with
+  // -icount): QEMU without -icount runs the SysTick on the host's clock, and a QEMU preempted by a loaded
+  // host delivers the periods it missed late, back to back, so one wait can see two interrupts (the ISR of
+  // the second tail-chains onto the first). That made this check fail under load (issue 9 item 17: "11 ticks
   // counted, 0 between waits", 2026-12-17). So the image checks what holds on any clock -- every wait ends
   // at a tick, none early -- and reports the counts; tests/firmware/build_and_run.sh, on -icount time,
   // requires exactly one tick per wait and none between waits. The count before each wait is read with

@@ -222,7 +222,6 @@ TEST(ShcHil, ServoNativeFormBehavesLikeTheExplicitForm) {
   }
 }
 
-
 // --- Issue 9: the ways back to a non-zero output, and the limit L from the host link, on the real parts:
 // LeaderApp over the Dynamixel codec on the simulated servos, its HostLink on the in-memory CAN bus, the host
 // side played by the test with the protocol code the bridge uses.
@@ -239,7 +238,7 @@ struct ShcLinkRig {
   sim::CanBusPort& host_port = bus.add_port(4096);
   Link link{leader_port, session.app(), firmware::HostLinkConfig{link::Arm::kLeft}};
   std::vector<std::array<std::int32_t, 8>> goal_currents_lsb;  // per tick, per joint
-  std::vector<bool> transitioning;                              // per tick, the core's ramp flag
+  std::vector<bool> transitioning;                             // per tick, the core's ramp flag
 
   explicit ShcLinkRig(const HilOptions& o = {}) : session(o) {
     session.set_on_tick([this] {
@@ -270,10 +269,10 @@ struct ShcLinkRig {
 
 // The rule (docs/shc.md, "Switching without a jolt"): no transition steps a joint's command, the whole of it
 // (beta*u + gamma*tau_g(q), the gravity feed-forward included), by more than L_i in one tick. On the bus, in
-// Goal Current units: |I_i[k] - I_i[k-1]| <= L_i / (Kt * 2.69 mA) + 1 LSB, the 1 LSB being the rounding of the
-// two commands to whole LSB (each within 0.5). What else changes the command from one tick to the next (the
-// arm's own motion through u and tau_g(q)) stays far below an LSB a tick here: the arm is at rest or creeping
-// when the ramps run. Returns the worst step over the ticks [from, to), per joint, in LSB.
+// Goal Current units: |I_i[k] - I_i[k-1]| <= L_i / (Kt * 2.69 mA) + 1 LSB, the 1 LSB being the rounding of
+// the two commands to whole LSB (each within 0.5). What else changes the command from one tick to the next
+// (the arm's own motion through u and tau_g(q)) stays far below an LSB a tick here: the arm is at rest or
+// creeping when the ramps run. Returns the worst step over the ticks [from, to), per joint, in LSB.
 std::array<double, 8> worst_steps_lsb(const ShcLinkRig& rig, std::size_t from, std::size_t to) {
   std::array<double, 8> worst{};
   for (std::size_t k = std::max<std::size_t>(from, 1); k < to && k < rig.goal_currents_lsb.size(); ++k)
@@ -283,9 +282,11 @@ std::array<double, 8> worst_steps_lsb(const ShcLinkRig& rig, std::size_t from, s
   return worst;
 }
 
-void expect_steps_within_the_limit(const ShcLinkRig& rig, std::size_t from, std::size_t to, const char* what) {
+void expect_steps_within_the_limit(const ShcLinkRig& rig, std::size_t from, std::size_t to,
+                                   const char* what) {
   const auto worst = worst_steps_lsb(rig, from, to);
-  std::printf("  %s: worst Goal Current step per joint (LSB, limit L + 1 = %.1f):", what, rig.limit_lsb(0) + 1);
+  std::printf("  %s: worst Goal Current step per joint (LSB, limit L + 1 = %.1f):", what,
+              rig.limit_lsb(0) + 1);
   for (double w : worst) std::printf(" %.0f", w);
   std::printf("\n");
   for (int i = 0; i < 8; ++i)

@@ -393,9 +393,11 @@ TEST(CalibrationBlob, TheBlobAndTheCoreRefuseTheSameShcLimits) {
   for (const core::ActuatorSpec* spec : {&core::kXm430W350, &core::kXm540W150}) {
     const float stall = spec->stall_torque_Nm;
     const float lo = core::kMinShcLimit_Nm;
-    const std::vector<float> limits = {0.0f,  std::nextafter(lo, 0.0f), lo, 0.05f * stall, stall,
-                                       std::nextafter(stall, 10.0f), 4.2f, 6.5535f, -0.2f,
-                                       std::numeric_limits<float>::quiet_NaN()};
+    const std::vector<float> limits = {0.0f,  std::nextafter(lo, 0.0f),
+                                       lo,    0.05f * stall,
+                                       stall, std::nextafter(stall, 10.0f),
+                                       4.2f,  6.5535f,
+                                       -0.2f, std::numeric_limits<float>::quiet_NaN()};
     int accepted = 0;
     for (const float limit : limits) {
       CalibrationData d = base;
@@ -406,8 +408,8 @@ TEST(CalibrationBlob, TheBlobAndTheCoreRefuseTheSameShcLimits) {
       accepted += allowed;
       int joint = -1;
       const BlobStatus blob = core::check_calibration_data(d, &joint);
-      EXPECT_EQ(blob == BlobStatus::kOk, allowed) << spec->model_name << " L=" << limit << ": "
-                                                  << core::to_string(blob);
+      EXPECT_EQ(blob == BlobStatus::kOk, allowed)
+          << spec->model_name << " L=" << limit << ": " << core::to_string(blob);
       if (!allowed) {
         EXPECT_TRUE(blob == BlobStatus::kShcParametersInvalid || blob == BlobStatus::kNotFinite) << limit;
         EXPECT_EQ(joint, 3);

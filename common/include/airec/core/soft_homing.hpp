@@ -95,7 +95,8 @@ Status check_shc_config(const ShcConfig<Scalar>& config, int* offending_joint = 
 // shc_limit_allowed for every joint of a configuration against the actuator at that joint. offending_joint
 // (if given) is the first joint whose L is refused, -1 otherwise.
 template <typename Scalar>
-Status check_shc_limits(const ShcConfig<Scalar>& config, const std::array<ActuatorSpec, kMaxJoints>& actuators,
+Status check_shc_limits(const ShcConfig<Scalar>& config,
+                        const std::array<ActuatorSpec, kMaxJoints>& actuators,
                         int* offending_joint = nullptr) {
   if (offending_joint != nullptr) *offending_joint = -1;
   if (config.joint_count < 1 || config.joint_count > kMaxJoints) return Status::kBadJointCount;
