@@ -2,8 +2,11 @@
 // Current, Velocity and Position, one Sync Write of Goal Current per tick) on any hal::ServoBus, with the
 // unit conversions (ticks -> rad through each servo's ServoAngleMap, 0.229 rpm -> rad/s). A servo without a
 // usable reply this tick is passed on as NaN, which LeaderApp rejects for that joint alone; only a read in
-// which no servo answered is a bus error. Servos beyond the joints (the gripper trigger) are read in the same
-// transaction and kept for the host link.
+// which no servo answered is a bus error. Servos beyond the joints are read in the same transaction; the
+// first of them is the gripper trigger when the configuration says the leader has one (has_trigger):
+// converted with its own angle map and validated as LeaderApp validates a joint (finite, within its reach,
+// not faster than it can turn), it goes to the host link in JointReadings' trigger fields, NaN when it is
+// missing or refused. A bad trigger reading never stops the joints: it is not a joint of the loop.
 #pragma once
 
 #include <array>
@@ -29,6 +32,11 @@ struct DxlJointBusConfig {
   std::uint32_t reply_timeout_ns = 0;  // 0: from the baud rate and return delay (dxl::ArmBusConfig)
   std::uint32_t return_delay_us = 0;
   std::uint32_t vanish_after_ticks = 5;
+  // The gripper trigger: the servo right after the joints (ids[joint_count], angle_maps[joint_count]), read
+  // against trigger_bounds (leader_trigger_bounds(), leader_arm_table.hpp). false: no trigger on this leader,
+  // the link sends NaN in its slot (docs/protocol.md). Its Goal Current is always 0.
+  bool has_trigger = false;
+  TriggerBounds trigger_bounds{};
 };
 
 template <hal::ServoBus Bus, hal::MonotonicClock Clock>
@@ -40,9 +48,26 @@ class DxlJointBus {
     if (config.joint_count < 1 || config.joint_count > core::kMaxJoints ||
         config.ids.size() < static_cast<std::size_t>(config.joint_count))
       return dxl::Result::kBadArgument;
+    const TriggerBounds& t = config.trigger_bounds;
+    const auto trigger = static_cast<std::size_t>(config.joint_count);
+    // Bounds inside what the LeaderState can carry (+-3.2767 rad, +-32.767 rad/s, docs/protocol.md), so an
+    // accepted reading always encodes. Written so that NaN bounds fail too.
+    if (config.has_trigger &&
+        !(config.ids.size() > trigger && t.lower_rad < t.upper_rad && t.lower_rad >= -kLinkMaxAngle_rad &&
+          t.upper_rad <= kLinkMaxAngle_rad && t.max_speed_rad_s > 0.0f &&
+          t.max_speed_rad_s <= kLinkMaxSpeed_rad_s && config.angle_maps[trigger].ticks_per_rev > 0 &&
+          (config.angle_maps[trigger].direction == 1 || config.angle_maps[trigger].direction == -1)))
+      return dxl::Result::kBadArgument;
     joint_count_ = config.joint_count;
     servo_count_ = config.ids.size();
     angle_maps_ = config.angle_maps;
+    has_trigger_ = config.has_trigger;
+    trigger_bounds_ = t;
+    const core::ServoAngleMap& m = config.angle_maps[trigger];  // joint_count <= 8 < kMaxArmServos
+    trigger_zero_ticks_ = m.zero_ticks;
+    trigger_rad_per_tick_ = static_cast<float>(m.direction) * 2.0f * std::numbers::pi_v<float> /
+                            static_cast<float>(m.ticks_per_rev > 0 ? m.ticks_per_rev : 1);
+    trigger_rad_s_per_lsb_ = static_cast<float>(m.direction) * kRadPerSecondPerLsb;
     return arm_.configure({config.ids, config.read_mode, config.reply_timeout_ns, config.return_delay_us,
                            config.vanish_after_ticks});
   }
@@ -50,7 +75,6 @@ class DxlJointBus {
   BusStatus read_joints(JointReadings& readings) {
     bench_codec_begin();
     arm_.read_feedback(feedback_);
-    constexpr float kRadPerSecondPerLsb = 0.229f * 2.0f * std::numbers::pi_v<float> / 60.0f;
     const float nan = std::numeric_limits<float>::quiet_NaN();
     int answered = 0;
     for (int i = 0; i < joint_count_; ++i) {
@@ -66,6 +90,7 @@ class DxlJointBus {
       readings.velocity_rad_s[i] = static_cast<float>(angle_maps_[k].direction) *
                                    static_cast<float>(s.velocity_lsb) * kRadPerSecondPerLsb;
     }
+    read_trigger(readings);
     // A hardware alert (overload, overheating) leaves the reading itself valid; it is reported through
     // last_feedback().alert_mask rather than by throwing away the whole tick.
     bench_codec_pause();
@@ -84,8 +109,51 @@ class DxlJointBus {
 
   const dxl::ArmFeedback& last_feedback() const { return feedback_; }
   const dxl::ArmBus<Bus, Clock>& arm_bus() const { return arm_; }
+  bool has_trigger() const { return has_trigger_; }
 
  private:
+  static constexpr float kRadPerSecondPerLsb = 0.229f * 2.0f * std::numbers::pi_v<float> / 60.0f;
+
+  static constexpr float kLinkMaxAngle_rad = 3.2f;
+  static constexpr float kLinkMaxSpeed_rad_s = 32.0f;
+
+  // The joints' conversion (ticks_to_rad, 0.229 rpm per LSB) with its constants folded at configure(), and
+  // LeaderApp's test of a joint reading on the trigger's bounds. The whole tick is budgeted in instructions
+  // (docs/firmware.md): one subtraction, two int-to-float conversions, two multiplications, three compares.
+  void read_trigger(JointReadings& readings) const {
+    const dxl::ServoFeedback& s = feedback_.servos[static_cast<std::size_t>(joint_count_)];
+    if (has_trigger_ && s.valid) {
+      // Wrapping, so never undefined: the true difference of two int32 tick counts wraps only beyond 2^31
+      // ticks, which lands far outside any bound.
+      const auto delta_ticks = static_cast<std::int32_t>(static_cast<std::uint32_t>(s.position_ticks) -
+                                                         static_cast<std::uint32_t>(trigger_zero_ticks_));
+      const float q = static_cast<float>(delta_ticks) * trigger_rad_per_tick_;
+      const float dq = static_cast<float>(s.velocity_lsb) * trigger_rad_s_per_lsb_;
+      // Written so that NaN fails every comparison and is rejected.
+      if (q >= trigger_bounds_.lower_rad && q <= trigger_bounds_.upper_rad &&
+          std::fabs(dq) <= trigger_bounds_.max_speed_rad_s) {
+        readings.trigger = TriggerReading::kOk;
+        readings.trigger_position_rad = q;
+        readings.trigger_velocity_rad_s = dq;
+        readings.trigger_current_lsb = s.current_lsb;
+        return;
+      }
+      readings.trigger = TriggerReading::kRejected;
+    } else {
+      readings.trigger = has_trigger_ ? TriggerReading::kNoReply : TriggerReading::kNone;
+    }
+    readings.trigger_position_rad = std::numeric_limits<float>::quiet_NaN();
+    readings.trigger_velocity_rad_s = std::numeric_limits<float>::quiet_NaN();
+    readings.trigger_current_lsb = INT16_MIN;
+  }
+
+  // The trigger's settings first: near the object's start, the M4F loads them in one instruction each
+  // (vldr reaches 1020 bytes; arm_ and feedback_ are ~2.5 KiB).
+  bool has_trigger_ = false;
+  TriggerBounds trigger_bounds_{};
+  std::int32_t trigger_zero_ticks_ = 0;
+  float trigger_rad_per_tick_ = 0.0f;
+  float trigger_rad_s_per_lsb_ = 0.0f;
   dxl::ArmBus<Bus, Clock> arm_;
   dxl::ArmFeedback feedback_{};
   std::array<core::ServoAngleMap, dxl::kMaxArmServos> angle_maps_{};

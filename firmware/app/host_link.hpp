@@ -32,6 +32,8 @@ struct HostLinkStatistics {
   std::uint32_t commands_refused = 0;  // well-formed, but not applicable now or invalid
   std::uint32_t send_failures = 0;
   std::uint32_t states_sent = 0;
+  // Ticks in which the gripper trigger's reading was missing or refused (NaN sent in its slot).
+  std::uint32_t trigger_readings_rejected = 0;
 };
 
 template <hal::CanPort Port, typename App>
@@ -126,6 +128,16 @@ class HostLink {
   }
 
   void publish(std::uint64_t now_ns) {
+    const auto& raw = app_.raw_readings();
+    const bool safe_state = app_.state() == AppState::kSafeState;
+    // A missing or refused trigger reading is flagged as a joint's is (latched, bit 8 of the Fault frame's
+    // mask), in the state of the same tick.
+    static_assert(TriggerReading::kNoReply > TriggerReading::kOk &&
+                  TriggerReading::kRejected > TriggerReading::kOk);
+    if (raw.trigger > TriggerReading::kOk && !safe_state) {
+      ++stats_.trigger_readings_rejected;
+      trigger_rejected_ = true;
+    }
     link::LeaderState s;
     s.sequence = sequence_++;
     s.leader_time_us = static_cast<std::uint32_t>(now_ns / 1000);
@@ -136,14 +148,23 @@ class HostLink {
     s.gravity_feedforward = core.shc().gravity_feedforward();
     s.app_state = to_link_state(app_.state());
     s.fault_flags = fault_flags();
-    const auto& raw = app_.raw_readings();
-    for (int j = 0; j < link::kLinkJoints; ++j) {
+    for (int j = 0; j < core::kMaxJoints; ++j) {
       const auto k = static_cast<std::size_t>(j);
       const bool joint = j < app_.joint_count();
       s.position_rad[k] = joint ? clamp_nan(raw.position_rad[j], 3.2f) : std::nanf("");
       s.velocity_rad_s[k] = joint ? clamp_nan(raw.velocity_rad_s[j], 32.0f) : std::nanf("");
       s.current_lsb[k] = joint ? app_.last_currents()[k] : link::kNotAvailable;
     }
+    // The last slot is the gripper trigger's, whatever the joint count (docs/protocol.md): its reading as the
+    // joint bus validated it, NaN when this leader has none or it was missing or refused this tick. Not in
+    // the safe state, where no calibration says what the servos are.
+    static_assert(core::kMaxJoints == link::kLinkJoints - 1, "joints, then the trigger's slot");
+    constexpr auto kTrigger = static_cast<std::size_t>(link::kLinkJoints - 1);
+    const bool trigger = raw.trigger == TriggerReading::kOk && !safe_state;
+    // (DxlJointBus keeps the trigger's bounds within the wire's range: no clamp needed.)
+    s.position_rad[kTrigger] = trigger ? raw.trigger_position_rad : std::nanf("");
+    s.velocity_rad_s[kTrigger] = trigger ? raw.trigger_velocity_rad_s : std::nanf("");
+    s.current_lsb[kTrigger] = trigger ? raw.trigger_current_lsb : link::kNotAvailable;
     hal::CanFrame frame;
     if (!config_.classic_can) {
       if (link::encode(config_.arm, s, frame) == link::LinkStatus::kOk && send(frame)) ++stats_.states_sent;
@@ -163,7 +184,7 @@ class HostLink {
     }
     const std::uint16_t fresh = static_cast<std::uint16_t>(s.fault_flags & ~reported_faults_);
     if (fresh != 0) {
-      link::FaultReport r{s.fault_flags, app_.faults().rejected_joint_mask, s.leader_time_us};
+      link::FaultReport r{s.fault_flags, rejected_mask(), s.leader_time_us};
       if ((s.fault_flags & link::kFaultCalibrationInvalid) != 0) {
         r.joint_mask = 0;  // no joint is read in the safe state; the field carries the boot report
         r.boot_fault = static_cast<std::uint8_t>(boot_.fault);
@@ -179,7 +200,7 @@ class HostLink {
   std::uint16_t fault_flags() const {
     const AppFaults& f = app_.faults();
     std::uint16_t flags = 0;
-    if (f.rejected_joint_mask) flags |= link::kFaultJointReadingRejected;
+    if (rejected_mask() != 0) flags |= link::kFaultJointReadingRejected;
     if (f.bus_read_errors) flags |= link::kFaultBusRead;
     if (app_.no_servos()) flags |= link::kFaultServoVanished;  // the bus stopped answering (latched)
     if (app_.loop_statistics().overruns) flags |= link::kFaultLoopOverrun;
@@ -188,6 +209,13 @@ class HostLink {
     if (app_.state() == AppState::kSafeState) flags |= link::kFaultCalibrationInvalid;
     if (stats_.commands_refused) flags |= link::kFaultCommandRejected;
     return flags;
+  }
+
+  // The joints' rejected readings since LeaderApp::clear_faults() or configure(), and bit 8 the trigger's
+  // since this link started (the Fault frame's joint mask, bits 0-8).
+  std::uint16_t rejected_mask() const {
+    return static_cast<std::uint16_t>(app_.faults().rejected_joint_mask |
+                                      (trigger_rejected_ ? 1u << (link::kLinkJoints - 1) : 0u));
   }
 
   static float clamp_nan(float v, float bound) {
@@ -224,6 +252,7 @@ class HostLink {
   HostLinkStatistics stats_{};
   std::uint16_t sequence_ = 0;
   std::uint16_t reported_faults_ = 0;
+  bool trigger_rejected_ = false;
   BootDecision boot_{};
 };
 

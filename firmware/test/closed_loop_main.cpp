@@ -48,6 +48,7 @@ using App = fw::LeaderApp<mps2::SysTickClock, mps2::SoftwareWatchdog, JointBus>;
 
 constexpr std::size_t kServoCount = 9;  // joints 1..8, then the gripper trigger
 constexpr std::array<std::uint8_t, kServoCount> kServoIds = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+static_assert(kServoIds[fw::kLeaderJointCount] == fw::kLeaderTrigger.servo_id, "the trigger after the joints");
 
 #ifndef AIREC_CLOSED_LOOP_TICKS
 #define AIREC_CLOSED_LOOP_TICKS 3000
@@ -145,6 +146,11 @@ bool configure_loop() {
   jb.read_mode = dxl::ReadMode::kFastSyncRead;
   jb.reply_timeout_ns = kReplyTimeout_ns;
   jb.return_delay_us = 0;
+  // The trigger, sent in the LeaderState's last slot; bounded as the app bounds a joint (default settings).
+  jb.has_trigger = true;
+  jb.angle_maps[fw::kLeaderJointCount] = fw::kLeaderTrigger.angle_map;
+  jb.trigger_bounds = fw::leader_trigger_bounds(fw::AppSettings{}.reach_margin_rad,
+                                                fw::AppSettings{}.velocity_bound_factor);
   if (g_joint_bus.configure(jb) != dxl::Result::kOk) return false;
   if (g_app.configure(g_arm, g_config) != core::Status::kOk) return false;
   g_app.set_shc_enabled(kShcOn);
@@ -160,6 +166,7 @@ struct RunRecord {
   std::uint32_t min_read_ns = UINT32_MAX;  // read transactions, request to last byte, in QEMU time
   std::uint32_t max_read_ns = 0;
   std::array<std::uint32_t, 5> read_histogram{};  // < 0.1, < 0.3, < 1, < 3 ms, longer
+  std::uint32_t trigger_read = 0;                 // ticks the trigger's reading was valid and sent
   std::uint32_t clock_steps_back = 0;             // a board clock reading below the one before it
   std::uint64_t worst_step_back_ns = 0;
   std::uint64_t last_clock_ns = 0;
@@ -182,6 +189,7 @@ struct RunRecord {
     std::size_t bucket = 0;
     while (bucket < kEdges_ns.size() && read_ns >= kEdges_ns[bucket]) ++bucket;
     ++read_histogram[bucket];
+    if (g_app.raw_readings().trigger == fw::TriggerReading::kOk) ++trigger_read;
     const fw::GoalCurrents& currents = g_app.last_currents();
     for (int i = 0; i < fw::kLeaderJointCount; ++i) {
       const auto k = static_cast<std::size_t>(i);
@@ -297,6 +305,8 @@ void report(const RunRecord& rec) {
   print_kv("frames_rejected", hl.frames_rejected);
   print_kv("commands_refused", hl.commands_refused);
   print_kv("send_failures", hl.send_failures);
+  print_kv("trigger_read", rec.trigger_read);
+  print_kv("trigger_rejected", hl.trigger_readings_rejected);
   print_kv("estop_latched", g_app.estop_latched() ? 1u : 0u);
   print_kv("shc_enabled", g_app.leader_core().shc().enabled() ? 1u : 0u);
   sh::write0("\nINFO host uart1:");
@@ -367,6 +377,11 @@ int main() {
                      carrier.bad_cobs + carrier.bad_crc + carrier.bad_length + carrier.overflows == 0 &&
                      port.rx_ring_drops == 0 && port.rx_overruns == 0,
                  "host link: the host's frames arrived intact over UART1 and decoded");
+  // The trigger is lost only with a corrupted reply (Fast Sync Read: one reply for all nine servos), so at
+  // most the ticks the bus itself counted as incomplete; never refused for its value.
+  g_checks.check(rec.trigger_read + arm.incomplete_reads >= static_cast<std::uint32_t>(rec.ticks) &&
+                     rec.trigger_read > 0 && hl.trigger_readings_rejected <= arm.incomplete_reads,
+                 "host link: the gripper trigger read and sent every tick its reply arrived");
   g_checks.check(!g_app.estop_latched() && g_app.leader_core().shc().enabled(),
                  "host link: at the end the e-stop is released and SHC is on (the host's last commands)");
   g_checks.check(rec.clock_steps_back == 0, "board: the SysTick clock never stepped back over the run");

@@ -34,6 +34,7 @@
 #include "host_link.hpp"
 #include "in_image_plant.hpp"
 #include "leader_app.hpp"
+#include "leader_arm_table.hpp"
 
 namespace airec::firmware::test {
 
@@ -100,6 +101,11 @@ class TickBench {
     jb.ids = kIds;
     jb.read_mode = kReadMode;
     jb.reply_timeout_ns = 2'000'000;
+    // The ninth servo is the gripper trigger, converted, validated and published as on the leader (its reply
+    // says 0 rad, released).
+    jb.has_trigger = true;
+    jb.trigger_bounds =
+        leader_trigger_bounds(AppSettings{}.reach_margin_rad, AppSettings{}.velocity_bound_factor);
     if (joint_bus_.configure(jb) != dxl::Result::kOk) return core::Status::kBadParameter;
     const core::Status s = app_.configure(arm, config);
     if (s == core::Status::kOk) app_.set_shc_enabled(true);

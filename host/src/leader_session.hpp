@@ -20,6 +20,7 @@
 #include "airec/sim/world.hpp"
 #include "app/dxl_joint_bus.hpp"
 #include "app/leader_app.hpp"
+#include "app/leader_arm_table.hpp"
 #include "urdf_arm_loader.hpp"
 
 namespace airec::host {
@@ -42,12 +43,20 @@ struct LeaderSessionOptions {
   bool shc_enabled = true;
   std::array<double, 8> start_rad = kWorkPosture_rad;
   std::uint64_t fault_seed = 1;
+  // The ninth servo is on the MuJoCo arm's gripper trigger; true reads it for the host link (the
+  // LeaderState's last slot), as the firmware does. false: a leader without a trigger (the servo stays on the
+  // bus, unread as a trigger; the link sends NaN there).
+  bool has_trigger = true;
+  // What a trigger reading may be: the firmware's bounds unless a test narrows them.
+  firmware::TriggerBounds trigger_bounds = firmware::leader_trigger_bounds(
+      firmware::AppSettings{}.reach_margin_rad, firmware::AppSettings{}.velocity_bound_factor);
 };
 
 class LeaderSession {
  public:
   static constexpr int kJoints = 8;
   static constexpr std::size_t kServos = 9;  // 8 joints + the gripper trigger, IDs 1..9
+  static_assert(firmware::kLeaderTrigger.servo_id == kServos, "the trigger's servo is the last");
 
   explicit LeaderSession(const LeaderSessionOptions& options = {})
       : options_(options),
@@ -96,6 +105,11 @@ class LeaderSession {
     for (std::size_t i = 0; i < 8; ++i)
       q[i] = p[static_cast<std::size_t>(plant_.dof_of_joint("joint" + std::to_string(i + 1)))];
     return q;
+  }
+  // The trigger's angle in the plant (rad, 0 released .. 0.6 squeezed).
+  double trigger_position_rad() const {
+    return plant_
+        .joint_positions_rad()[static_cast<std::size_t>(plant_.dof_of_joint(firmware::kLeaderTrigger.name))];
   }
   float limit_Nm(int joint) const { return config_.shc.joints[static_cast<std::size_t>(joint)].limit_Nm; }
 
@@ -163,6 +177,9 @@ class LeaderSession {
     jb.ids = ids_;
     jb.read_mode = options_.read_mode;
     jb.return_delay_us = 2u * options_.return_delay_2us;
+    jb.has_trigger = options_.has_trigger;
+    jb.angle_maps[static_cast<std::size_t>(kJoints)] = firmware::kLeaderTrigger.angle_map;
+    jb.trigger_bounds = options_.trigger_bounds;
     if (joint_bus_.configure(jb) != dxl::Result::kOk) throw std::runtime_error("joint bus configure");
     if (app_.configure(model_, config_) != core::Status::kOk) throw std::runtime_error("app configure");
     app_.set_shc_enabled(options_.shc_enabled);

@@ -25,11 +25,13 @@ class LeaderArmTable : public ::testing::Test {
         host::load_urdf_arm_file(std::string(AIREC_MODELS_DIR) + "/leader_arm.urdf");
     ASSERT_TRUE(r.ok) << r.error;
     urdf_ = r.arm.model;
+    urdf_arm_ = r.arm;
     firmware::fill_leader_arm_model(table_);
     ASSERT_EQ(urdf_gravity_.configure(urdf_), core::Status::kOk);
     ASSERT_EQ(table_gravity_.configure(table_), core::Status::kOk);
   }
   core::ArmModel<double> urdf_;
+  host::UrdfArm urdf_arm_;
   core::ArmModel<double> table_;
   core::GravityModel<double> urdf_gravity_;
   core::GravityModel<double> table_gravity_;
@@ -54,6 +56,23 @@ TEST_F(LeaderArmTable, SameJointsAndNumbersAsTheUrdf) {
     expect_float_copy(t.max_effort_Nm, u.max_effort_Nm, "effort limit", i);
     expect_float_copy(t.link_mass_kg, u.link_mass_kg, "link mass", i);
   }
+}
+
+// The gripper trigger's row: the URDF's joint below the arm's last (the loader's "gripper"), its range as the
+// firmware bounds a trigger reading with. (The loader keeps no velocity for it; the URDF gives the trigger the
+// joints' 4.817 rad/s, checked against joint8's.)
+TEST_F(LeaderArmTable, TheTriggerRowIsTheUrdfsGripperTrigger) {
+  ASSERT_TRUE(urdf_arm_.has_gripper);
+  EXPECT_EQ(urdf_arm_.gripper.name, firmware::kLeaderTrigger.name);
+  EXPECT_EQ(urdf_arm_.gripper.type, "revolute");
+  expect_float_copy(firmware::kLeaderTrigger.lower_rad, urdf_arm_.gripper.lower, "trigger lower limit", 8);
+  expect_float_copy(firmware::kLeaderTrigger.upper_rad, urdf_arm_.gripper.upper, "trigger upper limit", 8);
+  expect_float_copy(firmware::kLeaderTrigger.max_velocity_rad_s, urdf_.joints[7].max_velocity_rad_s,
+                    "trigger velocity limit", 8);
+  constexpr firmware::TriggerBounds b = firmware::leader_trigger_bounds(0.35f, 4.0f);
+  EXPECT_FLOAT_EQ(b.lower_rad, -0.35f);
+  EXPECT_FLOAT_EQ(b.upper_rad, 0.95f);
+  EXPECT_FLOAT_EQ(b.max_speed_rad_s, 4.817f * 4.0f);
 }
 
 TEST_F(LeaderArmTable, SameGravityTorquesAsTheUrdf) {

@@ -12,10 +12,12 @@ namespace airec::test {
 namespace {
 
 using Session = host::LeaderSession;
+constexpr auto kTrigger = static_cast<std::size_t>(link::kLinkJoints - 1);  // the trigger's slot and servo
 using Link =
     firmware::HostLink<sim::CanBusPort, std::remove_reference_t<decltype(std::declval<Session&>().app())>>;
 
 struct LinkRig {
+  explicit LinkRig(const host::LeaderSessionOptions& options = {}) : session(options) { listen(); }
   Session session;
   sim::CanBus bus;
   sim::CanBusPort& leader_port = bus.add_port();
@@ -25,7 +27,7 @@ struct LinkRig {
   std::vector<link::FaultReport> faults;
   std::vector<link::TimeSyncReply> time_replies;
 
-  LinkRig() {
+  void listen() {
     session.set_on_tick([this] {
       link.after_tick(session.world().now_ns());
       hal::CanFrame f;
@@ -64,8 +66,101 @@ TEST(HostLinkHil, PublishesTheStateEveryTick) {
   EXPECT_TRUE(last.gravity_feedforward);
   const auto q = rig.session.joint_positions_rad();
   for (std::size_t j = 0; j < 8; ++j) EXPECT_NEAR(last.position_rad[j], q[j], 5e-3) << "joint " << j + 1;
-  EXPECT_TRUE(std::isnan(last.position_rad[8]));  // the trigger is not a joint of the loop
+  // The last slot is the gripper trigger's servo (the ninth on the bus), as read on the plant's trigger
+  // joint.
+  EXPECT_NEAR(last.position_rad[kTrigger], rig.session.trigger_position_rad(), 5e-3);
+  for (const auto& s : rig.states) {
+    ASSERT_TRUE(std::isfinite(s.position_rad[kTrigger])) << "state " << s.sequence;
+    ASSERT_TRUE(std::isfinite(s.velocity_rad_s[kTrigger])) << "state " << s.sequence;
+    ASSERT_NE(s.current_lsb[kTrigger], link::kNotAvailable) << "state " << s.sequence;
+    ASSERT_EQ(s.fault_flags & link::kFaultJointReadingRejected, 0) << "state " << s.sequence;
+  }
   EXPECT_EQ(rig.link.statistics().send_failures, 0u);
+  EXPECT_EQ(rig.link.statistics().trigger_readings_rejected, 0u);
+}
+
+// The operator squeezes the trigger: its servo's angle arrives in the trigger's slot, tick by tick, and the
+// homing loop is not touched by it (no Goal Current to the trigger's servo).
+TEST(HostLinkHil, TheTriggerSlotFollowsTheTriggerServo) {
+  LinkRig rig;
+  rig.session.run_ticks(50);
+  for (const double squeeze_rad : {0.15, 0.45, 0.3}) {
+    rig.session.plant().set_posture({{"gripper_trigger", squeeze_rad}});
+    // Two ticks: a simulated servo samples its encoder after each 1 ms physics step (sim_hal World), and
+    // those steps are not aligned with the ticks, so the first read after the change may still carry the old
+    // angle. Within an encoder tick (1.5 mrad), the wire's 0.1 mrad and what the unpowered trigger moves in
+    // 2 ms.
+    rig.session.run_ticks(2);
+    EXPECT_NEAR(rig.states.back().position_rad[kTrigger], squeeze_rad, 5e-3);
+  }
+  EXPECT_EQ(rig.session.servo(kTrigger).register_signed(dxl::xm::kGoalCurrent), 0);
+  EXPECT_EQ(rig.states.back().app_state, link::LeaderAppState::kRunning);
+}
+
+// D4: a leader without a trigger sends NaN in its slot (and "not available" for velocity and current), and
+// that is no fault.
+TEST(HostLinkHil, ALeaderWithoutATriggerSendsNaNInItsSlot) {
+  host::LeaderSessionOptions o;
+  o.has_trigger = false;
+  LinkRig rig(o);
+  rig.session.run_ticks(100);
+  ASSERT_EQ(rig.states.size(), 100u);
+  for (const auto& s : rig.states) {
+    ASSERT_TRUE(std::isnan(s.position_rad[kTrigger]));
+    ASSERT_TRUE(std::isnan(s.velocity_rad_s[kTrigger]));
+    ASSERT_EQ(s.current_lsb[kTrigger], link::kNotAvailable);
+    ASSERT_EQ(s.fault_flags & link::kFaultJointReadingRejected, 0);
+  }
+  EXPECT_EQ(rig.states.back().app_state, link::LeaderAppState::kRunning);
+  const auto q = rig.session.joint_positions_rad();
+  for (std::size_t j = 0; j < 8; ++j) EXPECT_NEAR(rig.states.back().position_rad[j], q[j], 5e-3);
+}
+
+void expect_trigger_flagged_and_joints_running(LinkRig& rig) {
+  const auto& last = rig.states.back();
+  EXPECT_TRUE(std::isnan(last.position_rad[kTrigger]));
+  EXPECT_TRUE(std::isnan(last.velocity_rad_s[kTrigger]));
+  EXPECT_EQ(last.current_lsb[kTrigger], link::kNotAvailable);
+  EXPECT_TRUE(last.fault_flags & link::kFaultJointReadingRejected);
+  ASSERT_FALSE(rig.faults.empty());
+  EXPECT_EQ(rig.faults.back().joint_mask, 1u << kTrigger);  // the trigger's bit, no joint's
+  EXPECT_GT(rig.link.statistics().trigger_readings_rejected, 0u);
+  // The arm itself runs on: no joint rejected, no fault stop, SHC's currents on the joints, every joint sent.
+  EXPECT_EQ(last.app_state, link::LeaderAppState::kRunning);
+  EXPECT_EQ(rig.session.app().faults().rejected_joint_mask, 0u);
+  bool any_current = false;
+  for (auto c : rig.session.app().last_currents()) any_current = any_current || c != 0;
+  EXPECT_TRUE(any_current);
+  const auto q = rig.session.joint_positions_rad();
+  for (std::size_t j = 0; j < 8; ++j) EXPECT_NEAR(last.position_rad[j], q[j], 5e-3) << "joint " << j + 1;
+}
+
+// The trigger's servo stops answering (a cable off the hand): NaN in its slot and the rejected-reading flag
+// with the trigger's bit in the Fault frame; the joints are not stopped. Sync Read, so that the missing
+// reply costs the trigger alone (with Fast Sync Read it costs the whole tick, as any servo's would).
+TEST(HostLinkHil, ATriggerThatStopsAnsweringIsFlaggedAndTheJointsRunOn) {
+  host::LeaderSessionOptions o;
+  o.read_mode = dxl::ReadMode::kSyncRead;
+  LinkRig rig(o);
+  rig.session.run_ticks(50);
+  ASSERT_TRUE(std::isfinite(rig.states.back().position_rad[kTrigger]));
+  sim::FaultConfig gone;
+  gone.vanished = true;
+  rig.session.bus().set_faults(kTrigger, gone);
+  rig.session.run_ticks(100);  // ten times the joints' limit of bad ticks in a row (AppSettings)
+  expect_trigger_flagged_and_joints_running(rig);
+}
+
+// A reading beyond the trigger's reach is refused as a joint's would be: here the bounds are narrowed so that
+// the released trigger (at 0 rad) is outside them.
+TEST(HostLinkHil, ATriggerReadingBeyondItsReachIsRefusedAndTheJointsRunOn) {
+  host::LeaderSessionOptions o;
+  o.trigger_bounds = {0.2f, 0.6f, 19.0f};
+  LinkRig rig(o);
+  rig.session.run_ticks(100);
+  ASSERT_LT(rig.session.trigger_position_rad(), 0.1);
+  expect_trigger_flagged_and_joints_running(rig);
+  EXPECT_EQ(rig.link.statistics().trigger_readings_rejected, 100u);  // every tick
 }
 
 TEST(HostLinkHil, EstopLatchesUntilExplicitlyReset) {

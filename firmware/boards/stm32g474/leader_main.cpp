@@ -30,6 +30,7 @@
 #include "dxl_joint_bus.hpp"
 #include "host_link.hpp"
 #include "leader_app.hpp"
+#include "leader_arm_table.hpp"
 #include "servo_torque_off.hpp"
 
 extern "C" {
@@ -52,8 +53,9 @@ using HostLink = fw::HostLink<g474::Fdcan1, App>;
 
 static_assert(core::kCalibrationBlobMaxBytes <= 4096, "the blob must fit its 4 KiB page (stm32g474.ld)");
 
-// The gripper trigger's servo is not in the blob (format v1, docs/calibration.md): ID 9, after the joints.
-constexpr std::uint8_t kGripperServoId = 9;
+// The gripper trigger's servo is not in the blob (format v1, docs/calibration.md): ID 9, after the joints, its
+// model and angle map from leader_arm_table.hpp.
+constexpr std::uint8_t kGripperServoId = fw::kLeaderTrigger.servo_id;
 // In the safe state the blob's IDs are not trusted: torque off is confirmed from the factory layout's IDs
 // (after a broadcast that reaches every servo whatever its ID).
 constexpr std::array<std::uint8_t, 9> kDefaultServoIds = {1, 2, 3, 4, 5, 6, 7, 8, 9};
@@ -68,6 +70,7 @@ fw::BootCalibration g_calibration;
 fw::BootDecision g_boot_decision;
 std::array<std::uint8_t, dxl::kMaxArmServos> g_servo_ids{};
 std::size_t g_servo_count = 0;
+bool g_has_trigger = false;  // the trigger's servo is on the list, after the joints
 JointBus g_joint_bus{g474::board().dynamixel, g474::board().clock};
 App g_app{g474::board().clock, g474::board().watchdog, g_joint_bus};
 HostLink g_host_link{g474::board().host_can, g_app};
@@ -118,6 +121,7 @@ std::span<const std::uint8_t> calibration_in_flash() {
 // blob gave a joint its ID). In the safe state, the default IDs.
 void choose_servo_ids() {
   g_servo_count = 0;
+  g_has_trigger = false;
   if (!g_boot_decision.running()) {
     for (const std::uint8_t id : kDefaultServoIds) g_servo_ids[g_servo_count++] = id;
     return;
@@ -129,6 +133,7 @@ void choose_servo_ids() {
     gripper_free = gripper_free && id != kGripperServoId;
   }
   if (gripper_free) g_servo_ids[g_servo_count++] = kGripperServoId;
+  g_has_trigger = gripper_free;
 }
 
 // Brings every servo into the loop's state over the bus; each step is confirmed by the servo's reply. The
@@ -146,7 +151,7 @@ __attribute__((noinline)) std::uint16_t set_up_servos() {
       dxl::ServoSetup s;
       s.id = g_servo_ids[i];
       const bool joint = static_cast<int>(i) < g_calibration.data.arm.joint_count;
-      s.expected_model = joint ? g_calibration.data.servos[i].model_number : dxl::xm::kModelXm430W350;
+      s.expected_model = joint ? g_calibration.data.servos[i].model_number : fw::kLeaderTrigger.model_number;
       s.return_delay_2us = 0;
       s.mode = dxl::xm::OperatingMode::kCurrent;
       s.bus_watchdog_20ms = kBusWatchdog_20ms;
@@ -172,6 +177,14 @@ bool configure_loop() {
   // loses all nine joints for that tick, not one (docs/dynamixel.md). kSyncRead stays selectable.
   jb.read_mode = dxl::ReadMode::kFastSyncRead;
   jb.return_delay_us = 0;  // reply timeout computed by ArmBus from 4 Mbit/s
+  // The trigger (only when booted: in the safe state no calibration says what the servos are), sent in the
+  // LeaderState's last slot, bounded as the app bounds a joint.
+  jb.has_trigger = running && g_has_trigger;
+  if (jb.has_trigger) {
+    jb.angle_maps[static_cast<std::size_t>(jb.joint_count)] = fw::kLeaderTrigger.angle_map;
+    jb.trigger_bounds = fw::leader_trigger_bounds(fw::AppSettings{}.reach_margin_rad,
+                                                  fw::AppSettings{}.velocity_bound_factor);
+  }
   if (g_joint_bus.configure(jb) != dxl::Result::kOk) return false;
   if (!running) return true;  // the safe state: read (for the host), never drive
   if (g_app.configure(g_calibration.data.arm, g_calibration.config) != core::Status::kOk) return false;

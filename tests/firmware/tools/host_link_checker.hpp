@@ -9,7 +9,8 @@
 //   - e-stop latch at estop_at, reset at estop_release_at.
 // What it checks on every LeaderState: the sequence rises by exactly 1 with nothing lost, the app state is
 // running, every joint's position equals the plant's at that tick's Sync Read (within an encoder tick and the
-// arm's motion during the reply), the leader's clock runs forward; that each command takes effect within
+// arm's motion during the reply) and so does the gripper trigger's (the LeaderState's last slot, its servo
+// the ninth on the bus), the leader's clock runs forward; that each command takes effect within
 // response_ticks (SHC flag, e-stop flag and a Fault frame for it, currents 0 in every state of a latched
 // tick), that each time-sync reply echoes its request and carries the leader time of the state published
 // with it, and that heartbeats come at 10 Hz. The servo side (sim_servo_peer) adds what only the bus shows:
@@ -50,10 +51,14 @@ class HostLinkChecker {
 
   explicit HostLinkChecker(const HostScript& script) : script_(script) {}
 
-  // The plant's joint angles when the servos answered Sync Read k.
-  void record_plant(int tick, const std::array<double, kJoints>& q_rad) {
-    if (static_cast<int>(plant_q_.size()) <= tick) plant_q_.resize(static_cast<std::size_t>(tick) + 1);
+  // The plant's joint angles and its trigger's when the servos answered Sync Read k.
+  void record_plant(int tick, const std::array<double, kJoints>& q_rad, double trigger_rad) {
+    if (static_cast<int>(plant_q_.size()) <= tick) {
+      plant_q_.resize(static_cast<std::size_t>(tick) + 1);
+      plant_trigger_rad_.resize(static_cast<std::size_t>(tick) + 1);
+    }
     plant_q_[static_cast<std::size_t>(tick)] = q_rad;
+    plant_trigger_rad_[static_cast<std::size_t>(tick)] = trigger_rad;
   }
 
   // Bytes from the firmware's UART1; the host's frames for it are appended to `out`.
@@ -77,9 +82,11 @@ class HostLinkChecker {
   bool report(int expected_ticks, std::vector<std::string>& failures) const {
     std::printf(
         "PEER host link: states=%d (last sequence %d) heartbeats=%d faults=%d time_syncs=%u/%u "
-        "positions compared=%d not_available=%d worst |q_link - q_plant|=%.5f rad\n",
+        "positions compared=%d not_available=%d worst |q_link - q_plant|=%.5f rad; trigger compared=%d "
+        "not_available=%d worst %.5f rad\n",
         states_, last_sequence_, heartbeats_, fault_frames_, time_sync_replies_, time_sync_requests_,
-        positions_compared_, positions_not_available_, worst_position_error_rad_);
+        positions_compared_, positions_not_available_, worst_position_error_rad_, triggers_compared_,
+        triggers_not_available_, worst_trigger_error_rad_);
     std::printf(
         "PEER host link: SHC off seen at %d (sent %d), on at %d (sent %d); e-stop latched at %d (sent %d, "
         "fault frame %s), released at %d (sent %d); %d latched states with all currents 0\n",
@@ -102,6 +109,10 @@ class HostLinkChecker {
       failures.push_back("host link: not every time-sync request was answered");
     if (positions_compared_ < (states_ - 10) * kJoints * 9 / 10)
       failures.push_back("host link: too few positions compared with the plant");
+    // The trigger is lost only with its tick's reply (the corrupted ones), as the joints are.
+    if (triggers_compared_ < (states_ - 10) * 9 / 10 ||
+        triggers_not_available_ * kJoints > positions_not_available_)
+      failures.push_back("host link: the gripper trigger missing from more states than the joints");
     if (heartbeats_ < states_ / 100 - 1) failures.push_back("host link: heartbeats missing");
     return failures.empty();
   }
@@ -222,7 +233,19 @@ class HostLinkChecker {
         fail("joint " + std::to_string(j + 1) + " at tick " + std::to_string(k) + ": link " +
              std::to_string(p) + " rad, plant " + std::to_string(q[static_cast<std::size_t>(j)]) + " rad");
     }
-    if (!std::isnan(s.position_rad[8])) fail("the gripper trigger's position is not 'not available'");
+    constexpr auto kTrigger = static_cast<std::size_t>(link::kLinkJoints - 1);
+    const float trigger = s.position_rad[kTrigger];
+    if (std::isnan(trigger)) {
+      ++triggers_not_available_;
+      return;
+    }
+    const double e =
+        std::fabs(static_cast<double>(trigger) - plant_trigger_rad_[static_cast<std::size_t>(k)]);
+    worst_trigger_error_rad_ = std::fmax(worst_trigger_error_rad_, e);
+    ++triggers_compared_;
+    if (e > script_.position_tolerance_rad)
+      fail("gripper trigger at tick " + std::to_string(k) + ": link " + std::to_string(trigger) +
+           " rad, plant " + std::to_string(plant_trigger_rad_[static_cast<std::size_t>(k)]) + " rad");
   }
 
   static void send(const hal::CanFrame& f, std::vector<std::uint8_t>& out) {
@@ -234,6 +257,7 @@ class HostLinkChecker {
   HostScript script_;
   link::CarrierReceiver rx_{};
   std::vector<std::array<double, kJoints>> plant_q_;
+  std::vector<double> plant_trigger_rad_;
   std::vector<std::uint8_t> latched_;
   std::vector<std::string> failures_;
   int states_ = 0;
@@ -248,6 +272,9 @@ class HostLinkChecker {
   int positions_compared_ = 0;
   int positions_not_available_ = 0;
   double worst_position_error_rad_ = 0.0;
+  int triggers_compared_ = 0;
+  int triggers_not_available_ = 0;
+  double worst_trigger_error_rad_ = 0.0;
   int zero_current_states_ = 0;
   int shc_off_sent_ = -1, shc_off_seen_ = -1, shc_on_sent_ = -1, shc_on_seen_ = -1;
   int estop_sent_ = -1, estop_seen_ = -1, release_sent_ = -1, release_seen_ = -1;

@@ -253,7 +253,9 @@ class ServoPeer {
     world_.advance_to(tick_start_ns);
     std::array<double, HostLinkChecker::kJoints> q{};
     for (int i = 0; i < kJoints; ++i) q[static_cast<std::size_t>(i)] = joint_rad(i);
-    host_.record_plant(sync_reads_, q);
+    host_.record_plant(
+        sync_reads_, q,
+        plant_.joint_positions_rad()[static_cast<std::size_t>(plant_.dof_of_joint("gripper_trigger"))]);
     if (sync_reads_ == options_.hold_ticks) {
       release_tick_ = sync_reads_;
       released_deviation_rad_ = deviation_from_neutral_rad();
