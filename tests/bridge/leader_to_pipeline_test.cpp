@@ -1,0 +1,294 @@
+// The leader's firmware joined to the host's bridge, in one process, with nothing between them but CAN
+// frames: the firmware's LeaderApp + DxlJointBus (host::LeaderSession: sim_hal's simulated XM430 servos
+// answering real Dynamixel bytes on the MuJoCo leader arm, the ninth on its gripper trigger) and its HostLink
+// publishing into an in-memory CAN bus; on the bus's other port the real host::bridge::BridgePipeline, built
+// from the shipped example configuration (config/bridge.toml, read by the real parser), fed every frame at
+// the virtual clock's time, its leader-bus outputs (time sync requests) put back on the bus for the leader to
+// answer. A perfect follower reports back what was commanded.
+//
+// This is the test that would have caught issue 9 item 1: the firmware sent NaN in the trigger's slot, the
+// bridge maps the gripper from it, and every state was dropped (mapped_invalid) though each part passed its
+// own tests.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <map>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "airec/link/follower_link.hpp"
+#include "airec/link/leader_link.hpp"
+#include "airec/sim/can_bus.hpp"
+#include "airec/sim/mujoco_plant.hpp"
+#include "app/host_link.hpp"
+#include "bridge/bridge_config.hpp"
+#include "bridge/bridge_pipeline.hpp"
+#include "leader_session.hpp"
+
+namespace airec::test {
+namespace {
+
+using host::bridge::BridgePipeline;
+using host::bridge::BridgeState;
+using host::bridge::Bus;
+using host::bridge::OutputFrame;
+
+constexpr link::Arm kArm = link::Arm::kLeft;
+constexpr auto kTrigger = static_cast<std::size_t>(link::kLinkJoints - 1);  // the LeaderState's last slot
+constexpr int kFollowerChannels = 9;                                        // 8 joints, then the gripper
+
+// The operator's hand on chosen joints: a stiff spring with damping toward a target angle per joint (the
+// simulated operator of sim_hal moves the end effector and leaves the trigger alone, which is not what this
+// test needs). Its stiffness overpowers SHC's homing (saturated at L = 0.2 N.m) by far.
+class TestHand : public sim::HandForceSource {
+ public:
+  void set_target(int dof, double angle_rad) { targets_[dof] = angle_rad; }
+  void before_step(const sim::MujocoArmPlant& plant, std::span<double> applied_torque_Nm) override {
+    const auto q = plant.joint_positions_rad();
+    const auto dq = plant.joint_velocities_rad_s();
+    for (const auto& [dof, target] : targets_) {
+      const auto k = static_cast<std::size_t>(dof);
+      applied_torque_Nm[k] += kStiffness_Nm_per_rad * (target - q[k]) - kDamping_Nm_s_per_rad * dq[k];
+    }
+  }
+
+ private:
+  static constexpr double kStiffness_Nm_per_rad = 3.0;
+  static constexpr double kDamping_Nm_s_per_rad = 0.05;
+  std::map<int, double> targets_;
+};
+
+using Link =
+    firmware::HostLink<sim::CanBusPort,
+                       std::remove_reference_t<decltype(std::declval<host::LeaderSession&>().app())>>;
+
+struct JoinedRig {
+  host::bridge::BridgeConfig config =
+      host::bridge::load_bridge_config(AIREC_SOURCE_DIR "/config/bridge.toml");
+  host::LeaderSession session;
+  sim::CanBus bus;
+  sim::CanBusPort& leader_port = bus.add_port();
+  sim::CanBusPort& bridge_port = bus.add_port(4096);
+  Link link{leader_port, session.app(), firmware::HostLinkConfig{kArm}};
+  BridgePipeline pipeline{config};
+  TestHand hand;
+  std::vector<link::LeaderState> states;  // every LeaderState the bridge was given, as sent
+  std::vector<link::FollowerCommand> commands;
+  bool follower_reports = false;  // the follower answers each command with its pose
+  int follower_dof_trigger = -1;
+
+  explicit JoinedRig(const host::LeaderSessionOptions& options = {}) : session(options) {
+    session.plant().set_operator(&hand);
+    follower_dof_trigger = session.plant().dof_of_joint("gripper_trigger");
+    session.set_on_tick([this] { exchange(); });
+  }
+
+  const host::bridge::ArmBridgeConfig& arm_config() const { return config.arms[0]; }
+
+  // The configured map, as docs/bridge.md states it, for the test's own expectations.
+  double mapped_joint(int j, double leader_rad) const {
+    const auto& e = arm_config().mapping.joints[static_cast<std::size_t>(j)];
+    return e.sign * (leader_rad - e.leader_offset_rad) * e.scale + e.follower_offset_rad;
+  }
+  double mapped_gripper(double trigger_rad) const {
+    const auto& g = arm_config().mapping.gripper;
+    const double t =
+        std::clamp((trigger_rad - g.leader_closed) / (g.leader_open - g.leader_closed), 0.0, 1.0);
+    return g.follower_closed + t * (g.follower_open - g.follower_closed);
+  }
+
+  void to_pipeline(Bus from, const hal::CanFrame& f, std::uint64_t t_ns) {
+    pipeline.advance_to(t_ns, [this](const OutputFrame& o, std::uint64_t) { take(o); });
+    pipeline.on_frame(from, f, t_ns);
+    for (const OutputFrame& o : pipeline.outputs()) take(o);
+    pipeline.clear_outputs();
+  }
+
+  void take(const OutputFrame& o) {
+    if (o.bus == Bus::kLeader) {
+      ASSERT_TRUE(bridge_port.send(o.frame));  // time sync requests: the leader answers them next tick
+    } else if (o.bus == Bus::kFollower) {
+      link::FollowerCommand c;
+      ASSERT_EQ(link::decode(kArm, o.frame, c), link::LinkStatus::kOk);
+      commands.push_back(c);
+    }
+  }
+
+  // After each leader tick: the leader's frames go to the bridge, then the follower's report of its pose.
+  void exchange() {
+    const std::uint64_t t_ns = session.world().now_ns();
+    link.after_tick(t_ns);
+    hal::CanFrame f;
+    while (bridge_port.receive(f)) {
+      link::LeaderState s;
+      if (link::decode(kArm, f, s) == link::LinkStatus::kOk) states.push_back(s);
+      to_pipeline(Bus::kLeader, f, t_ns);
+    }
+    if (follower_reports && !commands.empty()) report_follower(commands.back().target_rad, t_ns);
+  }
+
+  void report_follower(const std::array<double, link::kFollowerChannels>& pose_rad, std::uint64_t t_ns) {
+    link::FollowerState s;
+    s.sequence = follower_sequence++;
+    s.torque_on = true;
+    s.channel_count = kFollowerChannels;
+    s.position_rad = pose_rad;
+    hal::CanFrame f;
+    ASSERT_EQ(link::encode(kArm, s, f), link::LinkStatus::kOk);
+    to_pipeline(Bus::kFollower, f, t_ns);
+  }
+
+  // The follower first reports where the last leader state maps to (it was put there by hand), then follows.
+  void follower_at_leader_pose() {
+    ASSERT_FALSE(states.empty());
+    std::array<double, link::kFollowerChannels> pose{};
+    for (int j = 0; j < kFollowerChannels - 1; ++j)
+      pose[static_cast<std::size_t>(j)] =
+          mapped_joint(j, static_cast<double>(states.back().position_rad[static_cast<std::size_t>(j)]));
+    pose[kFollowerChannels - 1] = mapped_gripper(static_cast<double>(states.back().position_rad[kTrigger]));
+    report_follower(pose, session.world().now_ns());
+    follower_reports = true;
+  }
+
+  void engage() {
+    hal::CanFrame f;
+    ASSERT_EQ(link::encode(link::BridgeControl{link::BridgeControlCommand::kEngage, 0b01}, f),
+              link::LinkStatus::kOk);
+    to_pipeline(Bus::kLeader, f, session.world().now_ns());
+  }
+
+  // Moves the hand's target for a joint linearly over `ticks`, a slow operator's motion (well under the
+  // follower's velocity limits, so the command is not clipped by them).
+  void move(int dof, double from_rad, double to_rad, int ticks) {
+    for (int k = 1; k <= ticks; ++k) {
+      hand.set_target(dof, from_rad + (to_rad - from_rad) * k / ticks);
+      session.run_ticks(1);
+    }
+  }
+
+  std::uint16_t follower_sequence = 0;
+};
+
+double plant_angle(host::LeaderSession& session, const std::string& joint) {
+  return session.plant().joint_positions_rad()[static_cast<std::size_t>(session.plant().dof_of_joint(joint))];
+}
+
+TEST(LeaderToPipeline, EveryStateIsAcceptedAndTheJointsAndTheTriggerDriveTheFollower) {
+  JoinedRig rig;
+  ASSERT_TRUE(rig.pipeline.arm_enabled(kArm));
+  ASSERT_EQ(rig.arm_config().mapping.joint_count, 8);
+  const int joint5 = rig.session.plant().dof_of_joint("joint5");
+  // The operator holds the arm where it is, trigger released.
+  rig.hand.set_target(joint5, plant_angle(rig.session, "joint5"));
+  rig.hand.set_target(rig.follower_dof_trigger, 0.0);
+  rig.session.run_ticks(100);  // the leader's first tick waits for readings; its state is then refused
+
+  rig.follower_at_leader_pose();
+  rig.engage();
+  rig.session.run_ticks(200);
+  ASSERT_FALSE(rig.commands.empty());
+  EXPECT_EQ(rig.pipeline.stats().arms[0].state, BridgeState::kEngaged);
+
+  // The operator turns the forearm (joint5) by 0.3 rad over 1 s, and squeezes the trigger to 0.45 rad over
+  // the next second; then holds for half a second.
+  const double joint5_start_rad = plant_angle(rig.session, "joint5");
+  const double gripper_start_rad = rig.commands.back().target_rad[kFollowerChannels - 1];
+  const double joint5_command_start_rad = rig.commands.back().target_rad[4];
+  rig.move(joint5, joint5_start_rad, joint5_start_rad + 0.3, 1000);
+  rig.move(rig.follower_dof_trigger, 0.0, 0.45, 1000);
+  rig.session.run_ticks(500);
+
+  // Every LeaderState the firmware published was accepted and mapped: nothing refused, nothing dropped.
+  const auto& counters = rig.pipeline.validator_counters(kArm);
+  const auto& arm = rig.pipeline.stats().arms[0];
+  const std::size_t running_states =
+      static_cast<std::size_t>(std::count_if(rig.states.begin(), rig.states.end(), [](const auto& s) {
+        return s.app_state == link::LeaderAppState::kRunning;
+      }));
+  EXPECT_GE(running_states, rig.states.size() - 1);  // the first tick's state may still wait for readings
+  EXPECT_EQ(counters.accepted, running_states);
+  EXPECT_EQ(counters.refused, rig.states.size() - running_states);
+  EXPECT_EQ(counters.missed_frames, 0u);
+  EXPECT_EQ(arm.leader_decode_errors, 0u);
+  EXPECT_EQ(arm.mapped_invalid, 0u);
+  EXPECT_EQ(arm.engage_refused, 0u);
+  EXPECT_EQ(arm.state, BridgeState::kEngaged);
+  EXPECT_EQ(arm.last_leader_faults & link::kFaultJointReadingRejected, 0);
+  EXPECT_TRUE(arm.clock_offset_known);  // the time sync went through the leader and back
+  for (const auto& s : rig.states) ASSERT_TRUE(std::isfinite(s.position_rad[kTrigger])) << s.sequence;
+
+  // The last command follows the last state through the configured map: joint5 (channel 4) where the leader
+  // turned it, and the gripper (channel 8) closed as far as the trigger was squeezed. Tolerance: the leader's
+  // last state is one tick older than nothing, and the safety stage limits velocity: at the hold, after 0.5
+  // s, the command has converged to the target within float rounding of the wire (1e-4 rad) and the slew's
+  // last step.
+  const link::FollowerCommand& last = rig.commands.back();
+  const link::LeaderState& leader = rig.states.back();
+  EXPECT_EQ(last.state, link::FollowerCommandState::kEngaged);
+  EXPECT_EQ(last.channel_count, kFollowerChannels);
+  EXPECT_NEAR(last.target_rad[4], rig.mapped_joint(4, static_cast<double>(leader.position_rad[4])), 2e-3);
+  EXPECT_NEAR(last.target_rad[kFollowerChannels - 1],
+              rig.mapped_gripper(static_cast<double>(leader.position_rad[kTrigger])), 2e-3);
+
+  // The leader really moved, and the follower's channels moved with it the right way: joint5 by most of the
+  // hand's 0.3 rad (SHC's homing pulls back at most L against the hand's spring: 0.2 N.m / 3 N.m/rad = 0.07
+  // rad), the trigger most of the way to 0.45 rad (its friction, 0.08 N.m, costs 0.03 rad), the gripper
+  // toward closed (follower_closed_rad 1.6 at leader_closed_rad 0.6: 0.45 rad maps to 1.2 rad).
+  const double joint5_moved_rad = plant_angle(rig.session, "joint5") - joint5_start_rad;
+  EXPECT_GT(joint5_moved_rad, 0.2);
+  EXPECT_GT(last.target_rad[4] - joint5_command_start_rad, 0.2);
+  EXPECT_NEAR(last.target_rad[4] - joint5_command_start_rad, joint5_moved_rad, 5e-3);
+  EXPECT_GT(plant_angle(rig.session, "gripper_trigger"), 0.38);
+  EXPECT_GT(last.target_rad[kFollowerChannels - 1] - gripper_start_rad, 0.9);
+  EXPECT_LT(last.target_rad[kFollowerChannels - 1], rig.arm_config().mapping.gripper.follower_closed + 1e-9);
+}
+
+// The trigger's servo stops answering mid-session: the firmware sends NaN in its slot and flags it, its
+// joints run on (every joint in every state), and once the servo answers again every state is mapped again.
+// What the bridge does with the states without a trigger reading is the bridge's (docs/bridge.md), not
+// asserted here. Sync Read: with Fast Sync Read the trigger's reply is part of the one combined reply, and
+// losing it loses every joint's reading for that tick, as any servo's would (docs/firmware.md).
+TEST(LeaderToPipeline, ATriggerThatStopsAnsweringIsFlaggedTheJointsRunOnAndItsReturnIsMappedAgain) {
+  host::LeaderSessionOptions o;
+  o.read_mode = dxl::ReadMode::kSyncRead;
+  JoinedRig rig(o);
+  rig.hand.set_target(rig.follower_dof_trigger, 0.2);
+  rig.session.run_ticks(100);
+  rig.follower_at_leader_pose();
+  rig.engage();
+  rig.session.run_ticks(100);
+  ASSERT_EQ(rig.pipeline.stats().arms[0].mapped_invalid, 0u);
+  const std::size_t before = rig.states.size();
+  sim::FaultConfig gone;
+  gone.vanished = true;
+  rig.session.bus().set_faults(kTrigger, gone);
+  rig.session.run_ticks(50);  // five times the joints' limit of bad ticks in a row (AppSettings)
+  for (std::size_t i = before + 1; i < rig.states.size(); ++i) {
+    const link::LeaderState& s = rig.states[i];
+    ASSERT_TRUE(std::isnan(s.position_rad[kTrigger])) << s.sequence;
+    ASSERT_TRUE(s.fault_flags & link::kFaultJointReadingRejected) << s.sequence;
+    ASSERT_EQ(s.app_state, link::LeaderAppState::kRunning) << s.sequence;
+    for (std::size_t j = 0; j < 8; ++j) ASSERT_TRUE(std::isfinite(s.position_rad[j])) << s.sequence;
+  }
+  rig.session.bus().set_faults(kTrigger, {});
+  rig.session.run_ticks(2);  // the tick that was being read when it came back
+  const std::uint64_t accepted = rig.pipeline.validator_counters(kArm).accepted;
+  const std::uint64_t invalid = rig.pipeline.stats().arms[0].mapped_invalid;
+  rig.session.run_ticks(1000);
+  EXPECT_EQ(rig.pipeline.validator_counters(kArm).accepted, accepted + 1000);
+  EXPECT_EQ(rig.pipeline.stats().arms[0].mapped_invalid, invalid);
+  EXPECT_TRUE(std::isfinite(rig.states.back().position_rad[kTrigger]));
+  EXPECT_EQ(rig.states.back().app_state, link::LeaderAppState::kRunning);
+  EXPECT_EQ(rig.session.app().faults().rejected_joint_mask, 0u);  // no joint's reading was ever refused
+  // Engaged again (if the bridge held meanwhile, through its ramp: 0.3 rad/s, and the trigger moved at most
+  // the hand's friction band, 0.03 rad, so 1 s is plenty), the gripper following the trigger.
+  EXPECT_EQ(rig.pipeline.stats().arms[0].state, BridgeState::kEngaged);
+  EXPECT_NEAR(rig.commands.back().target_rad[kFollowerChannels - 1],
+              rig.mapped_gripper(static_cast<double>(rig.states.back().position_rad[kTrigger])), 2e-3);
+}
+
+}  // namespace
+}  // namespace airec::test
