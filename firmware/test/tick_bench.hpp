@@ -136,6 +136,7 @@ class TickBench {
   App& app() { return app_; }
   const JointBus& joint_bus() const { return joint_bus_; }
   std::uint32_t frames_published() const { return port_.frames; }
+  const HostLinkStatistics& link_statistics() const { return link_.statistics(); }
   std::uint64_t bytes_to_servos() const { return bus_.bytes_sent(); }
 
  private:

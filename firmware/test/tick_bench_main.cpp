@@ -87,6 +87,10 @@ int main() {
                  "the positions decoded equal the plant's within half an encoder tick");
   g_checks.check(g_bench.frames_published() >= static_cast<std::uint32_t>(kTicks),
                  "a LeaderState encoded every tick");
+  // So that the count includes the trigger's conversion, validation and encoding, as on the leader.
+  g_checks.check(app.raw_readings().trigger == fw::TriggerReading::kOk &&
+                     g_bench.link_statistics().trigger_readings_rejected == 0,
+                 "the gripper trigger read, validated and published every tick");
   g_checks.check(deviation_rad <= 0.06f, "the released arm homed to within 0.06 rad of neutral (SHC on)");
   sh::write0("INFO worst read error ");
   sh::write_fixed(worst_read_error_rad * 1000.0f, 3);
