@@ -16,6 +16,8 @@
 // What the peer does to the arm and checks on it, from the plant (not from what the firmware reports):
 //   - holds the arm at a displaced posture for the first --hold-ticks ticks (an operator's hand: the posture
 //     is re-set before every tick), then lets go; SHC must bring it back to the firmware's neutral posture;
+//     meanwhile the hand squeezes the gripper trigger from 0 to 0.3 rad, so that its slot in the LeaderState
+//     (host_link_checker.hpp) is compared with a moving trigger;
 //   - from --check-from-tick on (after the core's switching ramps), every Goal Current written is within the
 //     SHC band: |torque - gravity torque| <= L + 2 current LSB per joint;
 //   - corrupts every --corrupt-every'th read reply (one byte, via SimServoBus's fault injection, so the
@@ -55,7 +57,8 @@
 namespace airec::test {
 namespace {
 
-constexpr std::size_t kServos = 9;  // joints 1..8, then the gripper trigger
+constexpr std::size_t kServos = 9;           // joints 1..8, then the gripper trigger
+constexpr double kTriggerSqueeze_rad = 0.3;  // where the hand leaves the trigger (its travel is 0..0.6 rad)
 constexpr int kJoints = firmware::kLeaderJointCount;
 constexpr std::uint64_t kTickPeriod_ns = 1'000'000;
 
@@ -321,6 +324,11 @@ class ServoPeer {
     std::vector<sim::JointAngle> posture;
     for (int i = 0; i < kJoints; ++i)
       posture.push_back({"joint" + std::to_string(i + 1), options_.start_rad[static_cast<std::size_t>(i)]});
+    // The trigger (unpowered: its Goal Current is 0) squeezed linearly over the hold; it stays about where it
+    // is left (its friction, 0.08 N.m, is 30 times its gravity torque).
+    const double squeeze =
+        options_.hold_ticks > 0 ? static_cast<double>(sync_reads_) / options_.hold_ticks : 0.0;
+    posture.push_back({"gripper_trigger", kTriggerSqueeze_rad * std::min(squeeze, 1.0)});
     plant_.set_posture(posture);
   }
 
