@@ -221,10 +221,10 @@ TEST(LeaderToPipeline, EveryStateIsAcceptedAndTheJointsAndTheTriggerDriveTheFoll
   for (const auto& s : rig.states) ASSERT_TRUE(std::isfinite(s.position_rad[kTrigger])) << s.sequence;
 
   // The last command follows the last state through the configured map: joint5 (channel 4) where the leader
-  // turned it, and the gripper (channel 8) closed as far as the trigger was squeezed. Tolerance: the leader's
-  // last state is one tick older than nothing, and the safety stage limits velocity: at the hold, after 0.5
-  // s, the command has converged to the target within float rounding of the wire (1e-4 rad) and the slew's
-  // last step.
+  // turned it, and the gripper (channel 8) closed as far as the trigger was squeezed. Tolerance 2 mrad: after
+  // 0.5 s of hold the safety stage's slew has long caught up (both channels move at most 1.2 rad/s against
+  // limits of 3 rad/s), so what is left is the wire's resolution (1e-4 rad each way) and the hand's residual
+  // motion within one tick.
   const link::FollowerCommand& last = rig.commands.back();
   const link::LeaderState& leader = rig.states.back();
   EXPECT_EQ(last.state, link::FollowerCommandState::kEngaged);
