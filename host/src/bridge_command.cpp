@@ -158,7 +158,7 @@ int run_live(const BridgeConfig& config, const BridgeOptions& o) {
         break;
       case FollowerKind::kSim:
         follower_sim =
-            std::make_unique<SimFollowerChannel>(sim_follower_config_for(config), realtime_now_ns, names[1]);
+            std::make_unique<SimFollowerChannel>(sim_follower_config_for(config), monotonic_now_ns, names[1]);
         followers.push_back(follower_sim.get());
         break;
       case FollowerKind::kDynamixel:

@@ -1,5 +1,7 @@
 #include "serial_port.hpp"
 
+#include "bridge/can_channel.hpp"
+
 #include <fcntl.h>
 #include <poll.h>
 #include <termios.h>
@@ -19,9 +21,7 @@ namespace airec::host {
 static_assert(hal::ServoBus<SerialPort>);
 
 std::uint64_t HostClock::now_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ull + static_cast<std::uint64_t>(ts.tv_nsec);
+  return bridge::monotonic_now_ns();  // one clock for the host's control time (D1, bridge/can_channel.hpp)
 }
 
 namespace {

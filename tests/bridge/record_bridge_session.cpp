@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
     const auto names = log_interface_names(config);
     BridgePipeline pipeline(config);
     MemoryCanLink link(names[0], "leaders");
-    SimFollowerChannel follower(sim_follower_config_for(config), realtime_now_ns, names[1]);
+    SimFollowerChannel follower(sim_follower_config_for(config), monotonic_now_ns, names[1]);
     CandumpLogWriter writer(argv[2], {names[0], names[1], names[2]});
     CandumpRecorder recorder(writer);
     CanChannel* followers[] = {&follower};
@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
     const auto start = std::chrono::steady_clock::now();
     for (int tick = 0; tick < ticks; ++tick) {
       std::this_thread::sleep_until(start + std::chrono::duration<double>(tick * config.period_s));
-      const auto host_us = static_cast<std::uint32_t>(realtime_now_ns() / 1000);
+      const auto host_us = static_cast<std::uint32_t>(loop.now_ns() / 1000);
       hal::CanFrame f;
       for (std::size_t k = 0; k < 2; ++k) {
         const ArmBridgeConfig& arm = config.arms[k];

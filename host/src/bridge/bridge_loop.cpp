@@ -64,12 +64,18 @@ double IntervalStats::stddev_us() const {
 }
 
 BridgeLoop::BridgeLoop(BridgePipeline& pipeline, CanChannel& leader, std::span<CanChannel* const> follower,
-                       FrameRecorder* recorder, double period_s, bool busy_poll)
+                       FrameRecorder* recorder, double period_s, bool busy_poll, LoopClocks clocks)
     : pipeline_(pipeline),
       leader_(leader),
       recorder_(recorder),
       period_ns_(static_cast<std::uint64_t>(std::llround(period_s * 1e9))),
+      clocks_(clocks),
       busy_poll_(busy_poll) {
+  // Whole microseconds: the log keeps microseconds, so session times at log resolution stay so after the
+  // shift. Wall before 1970 or a monotonic clock beyond wall time (neither happens): no shift.
+  const std::uint64_t wall = clocks_.wall_ns();
+  const std::uint64_t mono = clocks_.monotonic_ns();
+  session_offset_ns_ = wall > mono ? to_log_resolution(wall - mono) : 0;
   follower_count_ = static_cast<int>(std::min<std::size_t>(follower.size(), follower_.size()));
   for (int i = 0; i < follower_count_; ++i)
     follower_[static_cast<std::size_t>(i)] = follower[static_cast<std::size_t>(i)];
@@ -78,10 +84,11 @@ BridgeLoop::BridgeLoop(BridgePipeline& pipeline, CanChannel& leader, std::span<C
     any_polled_channel_ = any_polled_channel_ || follower_[static_cast<std::size_t>(i)]->readable_fd() < 0;
 }
 
-void BridgeLoop::add_local_requests(std::uint64_t now_ns) {
+void BridgeLoop::add_local_requests() {
+  // Stamped 0: they sort before the wake's received frames (the e-stop acts before the states with it).
   auto add = [&](const hal::CanFrame& f, bool to_leaders) {
     if (event_count_ < events_.size())
-      events_[event_count_++] = Event{Bus::kLeader, 0, ReceivedCanFrame{f, now_ns}};
+      events_[event_count_++] = Event{Bus::kLeader, 0, ReceivedCanFrame{f, 0}, false};
     if (to_leaders && !leader_.send(f)) ++send_failures_;
   };
   hal::CanFrame f;
@@ -102,16 +109,40 @@ void BridgeLoop::add_local_requests(std::uint64_t now_ns) {
 
 void BridgeLoop::collect() {
   ReceivedCanFrame rx;
-  while (event_count_ < events_.size() && leader_.receive(rx))
-    events_[event_count_++] = Event{Bus::kLeader, 0, rx};
+  while (event_count_ < events_.size() && leader_.receive(rx)) {
+    rx.rx_time_ns += session_offset_ns_;
+    events_[event_count_++] = Event{Bus::kLeader, 0, rx, false};
+  }
   for (int i = 0; i < follower_count_; ++i)
-    while (event_count_ < events_.size() && follower_[static_cast<std::size_t>(i)]->receive(rx))
-      events_[event_count_++] = Event{Bus::kFollower, i, rx};
+    while (event_count_ < events_.size() && follower_[static_cast<std::size_t>(i)]->receive(rx)) {
+      rx.rx_time_ns += session_offset_ns_;
+      events_[event_count_++] = Event{Bus::kFollower, i, rx, false};
+    }
   // Receive-timestamp order across the channels (insertion sort: a handful of frames per wake, mostly
   // sorted already).
   for (std::size_t i = 1; i < event_count_; ++i)
     for (std::size_t j = i; j > 0 && events_[j].rx.rx_time_ns < events_[j - 1].rx.rx_time_ns; --j)
       std::swap(events_[j], events_[j - 1]);
+}
+
+void BridgeLoop::mark_superseded() {
+  // Several LeaderStates of one arm in a wake: the thread fell behind (a stall). Only the newest is stepped,
+  // so the arm goes to the newest state through the limiter once; the older ones would be stepped at the same
+  // time (moving nothing) and sent back to back.
+  std::array<bool, 2> newer_seen{};
+  for (std::size_t i = event_count_; i-- > 0;) {
+    Event& e = events_[i];
+    if (e.bus != Bus::kLeader || e.rx.frame.extended) continue;
+    for (const link::Arm arm : {link::Arm::kLeft, link::Arm::kRight}) {
+      if (e.rx.frame.id != link::frame_id(arm, link::Message::kLeaderState)) continue;
+      bool& seen = newer_seen[static_cast<std::size_t>(arm)];
+      if (seen) {
+        e.superseded = true;
+        ++superseded_states_;
+      }
+      seen = true;
+    }
+  }
 }
 
 void BridgeLoop::handle_output(const OutputFrame& o, std::uint64_t pipeline_ns) {
@@ -126,7 +157,7 @@ void BridgeLoop::handle_output(const OutputFrame& o, std::uint64_t pipeline_ns) 
   }
   for (int i = 0; i < follower_count_; ++i)
     if (!follower_[static_cast<std::size_t>(i)]->send(o.frame)) ++send_failures_;
-  const std::uint64_t sent_ns = realtime_now_ns();
+  const std::uint64_t sent_ns = now_ns();
   if (recorder_) recorder_->record(pipeline_ns, kLogFollower, o.frame);
   for (const link::Arm arm : {link::Arm::kLeft, link::Arm::kRight}) {
     if (o.frame.extended || o.frame.id != link::follower_frame_id(arm, link::FollowerMessage::kCommand))
@@ -175,6 +206,9 @@ void BridgeLoop::publish_report(std::uint64_t now_ns) {
   }
   report_.late_wakeups = late_wakeups_;
   report_.send_failures = send_failures_;
+  report_.stalls = stalls_;
+  report_.longest_stall_ns = longest_stall_ns_;
+  report_.superseded_states = superseded_states_;
   window_start_ns_ = now_ns;
   report_requested_.store(false);
   report_ready_.store(true);
@@ -201,13 +235,11 @@ void BridgeLoop::run(const std::atomic<bool>& stop) {
     if (follower_[static_cast<std::size_t>(i)]->readable_fd() >= 0)
       poller.add(*follower_[static_cast<std::size_t>(i)]);
   auto sink = [this](const OutputFrame& o, std::uint64_t d) { handle_output(o, d); };
-  window_start_ns_ = realtime_now_ns();
-  // The pipeline's time never goes back: an input stamped before what the pipeline already processed
-  // (it arrived after the last wake's advance) is taken, and logged, at that time. So a replay of the log,
-  // in order, takes exactly the same steps.
+  window_start_ns_ = now_ns();
+  // The pipeline's time never goes back (the session clock does not; this only guards the log resolution).
   std::uint64_t pipeline_time_ns = 0;
   while (!stop.load(std::memory_order_relaxed)) {
-    std::uint64_t now = realtime_now_ns();
+    std::uint64_t now = now_ns();
     const std::uint64_t deadline = pipeline_.next_deadline_ns();
     std::uint64_t wait_ns = 10'000'000;  // so stop and report requests are seen
     if (deadline != std::numeric_limits<std::uint64_t>::max())
@@ -221,22 +253,32 @@ void BridgeLoop::run(const std::atomic<bool>& stop) {
       const std::uint64_t spin_from =
           last + period_ns_ > kSpinAhead_ns ? last + period_ns_ - kSpinAhead_ns : 0;
       if (now < spin_from && last != 0 && spin_from - now < wait_ns) wait_ns = spin_from - now;
-      poller.wait(now >= spin_from || last == 0 ? 0 : static_cast<std::int64_t>(wait_ns));
+      if (now >= spin_from || last == 0) wait_ns = 0;
+      poller.wait(static_cast<std::int64_t>(wait_ns));
     } else if (poller.size() > 0)
       poller.wait(static_cast<std::int64_t>(wait_ns));
     else
       std::this_thread::sleep_for(std::chrono::nanoseconds(wait_ns));
-    now = realtime_now_ns();
-    if (deadline != std::numeric_limits<std::uint64_t>::max() && now > deadline + period_ns_) ++late_wakeups_;
+    const std::uint64_t planned_wake_ns = now + wait_ns;
 
     event_count_ = 0;
-    add_local_requests(now);
+    add_local_requests();
     collect();
+    mark_superseded();
+    // The time these inputs are processed, and the commands they produce sent: what the pipeline is fed.
+    now = now_ns();
+    if (deadline != std::numeric_limits<std::uint64_t>::max() && now > deadline + period_ns_) ++late_wakeups_;
+    if (now > planned_wake_ns + kStallPeriods * period_ns_) {
+      ++stalls_;
+      longest_stall_ns_ = std::max(longest_stall_ns_, now - planned_wake_ns);
+    }
+    const std::uint64_t t = std::max(to_log_resolution(now), pipeline_time_ns);
+    pipeline_time_ns = t;
+    // Deadlines missed by more than a period (a stall): one step at t, not a burst (advance_to).
+    pipeline_.advance_to(t, sink, period_ns_);
     for (std::size_t i = 0; i < event_count_; ++i) {
-      Event& e = events_[i];
-      const std::uint64_t t = std::max(to_log_resolution(e.rx.rx_time_ns), pipeline_time_ns);
-      pipeline_time_ns = t;
-      pipeline_.advance_to(t, sink);
+      const Event& e = events_[i];
+      if (e.superseded) continue;
       const hal::CanFrame& f = e.rx.frame;
       if (recorder_) recorder_->record(t, e.bus == Bus::kLeader ? kLogLeader : kLogFollower, f);
       if (e.bus == Bus::kLeader && !f.extended)
@@ -246,10 +288,9 @@ void BridgeLoop::run(const std::atomic<bool>& stop) {
       pipeline_.on_frame(e.bus, f, t);
       for (const OutputFrame& o : pipeline_.outputs()) handle_output(o, t);
       pipeline_.clear_outputs();
-    }
-    if (to_log_resolution(now) > pipeline_time_ns) {
-      pipeline_time_ns = to_log_resolution(now);
-      pipeline_.advance_to(pipeline_time_ns, sink);
+      // What the frame made due at t (the first time sync when a clock starts): as a replay does before the
+      // next input.
+      pipeline_.advance_to(t, sink, period_ns_);
     }
     if (report_requested_.load(std::memory_order_relaxed)) publish_report(now);
   }
@@ -329,11 +370,16 @@ std::string format_report(const LoopReport& r, const std::array<bool, 2>& arms_e
   for (int i = 0; i < r.follower_channels; ++i)
     bus_line(follower_names[static_cast<std::size_t>(i)], r.follower_bus_state[static_cast<std::size_t>(i)],
              r.follower_bus[static_cast<std::size_t>(i)]);
-  if (r.late_wakeups || r.send_failures || r.pipeline.output_overflows) {
-    std::snprintf(line, sizeof line, "loop   late wake-ups %llu  send failures %llu  output overflows %llu\n",
-                  static_cast<unsigned long long>(r.late_wakeups),
-                  static_cast<unsigned long long>(r.send_failures),
-                  static_cast<unsigned long long>(r.pipeline.output_overflows));
+  if (r.late_wakeups || r.send_failures || r.pipeline.output_overflows || r.stalls || r.pipeline.time_jumps) {
+    std::snprintf(
+        line, sizeof line,
+        "loop   late wake-ups %llu  send failures %llu  output overflows %llu  stalls %llu (longest "
+        "%.1f ms)  superseded states %llu  time jumps %llu\n",
+        static_cast<unsigned long long>(r.late_wakeups), static_cast<unsigned long long>(r.send_failures),
+        static_cast<unsigned long long>(r.pipeline.output_overflows),
+        static_cast<unsigned long long>(r.stalls), static_cast<double>(r.longest_stall_ns) * 1e-6,
+        static_cast<unsigned long long>(r.superseded_states),
+        static_cast<unsigned long long>(r.pipeline.time_jumps));
     out += line;
   }
   return out;

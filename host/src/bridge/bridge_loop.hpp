@@ -4,10 +4,18 @@
 // threads talk to it only through atomics (local e-stop/engage requests, stop) and a snapshot of its
 // statistics taken under a lock it only ever try-locks. Nothing here allocates once run() has started.
 //
-// Logging is deterministic on purpose: an input is recorded with its receive timestamp, an output with the
-// pipeline time that produced it (the input's timestamp or the deadline), not with the wall-clock send time.
-// A replay of the log through the same pipeline therefore reproduces the output lines exactly. The wall
-// clock is used for what it is good at: the latency statistics.
+// Time (docs/bridge.md, "Time"): the loop's clock is the session clock, CLOCK_MONOTONIC shifted by one
+// constant, wall - monotonic, read when the loop is made. It never steps, and its readings look like wall
+// time, so the log is a valid candump log with the session's real times. Every input is given to the
+// pipeline at the time the loop processes it (the wake's session time), not at its receive stamp: the
+// safety filter's velocity limit then holds per unit of send time even when frames queued during a stall
+// of this thread. Receive stamps (monotonic, converted) only order the frames of one wake and feed the
+// latency statistics. After a stall only the newest LeaderState of each arm in the wake is taken (the older
+// ones are counted, not stepped), and the pipeline jumps over missed deadlines in one step (advance_to).
+//
+// Logging is deterministic on purpose: an input is recorded with the pipeline time it was given, an output
+// with the pipeline time that produced it (the input's time or the deadline), not with the send time. A
+// replay of the log through the same pipeline therefore reproduces the output lines exactly.
 #pragma once
 
 #include <array>
@@ -82,6 +90,15 @@ struct LoopReport {
   int follower_channels = 0;
   std::uint64_t late_wakeups = 0;  // woke more than one period after a deadline (the thread was starved)
   std::uint64_t send_failures = 0;
+  std::uint64_t stalls = 0;             // wakes more than kStallPeriods periods later than planned
+  std::uint64_t longest_stall_ns = 0;   // the worst of them (since start)
+  std::uint64_t superseded_states = 0;  // LeaderStates not stepped: a newer one of the arm came in the wake
+};
+
+// The loop's clock sources, injectable so that a test can step the wall clock under a live loop.
+struct LoopClocks {
+  std::uint64_t (*monotonic_ns)() = monotonic_now_ns;
+  std::uint64_t (*wall_ns)() = wall_now_ns;  // read once, for the session clock's offset
 };
 
 class BridgeLoop {
@@ -89,7 +106,13 @@ class BridgeLoop {
   // follower: one channel (a CAN bus, the simulated follower) or one per arm (Dynamixel buses).
   // busy_poll: look at the channels continuously instead of sleeping (RealtimeConfig::busy_poll).
   BridgeLoop(BridgePipeline& pipeline, CanChannel& leader, std::span<CanChannel* const> follower,
-             FrameRecorder* recorder, double period_s, bool busy_poll = false);
+             FrameRecorder* recorder, double period_s, bool busy_poll = false, LoopClocks clocks = {});
+
+  // The session clock (ns): what the pipeline is fed and the log shows. The leader's time sync is answered
+  // against it (a simulated leader in a test reads it here).
+  std::uint64_t now_ns() const { return clocks_.monotonic_ns() + session_offset_ns_; }
+  // A wake this many periods later than the loop asked for is a stall (counted, LoopReport::stalls).
+  static constexpr std::uint64_t kStallPeriods = 2;
 
   // The loop; returns when stop becomes true (checked at least every 10 ms).
   void run(const std::atomic<bool>& stop);
@@ -109,10 +132,12 @@ class BridgeLoop {
   struct Event {
     Bus bus = Bus::kLeader;
     int follower_index = 0;
-    ReceivedCanFrame rx{};
+    ReceivedCanFrame rx{};  // rx_time_ns on the session clock
+    bool superseded = false;
   };
+  void mark_superseded();
   void collect();
-  void add_local_requests(std::uint64_t now_ns);
+  void add_local_requests();
   void handle_output(const OutputFrame& o, std::uint64_t pipeline_ns);
   void publish_report(std::uint64_t now_ns);
 
@@ -122,6 +147,8 @@ class BridgeLoop {
   int follower_count_ = 0;
   FrameRecorder* recorder_;
   std::uint64_t period_ns_;
+  LoopClocks clocks_;
+  std::uint64_t session_offset_ns_ = 0;  // wall - monotonic when the loop was made, whole microseconds
   bool any_polled_channel_ = false;
   bool busy_poll_ = false;  // a channel without a file descriptor: wake every period to poll it
 
@@ -133,6 +160,9 @@ class BridgeLoop {
   std::array<ArmLoopStats, 2> arm_stats_{};
   std::uint64_t late_wakeups_ = 0;
   std::uint64_t send_failures_ = 0;
+  std::uint64_t stalls_ = 0;
+  std::uint64_t longest_stall_ns_ = 0;
+  std::uint64_t superseded_states_ = 0;
   std::uint64_t window_start_ns_ = 0;
 
   std::atomic<bool> estop_requested_{false}, reset_requested_{false}, engage_requested_{false},

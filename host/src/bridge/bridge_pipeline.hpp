@@ -67,7 +67,26 @@ struct PipelineStats {
   std::uint64_t estop_resets = 0;
   std::uint64_t ignored_frames = 0;    // frames on our buses that are not ours (other nodes)
   std::uint64_t output_overflows = 0;  // outputs dropped because the caller did not drain (a bug)
+  // advance_to calls that found their first due deadline more than max_lag_ns behind and took one step at
+  // the new time instead of the missed ones (a stalled or suspended loop; each is a time-jump record in the
+  // log).
+  std::uint64_t time_jumps = 0;
 };
+
+// The time-jump record: log-only (the raw interface), never on a bus. Classic, 8 bytes: the time skipped
+// (new time - the first deadline that was due) in ns, little-endian. A replay meeting one jumps at its time
+// too, which is what keeps a replay exact across a stall.
+inline constexpr std::uint32_t kTimeJumpRecordId = 0x7F0;
+inline hal::CanFrame time_jump_record(std::uint64_t skipped_ns) {
+  hal::CanFrame f{};
+  f.id = kTimeJumpRecordId;
+  f.length_bytes = 8;
+  for (std::size_t i = 0; i < 8; ++i) f.data[i] = static_cast<std::uint8_t>(skipped_ns >> (8 * i));
+  return f;
+}
+inline bool is_time_jump_record(const hal::CanFrame& f) {
+  return !f.extended && !f.fd && f.id == kTimeJumpRecordId && f.length_bytes == 8;
+}
 
 class BridgePipeline {
  public:
@@ -88,14 +107,28 @@ class BridgePipeline {
   // sink(const OutputFrame&, std::uint64_t deadline_ns) and clearing them: what the loop and the replay call
   // before each input and when they wake, so both take the same steps at the same times. (The outputs of the
   // frames before must have been drained.)
+  //
+  // Bounded: when the first due deadline is more than max_lag_ns behind t_ns, the missed deadlines are not
+  // stepped back to back (a burst of commands, each moving up to a period's worth, sent in no time; after a
+  // wrong clock, 10^12 of them). Instead one step is taken at t_ns, counted in time_jumps and preceded by a
+  // time-jump record (log-only output). The live loop passes a period; the replay passes kNoTimeJump and,
+  // where the log holds a time-jump record, 0 — so it jumps exactly where the live run did.
+  static constexpr std::uint64_t kNoTimeJump = ~std::uint64_t{0};
   template <typename Sink>
-  void advance_to(std::uint64_t t_ns, Sink&& sink) {
-    for (std::uint64_t d = next_deadline_ns(); d <= t_ns;) {
+  void advance_to(std::uint64_t t_ns, Sink&& sink, std::uint64_t max_lag_ns = kNoTimeJump) {
+    std::uint64_t d = next_deadline_ns();
+    if (d > t_ns) return;
+    if (t_ns - d > max_lag_ns) {
+      ++stats_.time_jumps;
+      emit(Bus::kLogOnly, time_jump_record(t_ns - d));
+      d = t_ns;
+    }
+    for (;;) {
       on_time(d);
       for (const OutputFrame& o : outputs()) sink(o, d);
       clear_outputs();
       const std::uint64_t next = next_deadline_ns();
-      if (next <= d) break;  // no progress: never spin (deadlines always move forward)
+      if (next <= d || next > t_ns) break;  // no progress: never spin (deadlines always move forward)
       d = next;
     }
   }

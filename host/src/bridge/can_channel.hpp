@@ -22,9 +22,27 @@ enum class CanBusState : std::uint8_t {
 };
 const char* to_string(CanBusState s);
 
+// The bridge's one control time base (decision D1 of issue 9): CLOCK_MONOTONIC in nanoseconds. Receive
+// stamps, the loop's now and everything the pipeline is fed are on it; it never steps (date -s, NTP, a
+// suspend), so a wall-clock step can neither freeze the bridge's time nor make it jump. HostClock (the
+// Dynamixel follower's clock) reads this same function.
+std::uint64_t monotonic_now_ns();
+// CLOCK_REALTIME in nanoseconds: for what a person reads (the log's times, bridge_loop.hpp), never for
+// control.
+std::uint64_t wall_now_ns();
+
+// A kernel receive stamp (SO_TIMESTAMPNS is CLOCK_REALTIME) on the monotonic clock, given both clocks read at
+// receive(): stamp - (wall - monotonic). The wall clock may have stepped between the stamp and the reads, so
+// the result is kept only when it is plausible: not after monotonic_at_receive_ns and at most max_age_ns
+// before it; otherwise (or for a zero stamp) the time of the receive itself is returned. A step of s seconds
+// therefore misplaces at most the frames already queued when it happened, by at most min(s, max_age_ns).
+std::uint64_t realtime_stamp_to_monotonic(std::uint64_t stamp_realtime_ns, std::uint64_t wall_at_receive_ns,
+                                          std::uint64_t monotonic_at_receive_ns, std::uint64_t max_age_ns);
+
 struct ReceivedCanFrame {
   hal::CanFrame frame{};
-  std::uint64_t rx_time_ns = 0;  // CLOCK_REALTIME of the kernel's (or the adapter's) receive timestamp
+  std::uint64_t rx_time_ns =
+      0;  // receive time on monotonic_now_ns()'s clock (kernel stamp converted, or read at receive)
 };
 
 struct CanChannelCounters {

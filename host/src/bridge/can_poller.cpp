@@ -14,10 +14,8 @@ namespace {
 
 constexpr std::int64_t kNsPerSecond = 1'000'000'000;
 
-std::int64_t monotonic_now_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * kNsPerSecond + ts.tv_nsec;
+std::int64_t monotonic_ns() {
+  return static_cast<std::int64_t>(monotonic_now_ns());
 }
 
 }  // namespace
@@ -51,7 +49,7 @@ void CanPoller::add(CanChannel& channel) {
 
 int CanPoller::wait(std::int64_t timeout_ns) {
   // epoll_pwait2 (Linux 5.11) takes a timespec: epoll_wait's milliseconds are too coarse for a 1 kHz tick.
-  const std::int64_t deadline_ns = monotonic_now_ns() + (timeout_ns > 0 ? timeout_ns : 0);
+  const std::int64_t deadline_ns = monotonic_ns() + (timeout_ns > 0 ? timeout_ns : 0);
   std::int64_t remaining_ns = timeout_ns > 0 ? timeout_ns : 0;
   for (;;) {
     const timespec timeout{static_cast<time_t>(remaining_ns / kNsPerSecond),
@@ -61,7 +59,7 @@ int CanPoller::wait(std::int64_t timeout_ns) {
     if (ready >= 0) return ready;
     if (errno != EINTR)
       throw std::runtime_error(std::string("CanPoller: epoll_pwait2: ") + std::strerror(errno));
-    remaining_ns = deadline_ns - monotonic_now_ns();
+    remaining_ns = deadline_ns - monotonic_ns();
     if (remaining_ns < 0) remaining_ns = 0;
   }
 }

@@ -11,8 +11,19 @@
 // if the bridge dies or stalls, the servos stop on their own. Angles: 0 rad is the servo's centre, 2048
 // ticks; 4096 ticks per turn.
 //
+// Commands by state (D2 of issue 9): a kDisengaged command writes no Goal Position (torque stays on, each
+// servo holds where it is); every other state writes the command's targets. Either way the pose keeps being
+// read every pose_read_every commands, so the bridge keeps seeing the follower.
+//
+// Health (D3): every pose read also reads each servo's Torque Enable, Hardware Error Status and Bus Watchdog
+// (one Sync Read of 64..98). The FollowerState then says truthfully: torque_on only if every servo has
+// torque on; fault if a servo did not answer, reported a hardware error (the alert bit or a non-zero Hardware
+// Error Status: the servo has shut down) or its Bus Watchdog expired (it stopped and refuses goals until
+// cleared). The sequence increases by one per FollowerState.
+//
 // Templated on the bus and clock so the host's serial port and sim_hal's simulated servos run the same code.
-// send() and receive() allocate nothing.
+// The clock stamps FollowerStates; on the host it is HostClock, the bridge's monotonic clock (D1). send()
+// and receive() allocate nothing.
 #pragma once
 
 #include <array>
@@ -44,6 +55,8 @@ struct DynamixelFollowerCounters {
   std::uint64_t write_failures = 0;
   std::uint64_t pose_reads = 0;
   std::uint64_t incomplete_pose_reads = 0;
+  std::uint64_t disengaged_commands = 0;  // kDisengaged commands: no Goal Position written
+  std::uint64_t health_faults = 0;        // pose reads that found a servo faulted, limp or silent
 };
 
 template <hal::ServoBus Bus, hal::MonotonicClock Clock>
@@ -91,6 +104,10 @@ class DynamixelFollower final : public CanChannel {
                      static_cast<std::uint32_t>(config_.dynamixel.bus_watchdog_ms / 20)))
         throw std::runtime_error(name_ + ": servo id " + std::to_string(id) + " refused torque-on");
     }
+    // The first FollowerState reports the servos as they are now: torque on, no fault.
+    if (!read_pose() || fault_ || !torque_on_)
+      throw std::runtime_error(name_ +
+                               ": after torque-on a servo is silent, limp or reports a hardware error");
     pose_pending_ = true;
   }
 
@@ -108,6 +125,12 @@ class DynamixelFollower final : public CanChannel {
     if (c.channel_count != channels_) {
       ++counters_.tx_dropped;
       return false;
+    }
+    if (c.state == link::FollowerCommandState::kDisengaged) {
+      ++dxl_counters_.disengaged_commands;
+      ++counters_.tx_frames;
+      count_command_for_pose_read();
+      return true;
     }
     std::array<std::array<std::uint8_t, 4>, core::kMaxActuators> data{};
     std::array<dxl::SyncWriteEntry, core::kMaxActuators> entries{};
@@ -130,10 +153,7 @@ class DynamixelFollower final : public CanChannel {
     }
     ++dxl_counters_.sync_writes;
     ++counters_.tx_frames;
-    if (pose_read_every_ > 0 && ++commands_since_read_ >= pose_read_every_) {
-      commands_since_read_ = 0;
-      if (read_pose()) pose_pending_ = true;
-    }
+    count_command_for_pose_read();
     return true;
   }
 
@@ -143,7 +163,8 @@ class DynamixelFollower final : public CanChannel {
     pose_pending_ = false;
     link::FollowerState s;
     s.sequence = ++state_sequence_;
-    s.torque_on = true;
+    s.torque_on = torque_on_;
+    s.fault = fault_;
     s.channel_count = channels_;
     for (int j = 0; j < channels_; ++j) s.position_rad[static_cast<std::size_t>(j)] = std::nan("");
     // Each channel from its first actuator (a tandem joint's second actuator follows the first).
@@ -170,23 +191,58 @@ class DynamixelFollower final : public CanChannel {
     return e.ok() && exchange(std::span<const std::uint8_t>(tx_.data(), e.size_bytes), 1, nullptr);
   }
 
-  // One Sync Read of Present Position; true if every servo answered (present_ticks_ updated).
+  void count_command_for_pose_read() {
+    if (pose_read_every_ > 0 && ++commands_since_read_ >= pose_read_every_) {
+      commands_since_read_ = 0;
+      read_pose();
+      pose_pending_ = true;  // a failed read is reported too: as a fault, with the last positions known
+    }
+  }
+
+  // One Sync Read of Present Position, then one of the health block; true if every servo answered both
+  // (present_ticks_ updated). Sets torque_on_ and fault_ (see the header comment).
   bool read_pose() {
     ++dxl_counters_.pose_reads;
-    const dxl::EncodeResult e = dxl::encode_sync_read(
-        dxl::xm::kPresentPosition.address, 4,
-        std::span<const std::uint8_t>(ids_.data(), static_cast<std::size_t>(actuators_)), tx_);
+    const auto ids = std::span<const std::uint8_t>(ids_.data(), static_cast<std::size_t>(actuators_));
+    dxl::EncodeResult e = dxl::encode_sync_read(dxl::xm::kPresentPosition.address, 4, ids, tx_);
     std::uint32_t answered_mask = 0;
-    const bool ok = e.ok() && exchange(std::span<const std::uint8_t>(tx_.data(), e.size_bytes), actuators_,
-                                       &answered_mask);
+    alert_seen_ = false;
+    bool ok = e.ok() && exchange(std::span<const std::uint8_t>(tx_.data(), e.size_bytes), actuators_,
+                                 &answered_mask, ReadKind::kPosition);
+    e = dxl::encode_sync_read(kHealthFirst, kHealthBytes, ids, tx_);
+    std::uint32_t health_mask = 0;
+    health_bad_ = false;
+    health_limp_ = false;
+    const bool health_ok = e.ok() && exchange(std::span<const std::uint8_t>(tx_.data(), e.size_bytes),
+                                              actuators_, &health_mask, ReadKind::kHealth);
     if (!ok) ++dxl_counters_.incomplete_pose_reads;
+    ok = ok && health_ok;
+    fault_ = !ok || alert_seen_ || health_bad_;
+    torque_on_ = health_ok && !health_limp_;
+    if (fault_ || !torque_on_) ++dxl_counters_.health_faults;
     pose_time_ns_ = clock_.now_ns();
     return ok;
   }
 
-  // Sends request and collects `replies` good status packets (positions into present_ticks_ when
-  // answered_mask is given) until the reply timeout.
-  bool exchange(std::span<const std::uint8_t> request, int replies, std::uint32_t* answered_mask) {
+  enum class ReadKind : std::uint8_t { kPosition, kHealth };
+  // Torque Enable (64) .. Bus Watchdog (98): one contiguous read per servo.
+  static constexpr std::uint16_t kHealthFirst = dxl::xm::kTorqueEnable.address;
+  static constexpr std::uint16_t kHealthBytes =
+      dxl::xm::kBusWatchdog.address + 1 - dxl::xm::kTorqueEnable.address;
+  static constexpr std::uint8_t kWatchdogExpired = 0xFF;  // what Bus Watchdog reads after expiry
+
+  void take_health(std::span<const std::uint8_t> block) {
+    const std::uint8_t torque = block[0];
+    const std::uint8_t hardware_error = block[dxl::xm::kHardwareErrorStatus.address - kHealthFirst];
+    const std::uint8_t watchdog = block[dxl::xm::kBusWatchdog.address - kHealthFirst];
+    if (torque != 1) health_limp_ = true;
+    if (hardware_error != 0 || watchdog == kWatchdogExpired) health_bad_ = true;
+  }
+
+  // Sends request and collects `replies` good status packets (positions into present_ticks_ or the health
+  // block, when answered_mask is given) until the reply timeout.
+  bool exchange(std::span<const std::uint8_t> request, int replies, std::uint32_t* answered_mask,
+                ReadKind kind = ReadKind::kPosition) {
     rx_.reset();
     if (!bus_.send(request)) return false;
     const std::uint64_t deadline = clock_.now_ns() + kReplyTimeout_ns;
@@ -196,19 +252,25 @@ class DynamixelFollower final : public CanChannel {
       for (dxl::RxEvent ev = rx_.push_byte(byte[0]); ev != dxl::RxEvent::kNone; ev = rx_.poll()) {
         dxl::StatusPacket status;
         if (ev != dxl::RxEvent::kPacketReady ||
-            dxl::decode_status(rx_.packet(), params_, status) != dxl::Result::kOk ||
-            dxl::error_number(status.error) != dxl::ErrorNumber::kNone)
+            dxl::decode_status(rx_.packet(), params_, status) != dxl::Result::kOk)
           continue;
+        if (dxl::hardware_alert(status.error)) alert_seen_ = true;
+        if (dxl::error_number(status.error) != dxl::ErrorNumber::kNone) continue;
         if (answered_mask == nullptr) {
           ++got;
           continue;
         }
         for (int a = 0; a < actuators_; ++a) {
           const auto k = static_cast<std::size_t>(a);
-          if (status.id != ids_[k] || status.params.size() != 4 || (*answered_mask & (1u << a))) continue;
-          std::uint32_t raw = 0;
-          if (!dxl::read_le(status.params, 0, 4, raw)) continue;
-          present_ticks_[k] = dxl::sign_extend(raw, 4);
+          if (status.id != ids_[k] || (*answered_mask & (1u << a))) continue;
+          if (kind == ReadKind::kHealth) {
+            if (status.params.size() != kHealthBytes) continue;
+            take_health(status.params);
+          } else {
+            std::uint32_t raw = 0;
+            if (status.params.size() != 4 || !dxl::read_le(status.params, 0, 4, raw)) continue;
+            present_ticks_[k] = dxl::sign_extend(raw, 4);
+          }
           *answered_mask |= 1u << a;
           ++got;
         }
@@ -235,6 +297,11 @@ class DynamixelFollower final : public CanChannel {
   std::array<std::uint8_t, dxl::kMaxPacketBytes> params_{};
   dxl::Receiver rx_{};
   bool pose_pending_ = false;
+  bool fault_ = false;
+  bool torque_on_ = false;
+  bool alert_seen_ = false;
+  bool health_bad_ = false;
+  bool health_limp_ = false;
   std::uint64_t pose_time_ns_ = 0;
   int commands_since_read_ = 0;
   std::uint16_t state_sequence_ = 0;

@@ -5,16 +5,9 @@
 
 #include <cerrno>
 #include <cstring>
-#include <ctime>
 #include <stdexcept>
 
 namespace airec::host::bridge {
-
-std::uint64_t realtime_now_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ull + static_cast<std::uint64_t>(ts.tv_nsec);
-}
 
 namespace {
 int make_event_fd() {
@@ -41,7 +34,7 @@ bool MemoryCanEndpoint::send(const hal::CanFrame& frame) {
     ++counters_.tx_dropped;
     return false;
   }
-  tx_.slots[head % kRingFrames] = ReceivedCanFrame{frame, realtime_now_ns()};
+  tx_.slots[head % kRingFrames] = ReceivedCanFrame{frame, monotonic_now_ns()};
   tx_.head.store(head + 1, std::memory_order_release);
   const std::uint64_t one = 1;
   // A failed write only means the counter is saturated (readable already): nothing to do.

@@ -1,5 +1,5 @@
 // Two CanChannel endpoints joined in memory, for the in-process relay benchmark, the tests and the simulated
-// setups: what one endpoint sends, the other receives, stamped with CLOCK_REALTIME at send() as the kernel
+// setups: what one endpoint sends, the other receives, stamped with monotonic_now_ns() at send() as the kernel
 // stamps a SocketCAN frame on arrival. Each direction is a bounded single-producer single-consumer ring (one
 // thread sends, one receives); a full ring refuses the frame and counts it, like a full socket. Each endpoint
 // has an eventfd that is readable while frames wait, so the bridge's loop sleeps on it as on a socket.
@@ -56,7 +56,5 @@ class MemoryCanLink {
   std::unique_ptr<MemoryCanEndpoint::Ring> a_to_b_, b_to_a_;
   std::unique_ptr<MemoryCanEndpoint> a_, b_;
 };
-
-std::uint64_t realtime_now_ns();
 
 }  // namespace airec::host::bridge

@@ -17,12 +17,6 @@ namespace airec::host::bridge {
 
 namespace {
 
-std::uint64_t realtime_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ull + static_cast<std::uint64_t>(ts.tv_nsec);
-}
-
 std::uint64_t monotonic_ms() {
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -193,7 +187,7 @@ bool SlcanChannel::fill_rx() {
     if (n < 0 && errno != EAGAIN && errno != EINTR) state_ = CanBusState::kStopped;
     return false;
   }
-  rx_time_ns_ = realtime_ns();
+  rx_time_ns_ = monotonic_now_ns();  // D1: the bridge's control clock
   rx_length_ = static_cast<std::size_t>(n);
   rx_position_ = 0;
   return true;

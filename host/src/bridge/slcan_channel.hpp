@@ -82,7 +82,7 @@ class SlcanChannel final : public CanChannel {
   std::array<std::uint8_t, 1024> rx_{};
   std::size_t rx_length_ = 0;
   std::size_t rx_position_ = 0;
-  std::uint64_t rx_time_ns_ = 0;  // CLOCK_REALTIME of the read that brought rx_
+  std::uint64_t rx_time_ns_ = 0;  // monotonic_now_ns() of the read that brought rx_
   // A line the tty took only part of: the rest goes first, or the adapter would see a corrupt line.
   std::array<char, kSlcanMaxLineBytes> tx_pending_{};
   std::size_t tx_pending_length_ = 0;

@@ -35,11 +35,9 @@ bool decode_id(canid_t can_id, hal::CanFrame& out) {
   return true;
 }
 
-std::uint64_t realtime_now_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ull + static_cast<std::uint64_t>(ts.tv_nsec);
-}
+// A kernel stamp older than this (on the wall clock) is not trusted: the socket buffer holds ~100 ms of both
+// arms' states, so an older one means the wall clock stepped forward while the frame waited.
+constexpr std::uint64_t kMaxStampAge_ns = 2'000'000'000;
 
 // The help line every "interface is missing / misconfigured" message ends with.
 std::string setup_hint(const std::string& ifname) {
@@ -333,7 +331,12 @@ bool SocketCanChannel::receive(ReceivedCanFrame& out) {
       ++counters_.malformed;  // a truncated read, an RTR frame or a length CAN cannot carry
       continue;
     }
-    out.rx_time_ns = (kernel_timestamps_ && rx_time_ns != 0) ? rx_time_ns : realtime_now_ns();
+    // SO_TIMESTAMPNS is CLOCK_REALTIME: onto the monotonic clock with the pair of clocks read now (D1).
+    const std::uint64_t monotonic_ns = monotonic_now_ns();
+    out.rx_time_ns =
+        (kernel_timestamps_ && rx_time_ns != 0)
+            ? realtime_stamp_to_monotonic(rx_time_ns, wall_now_ns(), monotonic_ns, kMaxStampAge_ns)
+            : monotonic_ns;
     ++counters_.rx_frames;
     if (bus_state_ == CanBusState::kStopped) bus_state_ = CanBusState::kErrorActive;
     return true;

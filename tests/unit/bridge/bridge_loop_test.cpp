@@ -34,7 +34,7 @@ TEST(BridgeLoop, RelaysALiveSessionAndItsRecordingReplaysIdentically) {
     pose.fill(0.15);
     pose[8] = 0.4;
   }
-  SimFollowerChannel follower(sim, realtime_now_ns);
+  SimFollowerChannel follower(sim, monotonic_now_ns);
   MemoryRecorder recorder(200'000);
   CanChannel* followers[] = {&follower};
   BridgeLoop loop(pipeline, leader_link.a(), followers, &recorder, config.period_s);
@@ -50,7 +50,7 @@ TEST(BridgeLoop, RelaysALiveSessionAndItsRecordingReplaysIdentically) {
   int time_sync_replies = 0;
   for (int tick = 0; tick < 1200; ++tick) {
     std::this_thread::sleep_until(start + std::chrono::microseconds(1000 * tick));
-    const auto host_us = static_cast<std::uint32_t>(realtime_now_ns() / 1000);
+    const auto host_us = static_cast<std::uint32_t>(loop.now_ns() / 1000);
     ++seq;
     for (const Arm arm : {Arm::kLeft, Arm::kRight}) {
       link::LeaderState s;
@@ -69,7 +69,7 @@ TEST(BridgeLoop, RelaysALiveSessionAndItsRecordingReplaysIdentically) {
         link::TimeSyncRequest req;
         if (link::decode(arm, rx.frame, req) != link::LinkStatus::kOk) continue;
         hal::CanFrame reply;
-        const auto now_us = static_cast<std::uint32_t>(realtime_now_ns() / 1000);
+        const auto now_us = static_cast<std::uint32_t>(loop.now_ns() / 1000);
         ASSERT_EQ(link::encode(arm,
                                link::TimeSyncReply{req.host_time_us,
                                                    static_cast<std::uint32_t>(now_us + kLeaderAhead_us)},

@@ -87,10 +87,9 @@ class FakeSlcanAdapter {
   std::thread thread_;
 };
 
-std::uint64_t realtime_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ull + static_cast<std::uint64_t>(ts.tv_nsec);
+// Receive stamps are on the bridge's monotonic clock (D1).
+std::uint64_t stamp_clock_ns() {
+  return monotonic_now_ns();
 }
 
 // receive() until a frame comes or 1 s passes.
@@ -176,7 +175,7 @@ TEST(SlcanChannel, ReceivesFramesSplitAcrossReadsAndSkipsGarbage) {
   SlcanChannel ch(adapter.path(), SlcanOptions{});
   ReceivedCanFrame rx;
   EXPECT_FALSE(ch.receive(rx));  // nothing waiting: returns at once
-  const std::uint64_t before = realtime_ns();
+  const std::uint64_t before = stamp_clock_ns();
   adapter.inject("t12");
   std::this_thread::sleep_for(std::chrono::milliseconds(20));
   EXPECT_FALSE(ch.receive(rx));  // half a line
@@ -186,7 +185,7 @@ TEST(SlcanChannel, ReceivesFramesSplitAcrossReadsAndSkipsGarbage) {
   EXPECT_EQ(rx.frame.length_bytes, 2);
   EXPECT_EQ(rx.frame.data[1], 0xBB);
   EXPECT_GE(rx.rx_time_ns, before);
-  EXPECT_LE(rx.rx_time_ns, realtime_ns());
+  EXPECT_LE(rx.rx_time_ns, stamp_clock_ns());
 
   // Garbage, a remote frame, a bad line, then an extended frame with an adapter timestamp and an FD frame.
   adapter.inject("\x01\xFFnoise\rr1230\rt12G0\rT1FFFFFFF1771234\rd0019001122334455667788990A0B\r");
