@@ -138,7 +138,7 @@ void BridgeLoop::mark_superseded() {
       bool& seen = newer_seen[static_cast<std::size_t>(arm)];
       if (seen) {
         e.superseded = true;
-        ++superseded_states_;
+        ++superseded_states_[static_cast<std::size_t>(arm)];
       }
       seen = true;
     }
@@ -378,7 +378,7 @@ std::string format_report(const LoopReport& r, const std::array<bool, 2>& arms_e
         static_cast<unsigned long long>(r.late_wakeups), static_cast<unsigned long long>(r.send_failures),
         static_cast<unsigned long long>(r.pipeline.output_overflows),
         static_cast<unsigned long long>(r.stalls), static_cast<double>(r.longest_stall_ns) * 1e-6,
-        static_cast<unsigned long long>(r.superseded_states),
+        static_cast<unsigned long long>(r.superseded_states[0] + r.superseded_states[1]),
         static_cast<unsigned long long>(r.pipeline.time_jumps));
     out += line;
   }

@@ -90,9 +90,10 @@ struct LoopReport {
   int follower_channels = 0;
   std::uint64_t late_wakeups = 0;  // woke more than one period after a deadline (the thread was starved)
   std::uint64_t send_failures = 0;
-  std::uint64_t stalls = 0;             // wakes more than kStallPeriods periods later than planned
-  std::uint64_t longest_stall_ns = 0;   // the worst of them (since start)
-  std::uint64_t superseded_states = 0;  // LeaderStates not stepped: a newer one of the arm came in the wake
+  std::uint64_t stalls = 0;            // wakes more than kStallPeriods periods later than planned
+  std::uint64_t longest_stall_ns = 0;  // the worst of them (since start)
+  // Per arm: LeaderStates not stepped because a newer one of the arm came in the same wake.
+  std::array<std::uint64_t, 2> superseded_states{};
 };
 
 // The loop's clock sources, injectable so that a test can step the wall clock under a live loop.
@@ -162,7 +163,7 @@ class BridgeLoop {
   std::uint64_t send_failures_ = 0;
   std::uint64_t stalls_ = 0;
   std::uint64_t longest_stall_ns_ = 0;
-  std::uint64_t superseded_states_ = 0;
+  std::array<std::uint64_t, 2> superseded_states_{};
   std::uint64_t window_start_ns_ = 0;
 
   std::atomic<bool> estop_requested_{false}, reset_requested_{false}, engage_requested_{false},

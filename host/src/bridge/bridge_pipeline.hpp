@@ -87,6 +87,11 @@ inline hal::CanFrame time_jump_record(std::uint64_t skipped_ns) {
 inline bool is_time_jump_record(const hal::CanFrame& f) {
   return !f.extended && !f.fd && f.id == kTimeJumpRecordId && f.length_bytes == 8;
 }
+inline std::uint64_t time_jump_skipped_ns(const hal::CanFrame& record) {
+  std::uint64_t v = 0;
+  for (std::size_t i = 0; i < 8; ++i) v |= static_cast<std::uint64_t>(record.data[i]) << (8 * i);
+  return v;
+}
 
 class BridgePipeline {
  public:
@@ -112,7 +117,8 @@ class BridgePipeline {
   // stepped back to back (a burst of commands, each moving up to a period's worth, sent in no time; after a
   // wrong clock, 10^12 of them). Instead one step is taken at t_ns, counted in time_jumps and preceded by a
   // time-jump record (log-only output). The live loop passes a period; the replay passes kNoTimeJump and,
-  // where the log holds a time-jump record, 0 — so it jumps exactly where the live run did.
+  // where the log holds a time-jump record, walks to just before the deadline the live run skipped from, then
+  // passes 0 — so it jumps exactly where the live run did.
   static constexpr std::uint64_t kNoTimeJump = ~std::uint64_t{0};
   template <typename Sink>
   void advance_to(std::uint64_t t_ns, Sink&& sink, std::uint64_t max_lag_ns = kNoTimeJump) {

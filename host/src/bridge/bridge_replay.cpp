@@ -64,8 +64,13 @@ std::vector<RecordedFrame> replay(const BridgeConfig& config, const std::vector<
   std::uint64_t last_time_ns = 0;
   for (const RecordedFrame& r : log) {
     last_time_ns = std::max(last_time_ns, r.time_ns);
-    // Where the live loop jumped over missed deadlines (a stall), jump at the same time (advance_to).
-    if (r.interface == kLogRaw && is_time_jump_record(r.frame)) pipeline.advance_to(r.time_ns, sink, 0);
+    // Where the live loop jumped over missed deadlines (a stall): take the deadlines it did walk before the
+    // first one it skipped, then jump at the same time (advance_to).
+    if (r.interface == kLogRaw && is_time_jump_record(r.frame)) {
+      const std::uint64_t skipped_ns = time_jump_skipped_ns(r.frame);
+      if (skipped_ns > 0 && skipped_ns <= r.time_ns) pipeline.advance_to(r.time_ns - skipped_ns - 1, sink);
+      pipeline.advance_to(r.time_ns, sink, 0);
+    }
     if (!is_pipeline_input(r)) continue;
     pipeline.advance_to(r.time_ns, sink);
     pipeline.on_frame(r.interface == kLogLeader ? Bus::kLeader : Bus::kFollower, r.frame, r.time_ns);

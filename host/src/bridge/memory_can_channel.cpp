@@ -17,8 +17,14 @@ int make_event_fd() {
 }
 }  // namespace
 
-MemoryCanEndpoint::MemoryCanEndpoint(std::string name, Ring& rx, Ring& tx, int rx_event_fd, int peer_event_fd)
-    : name_(std::move(name)), rx_(rx), tx_(tx), event_fd_(rx_event_fd), peer_event_fd_(peer_event_fd) {}
+MemoryCanEndpoint::MemoryCanEndpoint(std::string name, Ring& rx, Ring& tx, int rx_event_fd, int peer_event_fd,
+                                     std::uint64_t (*stamp_clock)())
+    : name_(std::move(name)),
+      rx_(rx),
+      tx_(tx),
+      event_fd_(rx_event_fd),
+      peer_event_fd_(peer_event_fd),
+      stamp_clock_(stamp_clock) {}
 
 MemoryCanEndpoint::~MemoryCanEndpoint() {
   ::close(event_fd_);
@@ -34,7 +40,7 @@ bool MemoryCanEndpoint::send(const hal::CanFrame& frame) {
     ++counters_.tx_dropped;
     return false;
   }
-  tx_.slots[head % kRingFrames] = ReceivedCanFrame{frame, monotonic_now_ns()};
+  tx_.slots[head % kRingFrames] = ReceivedCanFrame{frame, stamp_clock_()};
   tx_.head.store(head + 1, std::memory_order_release);
   const std::uint64_t one = 1;
   // A failed write only means the counter is saturated (readable already): nothing to do.
@@ -57,13 +63,14 @@ bool MemoryCanEndpoint::receive(ReceivedCanFrame& out) {
   return true;
 }
 
-MemoryCanLink::MemoryCanLink(const std::string& name_a, const std::string& name_b)
+MemoryCanLink::MemoryCanLink(const std::string& name_a, const std::string& name_b,
+                             std::uint64_t (*stamp_clock)())
     : a_to_b_(std::make_unique<MemoryCanEndpoint::Ring>()),
       b_to_a_(std::make_unique<MemoryCanEndpoint::Ring>()) {
   const int fd_a = make_event_fd();
   const int fd_b = make_event_fd();
-  a_.reset(new MemoryCanEndpoint(name_a, *b_to_a_, *a_to_b_, fd_a, fd_b));
-  b_.reset(new MemoryCanEndpoint(name_b, *a_to_b_, *b_to_a_, fd_b, fd_a));
+  a_.reset(new MemoryCanEndpoint(name_a, *b_to_a_, *a_to_b_, fd_a, fd_b, stamp_clock));
+  b_.reset(new MemoryCanEndpoint(name_b, *a_to_b_, *b_to_a_, fd_b, fd_a, stamp_clock));
 }
 
 }  // namespace airec::host::bridge

@@ -1,8 +1,9 @@
 // Two CanChannel endpoints joined in memory, for the in-process relay benchmark, the tests and the simulated
-// setups: what one endpoint sends, the other receives, stamped with monotonic_now_ns() at send() as the kernel
-// stamps a SocketCAN frame on arrival. Each direction is a bounded single-producer single-consumer ring (one
-// thread sends, one receives); a full ring refuses the frame and counts it, like a full socket. Each endpoint
-// has an eventfd that is readable while frames wait, so the bridge's loop sleeps on it as on a socket.
+// setups: what one endpoint sends, the other receives, stamped with monotonic_now_ns() at send() as the
+// kernel stamps a SocketCAN frame on arrival. Each direction is a bounded single-producer single-consumer
+// ring (one thread sends, one receives); a full ring refuses the frame and counts it, like a full socket.
+// Each endpoint has an eventfd that is readable while frames wait, so the bridge's loop sleeps on it as on a
+// socket.
 #pragma once
 
 #include <array>
@@ -35,20 +36,24 @@ class MemoryCanEndpoint final : public CanChannel {
     std::atomic<std::size_t> head{0};  // written by the producer
     std::atomic<std::size_t> tail{0};  // written by the consumer
   };
-  MemoryCanEndpoint(std::string name, Ring& rx, Ring& tx, int rx_event_fd, int peer_event_fd);
+  MemoryCanEndpoint(std::string name, Ring& rx, Ring& tx, int rx_event_fd, int peer_event_fd,
+                    std::uint64_t (*stamp_clock)());
 
   std::string name_;
   Ring& rx_;
   Ring& tx_;
   int event_fd_;       // ours: signalled by the peer's send
   int peer_event_fd_;  // the peer's: we signal it
+  std::uint64_t (*stamp_clock_)();
   CanChannelCounters counters_{};
 };
 
 // Owns both endpoints and their rings.
 class MemoryCanLink {
  public:
-  explicit MemoryCanLink(const std::string& name_a = "mem0", const std::string& name_b = "mem1");
+  // stamp_clock: what stamps a frame at send() (a test may stamp with a wall clock that steps).
+  explicit MemoryCanLink(const std::string& name_a = "mem0", const std::string& name_b = "mem1",
+                         std::uint64_t (*stamp_clock)() = monotonic_now_ns);
   MemoryCanEndpoint& a() { return *a_; }
   MemoryCanEndpoint& b() { return *b_; }
 

@@ -94,7 +94,10 @@ TEST(BridgeLoop, RelaysALiveSessionAndItsRecordingReplaysIdentically) {
     // The estimate is off by at most half the round trip (plus the reply's own queueing on a loaded machine).
     EXPECT_NEAR(static_cast<double>(p.leader_minus_host_us), kLeaderAhead_us,
                 static_cast<double>(p.time_sync_round_trip_us) / 2 + 2000.0);
-    EXPECT_GT(p.commands_sent, 900u) << k;  // ~1200 ticks minus start-up
+    // ~1200 states minus start-up, each stepped (one command) or, when the loop found several of the arm
+    // waiting in one wake (this test's leader thread is delayed and catches up under load), superseded.
+    EXPECT_GT(p.commands_sent + report.superseded_states[k], 900u) << k;
+    EXPECT_GT(p.commands_sent, 300u) << k;
     EXPECT_EQ(p.state, BridgeState::kEstop);
     EXPECT_GT(report.arms[k].bridge_latency.count(), 500u);
     EXPECT_GT(report.arms[k].end_to_end_latency.count(), 500u);
@@ -109,7 +112,9 @@ TEST(BridgeLoop, RelaysALiveSessionAndItsRecordingReplaysIdentically) {
   EXPECT_NE(text.find("e-stop"), std::string::npos) << text;
 
   const auto recorded = recorded_outputs(recorder.frames);
-  ASSERT_GT(recorded.size(), 3000u);
+  // A command and a raw-target record per step of each arm, plus the time syncs.
+  ASSERT_GE(recorded.size(),
+            2 * (report.pipeline.arms[0].commands_sent + report.pipeline.arms[1].commands_sent));
   const auto replayed = replay(config, recorder.frames);
   EXPECT_EQ(compare_outputs(recorded, replayed), "");
 }
