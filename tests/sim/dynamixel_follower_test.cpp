@@ -133,5 +133,74 @@ TEST(DynamixelFollower, ASilentServoFailsBringUpNamingIt) {
   }
 }
 
+// D2 of issue 9: a kDisengaged command makes no servo move: no Goal Position is written, the servos hold.
+TEST(DynamixelFollower, ADisengagedCommandWritesNoGoalPosition) {
+  Rig rig;
+  DynamixelFollower<sim::SimServoBus, sim::World> follower(rig.bus, rig.world, link::Arm::kLeft,
+                                                           follower_config(), "dxl-test");
+  follower.open();
+  const std::uint32_t goal = rig.servos[0]->register_value(dxl::xm::kGoalPosition);
+  hal::CanFrame f = command(1.0, 1.0, 0.5);
+  link::FollowerCommand c;
+  ASSERT_EQ(link::decode(link::Arm::kLeft, f, c), link::LinkStatus::kOk);
+  c.state = link::FollowerCommandState::kDisengaged;
+  ASSERT_EQ(link::encode(link::Arm::kLeft, c, f), link::LinkStatus::kOk);
+  for (int i = 0; i < 120; ++i) {
+    ASSERT_TRUE(follower.send(f));
+    rig.world.advance_by(1'000'000);
+  }
+  EXPECT_EQ(follower.dxl_counters().sync_writes, 0u);
+  EXPECT_EQ(follower.dxl_counters().disengaged_commands, 120u);
+  for (const auto& s : rig.servos) EXPECT_TRUE(s->torque_enabled());
+  EXPECT_EQ(rig.servos[0]->register_value(dxl::xm::kGoalPosition), goal);
+  EXPECT_NEAR(rig.plant.motors()[0].position_rad, 0.3, 0.01);
+  // The pose is still read (the bridge keeps seeing the follower) and the Bus Watchdog stays fed by it.
+  EXPECT_GE(follower.dxl_counters().pose_reads, 1u + 120u / 50u);
+  for (const auto& s : rig.servos) EXPECT_FALSE(s->bus_watchdog_expired());
+}
+
+// D3: the FollowerState says what the servos say: torque on and no fault after bring-up; limp when a
+// servo's torque went off; faulted when the Bus Watchdog stopped the servos; the sequence counts up.
+TEST(DynamixelFollower, FollowerStateReportsTorqueAndFaultTruthfully) {
+  Rig rig;
+  DynamixelFollower<sim::SimServoBus, sim::World> follower(rig.bus, rig.world, link::Arm::kLeft,
+                                                           follower_config(), "dxl-test", 10);
+  follower.open();
+  auto next_state = [&]() {
+    for (int i = 0; i < 10; ++i) {
+      EXPECT_TRUE(follower.send(command(0.3, 0.4, 0.2)));
+      rig.world.advance_by(1'000'000);
+    }
+    ReceivedCanFrame rx;
+    link::FollowerState s;
+    EXPECT_TRUE(follower.receive(rx));
+    EXPECT_EQ(link::decode(link::Arm::kLeft, rx.frame, s), link::LinkStatus::kOk);
+    return s;
+  };
+  ReceivedCanFrame rx;
+  ASSERT_TRUE(follower.receive(rx));  // the bring-up pose
+  const link::FollowerState healthy = next_state();
+  EXPECT_TRUE(healthy.torque_on);
+  EXPECT_FALSE(healthy.fault);
+
+  // Another master turns one servo's torque off.
+  std::array<std::uint8_t, 32> tx{};
+  const std::array<std::uint8_t, 1> off{0};
+  const dxl::EncodeResult e = dxl::encode_write(3, dxl::xm::kTorqueEnable.address, off, tx);
+  ASSERT_TRUE(e.ok());
+  ASSERT_TRUE(rig.bus.send(std::span<const std::uint8_t>(tx.data(), e.size_bytes)));
+  std::array<std::uint8_t, 32> reply{};
+  rig.bus.receive(reply, rig.world.now_ns() + 5'000'000);
+  const link::FollowerState limp = next_state();
+  EXPECT_FALSE(limp.torque_on);
+  EXPECT_EQ(static_cast<std::uint16_t>(limp.sequence - healthy.sequence), 1u);
+
+  // The bridge went quiet for 300 ms: the Bus Watchdog stopped the servos (goals refused until cleared).
+  rig.world.advance_by(300'000'000);
+  const link::FollowerState stopped = next_state();
+  EXPECT_TRUE(stopped.fault);
+  EXPECT_GT(follower.dxl_counters().health_faults, 0u);
+}
+
 }  // namespace
 }  // namespace airec::host::bridge

@@ -17,9 +17,9 @@
 //
 // Health (D3): every pose read also reads each servo's Torque Enable, Hardware Error Status and Bus Watchdog
 // (one Sync Read of 64..98). The FollowerState then says truthfully: torque_on only if every servo has
-// torque on; fault if a servo did not answer, reported a hardware error (the alert bit or a non-zero Hardware
-// Error Status: the servo has shut down) or its Bus Watchdog expired (it stopped and refuses goals until
-// cleared). The sequence increases by one per FollowerState.
+// torque on; fault if a servo did not answer two reads in a row, reported a hardware error (the alert bit or
+// a non-zero Hardware Error Status: the servo has shut down) or its Bus Watchdog expired (it stopped and
+// refuses goals until cleared). The sequence increases by one per FollowerState.
 //
 // Templated on the bus and clock so the host's serial port and sim_hal's simulated servos run the same code.
 // The clock stamps FollowerStates; on the host it is HostClock, the bridge's monotonic clock (D1). send()
@@ -57,19 +57,25 @@ struct DynamixelFollowerCounters {
   std::uint64_t incomplete_pose_reads = 0;
   std::uint64_t disengaged_commands = 0;  // kDisengaged commands: no Goal Position written
   std::uint64_t health_faults = 0;        // pose reads that found a servo faulted, limp or silent
+  std::uint64_t incomplete_health_reads = 0;
 };
 
 template <hal::ServoBus Bus, hal::MonotonicClock Clock>
 class DynamixelFollower final : public CanChannel {
  public:
+  // Replies at 4 Mbit/s take tens of microseconds; 5 ms also covers a servo still at the factory Return
+  // Delay (500 us) on a 57.6 kbit/s bus for a short read.
+  static constexpr std::uint64_t kDefaultReplyTimeout_ns = 5'000'000;
+
   DynamixelFollower(Bus& bus, Clock& clock, link::Arm arm, const ArmBridgeConfig& config, std::string name,
-                    int pose_read_every = 50)
+                    int pose_read_every = 50, std::uint64_t reply_timeout_ns = kDefaultReplyTimeout_ns)
       : bus_(bus),
         clock_(clock),
         arm_(arm),
         config_(config),
         name_(std::move(name)),
-        pose_read_every_(pose_read_every) {
+        pose_read_every_(pose_read_every),
+        reply_timeout_ns_(reply_timeout_ns) {
     actuators_ = config.mapping.actuator_count;
     if (actuators_ < 1 || actuators_ != config.dynamixel.actuator_count)
       throw std::runtime_error(name_ + ": every actuator of the mapping needs a Dynamixel id");
@@ -80,7 +86,7 @@ class DynamixelFollower final : public CanChannel {
 
   // Brings every servo up as described above; throws std::runtime_error naming the servo and the step.
   void open() {
-    dxl::ServoConfigurator<Bus, Clock> setup(bus_, clock_);
+    dxl::ServoConfigurator<Bus, Clock> setup(bus_, clock_, static_cast<std::uint32_t>(reply_timeout_ns_));
     for (int a = 0; a < actuators_; ++a) {
       dxl::ServoSetup s;
       s.id = ids_[static_cast<std::size_t>(a)];
@@ -105,6 +111,7 @@ class DynamixelFollower final : public CanChannel {
         throw std::runtime_error(name_ + ": servo id " + std::to_string(id) + " refused torque-on");
     }
     // The first FollowerState reports the servos as they are now: torque on, no fault.
+    opened_ = true;
     if (!read_pose() || fault_ || !torque_on_)
       throw std::runtime_error(name_ +
                                ": after torque-on a servo is silent, limp or reports a hardware error");
@@ -216,15 +223,19 @@ class DynamixelFollower final : public CanChannel {
     const bool health_ok = e.ok() && exchange(std::span<const std::uint8_t>(tx_.data(), e.size_bytes),
                                               actuators_, &health_mask, ReadKind::kHealth);
     if (!ok) ++dxl_counters_.incomplete_pose_reads;
+    if (!health_ok) ++dxl_counters_.incomplete_health_reads;
     ok = ok && health_ok;
-    fault_ = !ok || alert_seen_ || health_bad_;
-    torque_on_ = health_ok && !health_limp_;
-    if (fault_ || !torque_on_) ++dxl_counters_.health_faults;
+    // One lost reply (a noisy bus) is not a fault yet: the last positions stand. Two reads in a row are.
+    failed_reads_in_a_row_ = ok ? 0 : failed_reads_in_a_row_ + 1;
+    fault_ = failed_reads_in_a_row_ >= kFailedReadsForFault || alert_seen_ || health_bad_;
+    torque_on_ = (health_ok || torque_on_) && !health_limp_;
+    if (opened_ && (fault_ || !torque_on_)) ++dxl_counters_.health_faults;
     pose_time_ns_ = clock_.now_ns();
     return ok;
   }
 
   enum class ReadKind : std::uint8_t { kPosition, kHealth };
+  static constexpr int kFailedReadsForFault = 2;
   // Torque Enable (64) .. Bus Watchdog (98): one contiguous read per servo.
   static constexpr std::uint16_t kHealthFirst = dxl::xm::kTorqueEnable.address;
   static constexpr std::uint16_t kHealthBytes =
@@ -245,7 +256,7 @@ class DynamixelFollower final : public CanChannel {
                 ReadKind kind = ReadKind::kPosition) {
     rx_.reset();
     if (!bus_.send(request)) return false;
-    const std::uint64_t deadline = clock_.now_ns() + kReplyTimeout_ns;
+    const std::uint64_t deadline = clock_.now_ns() + reply_timeout_ns_;
     int got = 0;
     std::array<std::uint8_t, 1> byte{};
     while (got < replies && bus_.receive(byte, deadline) == 1) {
@@ -279,16 +290,13 @@ class DynamixelFollower final : public CanChannel {
     return got >= replies;
   }
 
-  // Replies at 4 Mbit/s take tens of microseconds; 5 ms also covers a servo still at the factory Return
-  // Delay (500 us) on a 57.6 kbit/s bus for a short read.
-  static constexpr std::uint64_t kReplyTimeout_ns = 5'000'000;
-
   Bus& bus_;
   Clock& clock_;
   link::Arm arm_;
   ArmBridgeConfig config_;
   std::string name_;
   int pose_read_every_;
+  std::uint64_t reply_timeout_ns_;
   int actuators_ = 0;
   int channels_ = 0;
   std::array<std::uint8_t, core::kMaxActuators> ids_{};
@@ -297,6 +305,8 @@ class DynamixelFollower final : public CanChannel {
   std::array<std::uint8_t, dxl::kMaxPacketBytes> params_{};
   dxl::Receiver rx_{};
   bool pose_pending_ = false;
+  bool opened_ = false;  // bring-up done: health counted from here
+  int failed_reads_in_a_row_ = 0;
   bool fault_ = false;
   bool torque_on_ = false;
   bool alert_seen_ = false;
