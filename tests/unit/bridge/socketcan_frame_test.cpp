@@ -192,5 +192,30 @@ TEST(SocketCanFilter, FormatMustMatchAndRemoteFramesNeverPass) {
   EXPECT_EQ(oversized.can_mask, 0x7FFu | CAN_EFF_FLAG | CAN_RTR_FLAG);
 }
 
+// SO_TIMESTAMPNS stamps are CLOCK_REALTIME; the bridge's control clock is CLOCK_MONOTONIC (D1). The stamp is
+// moved onto it by the pair of clocks read at receive, and replaced by the receive time itself when the
+// wall clock stepped while the frame waited.
+TEST(SocketCanTimestamp, KernelStampIsConvertedToTheMonotonicClockAndAStepFallsBackToTheReceiveTime) {
+  constexpr std::uint64_t kWall = 1'800'000'000'000'000'000ull;  // 2027
+  constexpr std::uint64_t kMono = 5'000'000'000'000ull;          // 5000 s of uptime
+  constexpr std::uint64_t kMaxAge = 2'000'000'000;
+  // A frame stamped 3 ms before the receive: 3 ms before on the monotonic clock too.
+  EXPECT_EQ(realtime_stamp_to_monotonic(kWall - 3'000'000, kWall, kMono, kMaxAge), kMono - 3'000'000);
+  // The wall clock stepped back 60 s after the stamp: the stamp is "in the future" -> the receive time.
+  EXPECT_EQ(realtime_stamp_to_monotonic(kWall + 60'000'000'000 - 3'000'000, kWall, kMono, kMaxAge), kMono);
+  // Stepped forward 60 s: 60 s old -> the receive time (not 60 s in the past).
+  EXPECT_EQ(realtime_stamp_to_monotonic(kWall - 60'000'000'000 - 3'000'000, kWall, kMono, kMaxAge), kMono);
+  // No stamp (the control message was missing): the receive time.
+  EXPECT_EQ(realtime_stamp_to_monotonic(0, kWall, kMono, kMaxAge), kMono);
+  // Never before the monotonic clock's zero.
+  EXPECT_EQ(realtime_stamp_to_monotonic(kWall - 1'000'000'000, kWall, 500'000'000, kMaxAge), 500'000'000u);
+  // The real clocks: a stamp taken now converts to (about) now.
+  const std::uint64_t wall = wall_now_ns(), mono = monotonic_now_ns();
+  const std::uint64_t converted =
+      realtime_stamp_to_monotonic(wall, wall_now_ns(), monotonic_now_ns(), kMaxAge);
+  EXPECT_GE(converted + 1'000'000, mono);
+  EXPECT_LE(converted, monotonic_now_ns());
+}
+
 }  // namespace
 }  // namespace airec::host::bridge
