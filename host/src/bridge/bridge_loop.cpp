@@ -126,22 +126,32 @@ void BridgeLoop::collect() {
 }
 
 void BridgeLoop::mark_superseded() {
-  // Several LeaderStates of one arm in a wake: the thread fell behind (a stall). Only the newest is stepped,
-  // so the arm goes to the newest state through the limiter once; the older ones would be stepped at the same
-  // time (moving nothing) and sent back to back.
+  // More than kMaxStatesPerArmPerWake LeaderStates of one arm in a wake: the thread fell behind (a stall) and
+  // the leader's frames queued. Only the newest is stepped, so the arm goes to the newest state through the
+  // limiter once; the older ones would be stepped at the same time (moving nothing) and sent back to back, a
+  // burst of identical commands on the follower bus. A few at once (the leader's frames bunched by the bus or
+  // a USB adapter) are all stepped, so each is commanded as before.
+  std::array<std::size_t, 2> waiting{};
+  auto arm_of = [](const Event& e, std::size_t& arm) {
+    if (e.bus != Bus::kLeader || e.rx.frame.extended) return false;
+    for (const link::Arm a : {link::Arm::kLeft, link::Arm::kRight})
+      if (e.rx.frame.id == link::frame_id(a, link::Message::kLeaderState)) {
+        arm = static_cast<std::size_t>(a);
+        return true;
+      }
+    return false;
+  };
+  std::size_t arm = 0;
+  for (std::size_t i = 0; i < event_count_; ++i)
+    if (arm_of(events_[i], arm)) ++waiting[arm];
   std::array<bool, 2> newer_seen{};
   for (std::size_t i = event_count_; i-- > 0;) {
-    Event& e = events_[i];
-    if (e.bus != Bus::kLeader || e.rx.frame.extended) continue;
-    for (const link::Arm arm : {link::Arm::kLeft, link::Arm::kRight}) {
-      if (e.rx.frame.id != link::frame_id(arm, link::Message::kLeaderState)) continue;
-      bool& seen = newer_seen[static_cast<std::size_t>(arm)];
-      if (seen) {
-        e.superseded = true;
-        ++superseded_states_[static_cast<std::size_t>(arm)];
-      }
-      seen = true;
+    if (!arm_of(events_[i], arm) || waiting[arm] <= kMaxStatesPerArmPerWake) continue;
+    if (newer_seen[arm]) {
+      events_[i].superseded = true;
+      ++superseded_states_[arm];
     }
+    newer_seen[arm] = true;
   }
 }
 

@@ -10,8 +10,9 @@
 // pipeline at the time the loop processes it (the wake's session time), not at its receive stamp: the
 // safety filter's velocity limit then holds per unit of send time even when frames queued during a stall
 // of this thread. Receive stamps (monotonic, converted) only order the frames of one wake and feed the
-// latency statistics. After a stall only the newest LeaderState of each arm in the wake is taken (the older
-// ones are counted, not stepped), and the pipeline jumps over missed deadlines in one step (advance_to).
+// latency statistics. After a stall (more than kMaxStatesPerArmPerWake states of an arm waiting) only the
+// newest LeaderState of the arm is taken (the older ones are counted, not stepped), and the pipeline jumps
+// over missed deadlines in one step (advance_to).
 //
 // Logging is deterministic on purpose: an input is recorded with the pipeline time it was given, an output
 // with the pipeline time that produced it (the input's time or the deadline), not with the send time. A
@@ -92,7 +93,7 @@ struct LoopReport {
   std::uint64_t send_failures = 0;
   std::uint64_t stalls = 0;            // wakes more than kStallPeriods periods later than planned
   std::uint64_t longest_stall_ns = 0;  // the worst of them (since start)
-  // Per arm: LeaderStates not stepped because a newer one of the arm came in the same wake.
+  // Per arm: LeaderStates not stepped because more than kMaxStatesPerArmPerWake of the arm came in one wake.
   std::array<std::uint64_t, 2> superseded_states{};
 };
 
@@ -114,6 +115,10 @@ class BridgeLoop {
   std::uint64_t now_ns() const { return clocks_.monotonic_ns() + session_offset_ns_; }
   // A wake this many periods later than the loop asked for is a stall (counted, LoopReport::stalls).
   static constexpr std::uint64_t kStallPeriods = 2;
+  // More LeaderStates of one arm than this in one wake: only the newest is stepped (mark_superseded). 4
+  // covers frames bunched by a USB CAN adapter (1 ms USB frames: ~2 per arm at 1 kHz) with room; a stall's
+  // queue is far longer (2026-12-17).
+  static constexpr std::size_t kMaxStatesPerArmPerWake = 4;
 
   // The loop; returns when stop becomes true (checked at least every 10 ms).
   void run(const std::atomic<bool>& stop);
