@@ -109,7 +109,7 @@ struct PipelineStats {
 // The time-jump record: log-only (the raw interface), never on a bus. Classic, 8 bytes: the time skipped
 // (new time - the first deadline that was due) in ns, little-endian. A replay meeting one jumps at its time
 // too, which is what keeps a replay exact across a stall.
-inline constexpr std::uint32_t kTimeJumpRecordId = 0x7F0;
+inline constexpr std::uint32_t kTimeJumpRecordId = 0x7F1;  // 0x7F0 is the session record (bridge_replay.hpp)
 inline hal::CanFrame time_jump_record(std::uint64_t skipped_ns) {
   hal::CanFrame f{};
   f.id = kTimeJumpRecordId;

@@ -120,6 +120,38 @@ TEST(BridgeLoop, RelaysALiveSessionAndItsRecordingReplaysIdentically) {
   EXPECT_EQ(compare_outputs(recorded, replayed), "");
 }
 
+TEST(BridgeLoopReport, SaysWhyAnArmWouldNotEngageOnlyWhenThereIsSomethingToSay) {
+  LoopReport r;
+  r.window_s = 1.0;
+  ArmPipelineStats& left = r.pipeline.arms[0];
+  left.follower_pose_known = true;
+  left.follower_states = 100;
+  left.follower_torque_on = true;
+  std::string text = format_report(r, {true, false}, "can0", {"can1", ""});
+  EXPECT_EQ(text.find("health"), std::string::npos) << text;  // healthy: one line per arm
+  EXPECT_EQ(text.find("classic"), std::string::npos) << text;
+
+  left.follower_fault = true;
+  left.engage_refused = 3;
+  left.engage_refused_by.fault = 2;
+  left.engage_refused_by.silent = 1;
+  left.disengaged_by.torque_off = 1;
+  left.last_health_problem = FollowerHealth::kFault;
+  left.classic_state_frames = 42;
+  r.validator[0].resyncs = 1;
+  text = format_report(r, {true, false}, "can0", {"can1", ""});
+  EXPECT_NE(text.find("health left  follower FAULT"), std::string::npos) << text;
+  EXPECT_NE(text.find("engage refused 3 (pose unknown 0 fault 2 torque off 0 silent 1)"), std::string::npos)
+      << text;
+  EXPECT_NE(text.find("disengaged by fault 0 torque off 1 silent 0"), std::string::npos) << text;
+  EXPECT_NE(text.find(std::string("last problem ") + to_string(FollowerHealth::kFault)), std::string::npos)
+      << text;
+  EXPECT_NE(text.find("sequence resyncs 1"), std::string::npos) << text;
+  EXPECT_NE(text.find("classic CAN leader frames: 42, unsupported: configure the leader for CAN FD"),
+            std::string::npos)
+      << text;
+}
+
 TEST(LatencyHistogram, PercentilesAndOverflow) {
   LatencyHistogram h;
   for (int i = 1; i <= 100; ++i) h.add_ns(i * 1000);
