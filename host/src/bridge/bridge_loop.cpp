@@ -275,20 +275,30 @@ void BridgeLoop::run(const std::atomic<bool>& stop) {
     add_local_requests();
     collect();
     mark_superseded();
-    // The time these inputs are processed, and the commands they produce sent: what the pipeline is fed.
     now = now_ns();
     if (deadline != std::numeric_limits<std::uint64_t>::max() && now > deadline + period_ns_) ++late_wakeups_;
     if (now > planned_wake_ns + kStallPeriods * period_ns_) {
       ++stalls_;
       longest_stall_ns_ = std::max(longest_stall_ns_, now - planned_wake_ns);
     }
-    const std::uint64_t t = std::max(to_log_resolution(now), pipeline_time_ns);
-    pipeline_time_ns = t;
-    // Deadlines missed by more than a period (a stall): one step at t, not a burst (advance_to).
-    pipeline_.advance_to(t, sink, period_ns_);
+    // What the pipeline is fed for an input: its receive stamp, but never earlier than a period before this
+    // wake and never later than the wake. Within a period of its arrival (the normal case) a frame is
+    // stepped at its stamp, so the steps are as evenly spaced as the leader sent them, whatever the wake-up
+    // jitter (feeding the wake's time instead made late wakes look like missing states: hold steps, more
+    // work, later wakes; under QEMU the bridge then fell behind, 2026-12-17). A frame that waited longer (a
+    // stall of this thread) is taken at a period before the wake, so the motion it releases is bounded in
+    // send time: after a stall the command moves at most a period's worth more than the time since the
+    // wake allows (issue 9 item 5). The upper bound keeps a stamp from a stepped clock out.
+    const std::uint64_t wake_t = std::max(to_log_resolution(now), pipeline_time_ns);
+    const std::uint64_t earliest_t = wake_t > period_ns_ ? wake_t - period_ns_ : 0;
     for (std::size_t i = 0; i < event_count_; ++i) {
       const Event& e = events_[i];
       if (e.superseded) continue;
+      const std::uint64_t t =
+          std::max(to_log_resolution(std::clamp(e.rx.rx_time_ns, earliest_t, wake_t)), pipeline_time_ns);
+      pipeline_time_ns = t;
+      // Deadlines missed by more than a period (a stall): one step at t, not a burst (advance_to).
+      pipeline_.advance_to(t, sink, period_ns_);
       const hal::CanFrame& f = e.rx.frame;
       if (recorder_) recorder_->record(t, e.bus == Bus::kLeader ? kLogLeader : kLogFollower, f);
       if (e.bus == Bus::kLeader && !f.extended)
@@ -298,10 +308,9 @@ void BridgeLoop::run(const std::atomic<bool>& stop) {
       pipeline_.on_frame(e.bus, f, t);
       for (const OutputFrame& o : pipeline_.outputs()) handle_output(o, t);
       pipeline_.clear_outputs();
-      // What the frame made due at t (the first time sync when a clock starts): as a replay does before the
-      // next input.
-      pipeline_.advance_to(t, sink, period_ns_);
     }
+    if (wake_t > pipeline_time_ns) pipeline_time_ns = wake_t;
+    pipeline_.advance_to(pipeline_time_ns, sink, period_ns_);
     if (report_requested_.load(std::memory_order_relaxed)) publish_report(now);
   }
 }

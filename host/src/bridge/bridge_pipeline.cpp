@@ -333,6 +333,15 @@ void BridgePipeline::on_time_sync_reply(ArmRuntime& a, const link::TimeSyncReply
   s.clock_offset_known = true;
 }
 
+void BridgePipeline::skip_time(std::uint64_t skipped_ns) {
+  for (ArmRuntime& a : arms_) {
+    if (!a.enabled || !a.started) continue;
+    a.last_step_ns += skipped_ns;
+    if (a.last_follower_state_ns != 0) a.last_follower_state_ns += skipped_ns;
+    a.safety.skip_time(skipped_ns);
+  }
+}
+
 void BridgePipeline::start_clock(ArmRuntime& a, std::uint64_t t_ns) {
   if (a.started) return;
   a.started = true;

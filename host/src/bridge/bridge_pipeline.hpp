@@ -160,6 +160,7 @@ class BridgePipeline {
     if (t_ns - d > max_lag_ns) {
       ++stats_.time_jumps;
       emit(Bus::kLogOnly, time_jump_record(t_ns - d));
+      skip_time(t_ns - d);
       d = t_ns;
     }
     for (;;) {
@@ -222,6 +223,9 @@ class BridgePipeline {
   FollowerHealth follower_health(const ArmRuntime& a, std::uint64_t t_ns) const;
   static void count(FollowerHealthCounts& counts, FollowerHealth h);
   void on_time_sync_reply(ArmRuntime& a, const link::TimeSyncReply& reply, std::uint64_t t_ns);
+  // A time jump (advance_to): the bridge was away for skipped_ns. Every clock that judges the leader or the
+  // follower by their silence, and the safety stage's step clock, move on by it (SafetyFilter::skip_time).
+  void skip_time(std::uint64_t skipped_ns);
   static void start_clock(ArmRuntime& a, std::uint64_t t_ns);
   void step(ArmRuntime& a, std::uint64_t t_ns, const std::optional<Target>& target);
   void emit(Bus bus, const hal::CanFrame& frame);

@@ -79,6 +79,14 @@ class SafetyFilter {
   void set_follower_pose(const std::array<double, kMaxBridgeJoints>& pose_rad);
   void engage();     // start the bumpless ramp toward the leader from the follower's latest pose
   void disengage();  // no motion command: the command becomes the follower's latest pose, frozen
+  // The bridge itself was away for skipped_ns (its thread stalled): the staleness clock and the time of the
+  // last step move on by it, so the bridge's own absence is neither taken for the leader's silence nor
+  // released as motion by the next step. A leader that really stopped is still held stale_timeout after the
+  // bridge is back.
+  void skip_time(std::uint64_t skipped_ns) {
+    if (have_target_) last_target_ns_ += skipped_ns;
+    if (have_step_) last_step_ns_ += skipped_ns;
+  }
   void estop();
   bool reset_estop();  // true if it was latched; the filter is then disengaged
   BridgeState state() const { return state_; }

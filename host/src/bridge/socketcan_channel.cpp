@@ -38,6 +38,9 @@ bool decode_id(canid_t can_id, hal::CanFrame& out) {
 // A kernel stamp older than this (on the wall clock) is not trusted: the socket buffer holds ~100 ms of both
 // arms' states, so an older one means the wall clock stepped forward while the frame waited.
 constexpr std::uint64_t kMaxStampAge_ns = 2'000'000'000;
+// How long (in kernel stamps) the wall - monotonic offset is used before it is read again: a wall-clock step
+// shows in the stamps within this, and the loop bounds every input's time to its wake anyway.
+constexpr std::uint64_t kStampOffsetRefresh_ns = 100'000'000;
 
 // The help line every "interface is missing / misconfigured" message ends with.
 std::string setup_hint(const std::string& ifname) {
@@ -331,12 +334,22 @@ bool SocketCanChannel::receive(ReceivedCanFrame& out) {
       ++counters_.malformed;  // a truncated read, an RTR frame or a length CAN cannot carry
       continue;
     }
-    // SO_TIMESTAMPNS is CLOCK_REALTIME: onto the monotonic clock with the pair of clocks read now (D1).
-    const std::uint64_t monotonic_ns = monotonic_now_ns();
-    out.rx_time_ns =
-        (kernel_timestamps_ && rx_time_ns != 0)
-            ? realtime_stamp_to_monotonic(rx_time_ns, wall_now_ns(), monotonic_ns, kMaxStampAge_ns)
-            : monotonic_ns;
+    // SO_TIMESTAMPNS is CLOCK_REALTIME: onto the monotonic clock (D1), with the pair of clocks read now when
+    // the cached offset is old or the stamps stepped (header: why not per frame).
+    if (!kernel_timestamps_ || rx_time_ns == 0) {
+      out.rx_time_ns = monotonic_now_ns();
+    } else if (have_stamp_offset_ && rx_time_ns >= stamp_offset_at_ns_ &&
+               rx_time_ns - stamp_offset_at_ns_ <= kStampOffsetRefresh_ns &&
+               rx_time_ns > wall_minus_monotonic_ns_) {
+      out.rx_time_ns = rx_time_ns - wall_minus_monotonic_ns_;
+    } else {
+      const std::uint64_t monotonic_ns = monotonic_now_ns();
+      const std::uint64_t wall_ns = wall_now_ns();
+      out.rx_time_ns = realtime_stamp_to_monotonic(rx_time_ns, wall_ns, monotonic_ns, kMaxStampAge_ns);
+      have_stamp_offset_ = wall_ns > monotonic_ns;
+      wall_minus_monotonic_ns_ = wall_ns - monotonic_ns;
+      stamp_offset_at_ns_ = rx_time_ns;
+    }
     ++counters_.rx_frames;
     if (bus_state_ == CanBusState::kStopped) bus_state_ = CanBusState::kErrorActive;
     return true;

@@ -91,6 +91,13 @@ class SocketCanChannel final : public CanChannel {
   CanChannelCounters counters_{};
   // SO_RXQ_OVFL reports the socket's cumulative drop count; the last value seen turns it into increments.
   std::uint32_t last_socket_drops_ = 0;
+  // The kernel stamps are CLOCK_REALTIME: converted with wall - monotonic read as a pair at most every
+  // kStampOffsetRefresh_ns of stamps (and at once when the stamps step back or jump), not per frame: under
+  // QEMU's emulation a clock read costs tens of microseconds, and two per frame made the bridge fall behind
+  // (2026-12-17).
+  bool have_stamp_offset_ = false;
+  std::uint64_t stamp_offset_at_ns_ = 0;     // the kernel stamp when the pair was read
+  std::uint64_t wall_minus_monotonic_ns_ = 0;
 
   // Preallocated buffers for send()/receive() (the real-time path allocates nothing).
   canfd_frame tx_frame_{};

@@ -2,8 +2,9 @@
 // leader at 1 kHz through an in-memory CAN link, the simulated follower, the real BridgeLoop thread.
 //  - Stalls of the loop thread (its leader receive blocks, 15 ms and later 200 ms, while frames queue): the
 //    commands sent after them move no faster per unit of send time than the velocity limit allows, the stalls
-//    are counted, the one longer than the stale timeout is a staleness event (hold, then the bumpless ramp),
-//    and the recording still replays identically (the time-jump record).
+//    are counted, the bridge's own absence is not taken for the leader's silence (no staleness hold after
+//    it: the leader's queued states were there all along), and the recording still replays identically (the
+//    time-jump record).
 //  - Wall-clock steps (-60 s, then +120 s) mid-session, with the channel's receive stamps on that stepping
 //    wall clock too: no burst, the command keeps moving, staleness trips on time after the leader stops, the
 //    log's times stay monotonic.
@@ -144,8 +145,8 @@ TEST(BridgeLoopTiming, AfterAStallTheCommandMovesWithinTheVelocityLimitPerSendTi
   // 0.2 rad for 0.3 s (the bumpless engage from 0.15 ends), then joint 0 ramps at 1.5 rad/s, below the
   // 2 rad/s limit so the follower tracks it, to 1.25 rad at 1.0 s. At 0.5 s the loop stalls for 8 ms (under
   // the 20 ms stale timeout: the command chases the newest state at no more than 2 rad/s of send time); at
-  // 0.8 s for 200 ms (stale: hold, then the bumpless ramp at 0.3 rad/s over the 0.3 rad the leader moved,
-  // engaged again by ~2.1 s).
+  // 0.8 s for 200 ms (longer than the stale timeout, but the leader was not silent: the time jump moves the
+  // staleness clock on by the bridge's absence, and the command chases the newest state within the limits).
   constexpr int kRampFrom = 300, kRampTo = 1000, kShortStallAt = 500, kLongStallAt = 800, kTicks = 2400;
   auto position = [](int tick) {
     return 0.2 + 1.5e-3 * std::clamp(tick - kRampFrom, 0, kRampTo - kRampFrom);
@@ -167,7 +168,6 @@ TEST(BridgeLoopTiming, AfterAStallTheCommandMovesWithinTheVelocityLimitPerSendTi
 
   EXPECT_GE(report.stalls, 2u);
   EXPECT_GE(report.longest_stall_ns, 150'000'000u);  // the 200 ms stall (less what the wake had planned)
-  EXPECT_GE(report.safety[0].stale_events, 1u);      // the long one
   // ~200 queued states per arm, of which only the newest of each wake was stepped.
   EXPECT_GE(report.superseded_states[0], 150u);
   EXPECT_GE(report.pipeline.time_jumps, 1u);  // the missed hold deadlines were not walked
@@ -206,6 +206,17 @@ TEST(BridgeLoopTiming, AfterAStallTheCommandMovesWithinTheVelocityLimitPerSendTi
   }
   ASSERT_TRUE(at_stall != nullptr && last != nullptr);
   EXPECT_GT(last->target0_rad - at_stall->target0_rad, 0.15);
+  // The first command after the long stall is no staleness hold: the bridge was away, not the leader (before
+  // the time jump moved the staleness clock on, the 200 ms gap made every stall longer than 20 ms a hold and
+  // a ramp back, and under QEMU's emulation, where such stalls are common, the bridge never stayed engaged).
+  const SentCommand* after = nullptr;
+  for (const SentCommand& c : sent)
+    if (c.sent_ns > stall_requested_ns + 200'000'000) {
+      after = &c;
+      break;
+    }
+  ASSERT_TRUE(after != nullptr);
+  EXPECT_NE(after->state, link::FollowerCommandState::kStaleHold);
   EXPECT_LE(last->target0_rad, 1.25 + 1e-3);  // never beyond the leader
 
   const auto recorded = recorded_outputs(recorder.frames);
