@@ -74,11 +74,6 @@ std::int64_t monotonic_ns() {
   return ts.tv_sec * 1'000'000'000LL + ts.tv_nsec;
 }
 
-std::uint64_t realtime_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000ull + static_cast<std::uint64_t>(ts.tv_nsec);
-}
 
 void shell(const std::string& command) {
   ASSERT_EQ(std::system(command.c_str()), 0) << command;
@@ -251,12 +246,14 @@ TEST(SocketCanVm, FiltersPassOnlyTheirIdsAndFormat) {
 TEST(SocketCanVm, KernelTimestampsArePresentMonotonicAndRecent) {
   auto sender = SocketCanChannel::open("vcan0", SocketCanOptions{});
   auto listener = SocketCanChannel::open("vcan0", SocketCanOptions{});
-  const std::uint64_t before_ns = realtime_ns();
+  // The channel's stamps are the kernel's receive stamps moved onto CLOCK_MONOTONIC (issue 9: the bridge's
+  // control time is monotonic; the kernel stamps on the wall clock).
+  const auto before_ns = static_cast<std::uint64_t>(monotonic_ns());
   for (std::uint8_t i = 0; i < 20; ++i) {
     ASSERT_TRUE(sender->send(frame(0x100 + i, true, 64, i)));
     std::this_thread::sleep_for(1ms);
   }
-  const std::uint64_t after_ns = realtime_ns();
+  const auto after_ns = static_cast<std::uint64_t>(monotonic_ns());
   std::uint64_t previous_ns = 0;
   int received = 0;
   ReceivedCanFrame rx;
