@@ -68,8 +68,9 @@ class DxlJointBus {
     trigger_rad_per_tick_ = static_cast<float>(m.direction) * 2.0f * std::numbers::pi_v<float> /
                             static_cast<float>(m.ticks_per_rev > 0 ? m.ticks_per_rev : 1);
     trigger_rad_s_per_lsb_ = static_cast<float>(m.direction) * kRadPerSecondPerLsb;
+    // The servos after the joints (the trigger) may be dropped from a Fast Sync Read while silent (ArmBus).
     return arm_.configure({config.ids, config.read_mode, config.reply_timeout_ns, config.return_delay_us,
-                           config.vanish_after_ticks});
+                           config.vanish_after_ticks, trigger});
   }
 
   BusStatus read_joints(JointReadings& readings) {

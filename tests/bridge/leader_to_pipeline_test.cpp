@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <fstream>
 #include <map>
 #include <span>
 #include <string>
@@ -65,9 +66,36 @@ using Link =
     firmware::HostLink<sim::CanBusPort,
                        std::remove_reference_t<decltype(std::declval<host::LeaderSession&>().app())>>;
 
+host::bridge::BridgeConfig shipped_config() {
+  return host::bridge::load_bridge_config(AIREC_SOURCE_DIR "/config/bridge.toml");
+}
+
+// config/bridge.toml with the left arm's leader configured without a trigger: `leader_has_trigger = false`
+// and the four leader_* trigger keys removed from [arm.left.gripper], as the example's comment says.
+host::bridge::BridgeConfig shipped_config_without_left_trigger() {
+  std::ifstream in(AIREC_SOURCE_DIR "/config/bridge.toml");
+  std::string text, line, section;
+  int changed = 0;
+  while (std::getline(in, line)) {
+    if (line.starts_with("[")) section = line;
+    if (section == "[arm.left.gripper]") {
+      if (line.starts_with("leader_has_trigger = true")) {
+        line = "leader_has_trigger = false";
+        ++changed;
+      } else if (line.starts_with("leader_closed_rad") || line.starts_with("leader_open_rad") ||
+                 line.starts_with("leader_lower_rad") || line.starts_with("leader_upper_rad")) {
+        ++changed;
+        continue;
+      }
+    }
+    text += line + "\n";
+  }
+  EXPECT_EQ(changed, 5) << "config/bridge.toml's [arm.left.gripper] changed shape";
+  return host::bridge::parse_bridge_config(text, "bridge.toml without the left trigger");
+}
+
 struct JoinedRig {
-  host::bridge::BridgeConfig config =
-      host::bridge::load_bridge_config(AIREC_SOURCE_DIR "/config/bridge.toml");
+  host::bridge::BridgeConfig config;
   host::LeaderSession session;
   sim::CanBus bus;
   sim::CanBusPort& leader_port = bus.add_port();
@@ -80,7 +108,9 @@ struct JoinedRig {
   bool follower_reports = false;  // the follower answers each command with its pose
   int follower_dof_trigger = -1;
 
-  explicit JoinedRig(const host::LeaderSessionOptions& options = {}) : session(options) {
+  explicit JoinedRig(const host::LeaderSessionOptions& options = {},
+                     host::bridge::BridgeConfig bridge_config = shipped_config())
+      : config(std::move(bridge_config)), session(options) {
     session.plant().set_operator(&hand);
     follower_dof_trigger = session.plant().dof_of_joint("gripper_trigger");
     session.set_on_tick([this] { exchange(); });
@@ -142,13 +172,17 @@ struct JoinedRig {
   }
 
   // The follower first reports where the last leader state maps to (it was put there by hand), then follows.
-  void follower_at_leader_pose() {
+  // gripper_rad: where the follower's gripper is, if not where the leader's trigger maps to (a leader
+  // without a trigger).
+  void follower_at_leader_pose(double gripper_rad = std::nan("")) {
     ASSERT_FALSE(states.empty());
     std::array<double, link::kFollowerChannels> pose{};
     for (int j = 0; j < kFollowerChannels - 1; ++j)
       pose[static_cast<std::size_t>(j)] =
           mapped_joint(j, static_cast<double>(states.back().position_rad[static_cast<std::size_t>(j)]));
-    pose[kFollowerChannels - 1] = mapped_gripper(static_cast<double>(states.back().position_rad[kTrigger]));
+    pose[kFollowerChannels - 1] =
+        std::isnan(gripper_rad) ? mapped_gripper(static_cast<double>(states.back().position_rad[kTrigger]))
+                                : gripper_rad;
     report_follower(pose, session.world().now_ns());
     follower_reports = true;
   }
@@ -249,11 +283,12 @@ TEST(LeaderToPipeline, EveryStateIsAcceptedAndTheJointsAndTheTriggerDriveTheFoll
 // The trigger's servo stops answering mid-session: the firmware sends NaN in its slot and flags it, its
 // joints run on (every joint in every state), and once the servo answers again every state is mapped again.
 // What the bridge does with the states without a trigger reading is the bridge's (docs/bridge.md), not
-// asserted here. Sync Read: with Fast Sync Read the trigger's reply is part of the one combined reply, and
-// losing it loses every joint's reading for that tick, as any servo's would (docs/firmware.md).
-TEST(LeaderToPipeline, ATriggerThatStopsAnsweringIsFlaggedTheJointsRunOnAndItsReturnIsMappedAgain) {
+// asserted here. Under Sync Read the trigger's reply is its own; under Fast Sync Read (the firmware's
+// default) it is part of the one combined reply, and ArmBus drops the silent trigger from the request after 3
+// lost reads (the joints held meanwhile, at their last good positions) and probes it every 20 reads.
+void a_trigger_that_stops_answering(dxl::ReadMode mode) {
   host::LeaderSessionOptions o;
-  o.read_mode = dxl::ReadMode::kSyncRead;
+  o.read_mode = mode;
   JoinedRig rig(o);
   rig.hand.set_target(rig.follower_dof_trigger, 0.2);
   rig.session.run_ticks(100);
@@ -266,15 +301,35 @@ TEST(LeaderToPipeline, ATriggerThatStopsAnsweringIsFlaggedTheJointsRunOnAndItsRe
   gone.vanished = true;
   rig.session.bus().set_faults(kTrigger, gone);
   rig.session.run_ticks(50);  // five times the joints' limit of bad ticks in a row (AppSettings)
-  for (std::size_t i = before + 1; i < rig.states.size(); ++i) {
+  // Under Fast Sync Read the reads lost before the drop send no joint (NaN: there was no reading), the first
+  // states after the fault only; every other state has every joint.
+  const std::size_t lost_reads_allowed = mode == dxl::ReadMode::kSyncRead ? 0 : 3;
+  std::size_t states_without_joints = 0;
+  for (std::size_t i = before; i < rig.states.size(); ++i) {
     const link::LeaderState& s = rig.states[i];
-    ASSERT_TRUE(std::isnan(s.position_rad[kTrigger])) << s.sequence;
-    ASSERT_TRUE(s.fault_flags & link::kFaultJointReadingRejected) << s.sequence;
+    if (i > before) {
+      ASSERT_TRUE(std::isnan(s.position_rad[kTrigger])) << s.sequence;
+    }
     ASSERT_EQ(s.app_state, link::LeaderAppState::kRunning) << s.sequence;
-    for (std::size_t j = 0; j < 8; ++j) ASSERT_TRUE(std::isfinite(s.position_rad[j])) << s.sequence;
+    bool every_joint = true;
+    for (std::size_t j = 0; j < 8; ++j) every_joint = every_joint && std::isfinite(s.position_rad[j]);
+    if (!every_joint) {
+      ++states_without_joints;
+      ASSERT_LT(i, before + lost_reads_allowed) << s.sequence;
+      continue;
+    }
+    if (i > before) {
+      ASSERT_TRUE(s.fault_flags & link::kFaultJointReadingRejected) << s.sequence;
+    }
+  }
+  EXPECT_EQ(states_without_joints, lost_reads_allowed);
+  if (mode == dxl::ReadMode::kFastSyncRead) {
+    EXPECT_EQ(rig.session.joint_bus().arm_bus().statistics().drops, 1u);
+    EXPECT_EQ(rig.session.app().faults().bus_read_errors, 3u);  // the reads lost before the drop
   }
   rig.session.bus().set_faults(kTrigger, {});
-  rig.session.run_ticks(2);  // the tick that was being read when it came back
+  // The tick that was being read when it came back; under Fast Sync Read also the probe period (20 reads).
+  rig.session.run_ticks(mode == dxl::ReadMode::kSyncRead ? 2 : 22);
   const std::uint64_t accepted = rig.pipeline.validator_counters(kArm).accepted;
   const std::uint64_t invalid = rig.pipeline.stats().arms[0].mapped_invalid;
   rig.session.run_ticks(1000);
@@ -288,6 +343,86 @@ TEST(LeaderToPipeline, ATriggerThatStopsAnsweringIsFlaggedTheJointsRunOnAndItsRe
   EXPECT_EQ(rig.pipeline.stats().arms[0].state, BridgeState::kEngaged);
   EXPECT_NEAR(rig.commands.back().target_rad[kFollowerChannels - 1],
               rig.mapped_gripper(static_cast<double>(rig.states.back().position_rad[kTrigger])), 2e-3);
+}
+
+TEST(LeaderToPipeline, ATriggerThatStopsAnsweringIsFlaggedTheJointsRunOnAndItsReturnIsMappedAgain) {
+  a_trigger_that_stops_answering(dxl::ReadMode::kSyncRead);
+}
+
+TEST(LeaderToPipeline, ATriggerThatStopsAnsweringUnderFastSyncReadIsDroppedTheJointsRunOnAndItComesBack) {
+  a_trigger_that_stops_answering(dxl::ReadMode::kFastSyncRead);
+}
+
+// A leader without a trigger servo (has_trigger false: NaN in slot 8) and the bridge configured so
+// (leader_has_trigger = false for its arm): every state accepted, the joints mapped, and the follower's
+// gripper held where the follower reported it at engage (docs/bridge.md), whatever the leader does.
+TEST(LeaderToPipeline, ALeaderWithoutATriggerIsMappedWhenTheBridgeIsConfiguredSoAndTheGripperHolds) {
+  host::LeaderSessionOptions o;
+  o.has_trigger = false;
+  JoinedRig rig(o, shipped_config_without_left_trigger());
+  ASSERT_FALSE(rig.arm_config().leader.has_trigger);
+  const int joint5 = rig.session.plant().dof_of_joint("joint5");
+  rig.hand.set_target(joint5, plant_angle(rig.session, "joint5"));
+  rig.hand.set_target(rig.follower_dof_trigger, 0.0);
+  rig.session.run_ticks(100);
+  // The follower's gripper somewhere neither open nor closed, so that holding it is told from mapping it.
+  constexpr double kFollowerGripper_rad = 0.7;
+  rig.follower_at_leader_pose(kFollowerGripper_rad);
+  rig.engage();
+  rig.session.run_ticks(200);
+  EXPECT_EQ(rig.pipeline.stats().arms[0].state, BridgeState::kEngaged);
+  const double joint5_start_rad = plant_angle(rig.session, "joint5");
+  const double joint5_command_start_rad = rig.commands.back().target_rad[4];
+  const std::size_t first_command = rig.commands.size();
+  rig.move(joint5, joint5_start_rad, joint5_start_rad + 0.3, 1000);
+  // The unread trigger servo is squeezed too: it must make no difference.
+  rig.move(rig.follower_dof_trigger, 0.0, 0.45, 500);
+  rig.session.run_ticks(500);
+
+  const auto& counters = rig.pipeline.validator_counters(kArm);
+  const auto& arm = rig.pipeline.stats().arms[0];
+  const std::size_t running_states =
+      static_cast<std::size_t>(std::count_if(rig.states.begin(), rig.states.end(), [](const auto& s) {
+        return s.app_state == link::LeaderAppState::kRunning;
+      }));
+  EXPECT_GE(running_states, rig.states.size() - 1);
+  EXPECT_EQ(counters.accepted, running_states);
+  EXPECT_EQ(counters.refused, rig.states.size() - running_states);
+  EXPECT_EQ(arm.mapped_invalid, 0u);
+  EXPECT_EQ(arm.engage_refused, 0u);
+  EXPECT_EQ(arm.state, BridgeState::kEngaged);
+  for (const auto& s : rig.states) ASSERT_TRUE(std::isnan(s.position_rad[kTrigger])) << s.sequence;
+  // The joints follow the leader through the map (tolerance as in the test with a trigger).
+  const link::FollowerCommand& last = rig.commands.back();
+  EXPECT_EQ(last.state, link::FollowerCommandState::kEngaged);
+  EXPECT_NEAR(last.target_rad[4], rig.mapped_joint(4, static_cast<double>(rig.states.back().position_rad[4])),
+              2e-3);
+  EXPECT_GT(last.target_rad[4] - joint5_command_start_rad, 0.2);
+  // The gripper held its own pose in every command, through the joint's motion and the trigger's.
+  ASSERT_LT(first_command, rig.commands.size());
+  for (std::size_t i = 0; i < rig.commands.size(); ++i)
+    ASSERT_NEAR(rig.commands[i].target_rad[kFollowerChannels - 1], kFollowerGripper_rad, 1e-4) << i;
+}
+
+// The negative: the same leader without a trigger and the bridge left at the shipped leader_has_trigger =
+// true. Its NaN in slot 8 fails the trigger's check, so every state is dropped and the arm never engages:
+// the configuration is what makes the test above work.
+TEST(LeaderToPipeline, ALeaderWithoutATriggerIsDroppedWhenTheBridgeExpectsOne) {
+  host::LeaderSessionOptions o;
+  o.has_trigger = false;
+  JoinedRig rig(o);
+  ASSERT_TRUE(rig.arm_config().leader.has_trigger);
+  rig.session.run_ticks(100);
+  rig.follower_at_leader_pose(0.7);
+  rig.engage();
+  rig.session.run_ticks(500);
+  const auto& counters = rig.pipeline.validator_counters(kArm);
+  const auto& arm = rig.pipeline.stats().arms[0];
+  ASSERT_GT(rig.states.size(), 500u);
+  // Every state refused by the validator or, if accepted, not mapped: none reaches the follower.
+  EXPECT_EQ(counters.refused + arm.mapped_invalid, rig.states.size());
+  EXPECT_NE(arm.state, BridgeState::kEngaged);
+  for (const auto& c : rig.commands) ASSERT_NE(c.state, link::FollowerCommandState::kEngaged);
 }
 
 }  // namespace

@@ -151,6 +151,36 @@ TEST(HostLinkHil, ATriggerThatStopsAnsweringIsFlaggedAndTheJointsRunOn) {
   expect_trigger_flagged_and_joints_running(rig);
 }
 
+// The same under Fast Sync Read, the firmware's default, where the silent trigger first takes the one combined
+// reply with it: ArmBus loses 3 reads (check_after_failed_reads), finds the joints answering without the
+// trigger and drops it, and the joints run on; every state sent from then on has the trigger NaN and flagged.
+// Once the servo answers again, a probe (every 20 reads) brings it back and it is sent again.
+TEST(HostLinkHil, ATriggerThatStopsAnsweringUnderFastSyncReadIsDroppedFlaggedAndComesBack) {
+  host::LeaderSessionOptions o;
+  ASSERT_EQ(o.read_mode, dxl::ReadMode::kFastSyncRead);
+  LinkRig rig(o);
+  rig.session.run_ticks(50);
+  ASSERT_TRUE(std::isfinite(rig.states.back().position_rad[kTrigger]));
+  sim::FaultConfig gone;
+  gone.vanished = true;
+  rig.session.bus().set_faults(kTrigger, gone);
+  const std::size_t before = rig.states.size();
+  rig.session.run_ticks(100);  // ten times the joints' limit of bad ticks in a row (AppSettings)
+  expect_trigger_flagged_and_joints_running(rig);
+  const auto& arm = rig.session.joint_bus().arm_bus().statistics();
+  EXPECT_EQ(arm.drops, 1u);
+  // The three lost reads before the check, each a bus read error to LeaderApp (its limit is 10 in a row).
+  EXPECT_EQ(rig.session.app().faults().bus_read_errors, 3u);
+  for (std::size_t i = before; i < rig.states.size(); ++i)
+    ASSERT_TRUE(std::isnan(rig.states[i].position_rad[kTrigger])) << rig.states[i].sequence;
+  rig.session.bus().set_faults(kTrigger, {});
+  rig.session.run_ticks(25);  // the probe period (20) and the tick that was being read
+  EXPECT_EQ(arm.readmissions, 1u);
+  EXPECT_TRUE(std::isfinite(rig.states.back().position_rad[kTrigger]));
+  EXPECT_EQ(rig.session.app().faults().bus_read_errors, 3u);  // none while it came back
+  EXPECT_EQ(rig.states.back().app_state, link::LeaderAppState::kRunning);
+}
+
 // A reading beyond the trigger's reach is refused as a joint's would be: here the bounds are narrowed so that
 // the released trigger (at 0 rad) is outside them.
 TEST(HostLinkHil, ATriggerReadingBeyondItsReachIsRefusedAndTheJointsRunOn) {

@@ -8,6 +8,16 @@
 // instruction error and had the right size; anything else marks that servo invalid for the tick (the loop
 // then holds its last safe output). A servo that misses `vanish_after_ticks` ticks in a row is reported
 // vanished.
+//
+// A Fast Sync Read has one reply for all servos, so one silent servo takes every reading with it. The
+// servos after the first `required_servos` (the leader's gripper trigger) are not joints and must not stop
+// the arm: after `check_after_failed_reads` Fast Sync Reads in a row with no reading, the next read asks the
+// required servos alone. If they answer, the extra servos are dropped from the request (each read reports
+// them invalid and in dropped_mask, so the caller sends NaN for them), and every `probe_every_ticks` reads
+// one Sync Read of every servo probes them (the joints answer in it as in any read); when all of them
+// answer, the full request comes back. If the required servos do not answer either, nothing is dropped: a
+// silent joint stops the loop as before (docs/dynamixel.md "A silent servo under Fast Sync Read"). The
+// normal tick pays one branch for this; the rest runs only on unusual reads.
 #pragma once
 
 #include <algorithm>
@@ -44,6 +54,7 @@ struct ArmFeedback {
   std::uint16_t invalid_mask = 0;   // bit i: servo i gave no usable reading this tick
   std::uint16_t alert_mask = 0;     // bit i: servo i reports a hardware error (overload, ...)
   std::uint16_t vanished_mask = 0;  // bit i: servo i missed vanish_after_ticks ticks in a row
+  std::uint16_t dropped_mask = 0;   // bit i: servo i (an extra one) is left out of the reads as silent
   bool all_valid() const { return invalid_mask == 0; }
 };
 
@@ -54,6 +65,10 @@ struct ArmBusStatistics {
   std::uint32_t writes = 0;
   std::uint32_t send_failures = 0;
   std::uint32_t last_read_ns = 0;  // the last read transaction, request to last byte
+  std::uint32_t required_only_checks = 0;  // Fast Sync Reads of the required servos alone, after failures
+  std::uint32_t drops = 0;                 // times the extra servos were dropped from the Fast Sync Read
+  std::uint32_t probes = 0;                // Sync Reads of every servo while they were dropped
+  std::uint32_t readmissions = 0;          // times a probe found them answering and they were asked again
 };
 
 struct ArmBusConfig {
@@ -65,6 +80,14 @@ struct ArmBusConfig {
   std::uint32_t reply_timeout_ns = 0;
   std::uint32_t return_delay_us = 0;  // the servos' Return Delay Time register x 2 us
   std::uint32_t vanish_after_ticks = 5;
+  // The first required_servos servos are the joints; the rest (the gripper trigger) may be dropped from a
+  // Fast Sync Read when silent (above). 0: all are required, nothing is ever dropped.
+  std::size_t required_servos = 0;
+  // 2026-12-17: 3 failed reads before the check, so that two corrupted replies in a row (noise) do not drop
+  // a servo that answers, and the joints lose at most 3 ticks, far from LeaderApp's 10. Probing every 20
+  // reads brings a returned trigger back within 20 ms, and costs a Sync Read's longer wait once per 20.
+  std::uint32_t check_after_failed_reads = 3;
+  std::uint32_t probe_every_ticks = 20;
 };
 
 // Margin on top of the computed reply time: UART turnaround and a servo's processing time (2026-12-12: the
@@ -81,45 +104,42 @@ class ArmBus {
     write_template_size_ = 0;
     reply_prefixes_.fill(Receiver::PacketPrefix{});
     fast_reply_prefix_ = Receiver::PacketPrefix{};
+    asked_ = 0;
+    read_request_size_ = 0;
+    extra_mask_ = 0;
     if (config.ids.empty() || config.ids.size() > kMaxArmServos) return Result::kBadArgument;
     count_ = config.ids.size();
     for (std::size_t i = 0; i < count_; ++i) ids_[i] = config.ids[i];
-    mode_ = config.read_mode;
     vanish_after_ = config.vanish_after_ticks;
-    const auto ids = std::span<const std::uint8_t>(ids_.data(), count_);
-    const EncodeResult r =
-        mode_ == ReadMode::kFastSyncRead
-            ? encode_fast_sync_read(xm::kPresentFeedbackBlock.address, xm::kPresentFeedbackBlock.size_bytes,
-                                    ids, read_request_)
-            : encode_sync_read(xm::kPresentFeedbackBlock.address, xm::kPresentFeedbackBlock.size_bytes, ids,
-                               read_request_);
-    if (!r.ok()) return r.result;
-    read_request_size_ = r.size_bytes;
-    request_wire_ns_ =
-        static_cast<std::uint32_t>(read_request_size_ * 10ull * 1'000'000'000ull / bus_.baud_rate());
-    // Unstuffed reply sizes; stuffing can only add bytes, which read_feedback() then waits for.
-    const std::size_t data = xm::kPresentFeedbackBlock.size_bytes;
-    expected_reply_bytes_ = mode_ == ReadMode::kFastSyncRead
-                                ? kPreambleBytes + 1 + count_ * (1 + 1 + data + kCrcBytes)
-                                : count_ * (kPreambleBytes + 1 + 1 + data + kCrcBytes);
-    timeout_ns_ = config.reply_timeout_ns;
-    if (timeout_ns_ == 0) {
-      // 10 bits per byte on the wire; every servo of a Sync Read waits its Return Delay after the one before
-      // (a Fast Sync Read's first servo only, but the bound stays safe).
-      const std::uint64_t wire_ns = expected_reply_bytes_ * 10ull * 1'000'000'000ull / bus_.baud_rate();
-      const std::uint64_t delays_ns =
-          (mode_ == ReadMode::kFastSyncRead ? 1 : count_) * config.return_delay_us * 1000ull;
-      timeout_ns_ = static_cast<std::uint32_t>(wire_ns + delays_ns + kReplyTimeoutMargin_ns);
+    fallback_ = Fallback::kOff;
+    fallback_enabled_ = false;
+    dropped_mask_ = 0;
+    failed_reads_ = 0;
+    const std::size_t required = config.required_servos == 0 ? count_ : config.required_servos;
+    if (required > count_) return Result::kBadArgument;
+    Result r = make_plan(config.read_mode, count_, config.reply_timeout_ns, config.return_delay_us, plan_all_);
+    if (r != Result::kOk) return r;
+    if (config.read_mode == ReadMode::kFastSyncRead && required < count_) {
+      // The probe is a Sync Read of every servo: given at least the time its replies need, whatever
+      // reply_timeout_ns says for the Fast Sync Read.
+      r = make_plan(ReadMode::kFastSyncRead, required, config.reply_timeout_ns, config.return_delay_us,
+                    plan_required_);
+      if (r != Result::kOk) return r;
+      r = make_plan(ReadMode::kSyncRead, count_, 0, config.return_delay_us, plan_probe_);
+      if (r != Result::kOk) return r;
+      plan_probe_.timeout_ns = std::max(plan_probe_.timeout_ns, config.reply_timeout_ns);
+      for (std::size_t i = required; i < count_; ++i)
+        extra_mask_ = static_cast<std::uint16_t>(extra_mask_ | (1u << i));
+      check_after_ = config.check_after_failed_reads == 0 ? 1 : config.check_after_failed_reads;
+      probe_every_ = config.probe_every_ticks == 0 ? 1 : config.probe_every_ticks;
+      fallback_enabled_ = true;
     }
+    use_plan(plan_all_);
     misses_.fill(0);
     for (std::size_t i = 0; i < count_; ++i)
       reply_prefixes_[i] =
           Receiver::make_prefix(ids_[i], static_cast<std::uint16_t>(kSyncReplyBytes - kPreambleBytes),
                                 static_cast<std::uint8_t>(Instruction::kStatus));
-    if (mode_ == ReadMode::kFastSyncRead)
-      fast_reply_prefix_ = Receiver::make_prefix(
-          kBroadcastId, static_cast<std::uint16_t>(expected_reply_bytes_ - kPreambleBytes),
-          static_cast<std::uint8_t>(Instruction::kStatus));
     prepare_goal_current_write();
     return Result::kOk;
   }
@@ -127,6 +147,8 @@ class ArmBus {
   std::size_t expected_reply_bytes() const { return expected_reply_bytes_; }
   std::uint32_t reply_timeout_ns() const { return timeout_ns_; }
   const ArmBusStatistics& statistics() const { return stats_; }
+  // The servos left out of the Fast Sync Read as silent (bit i: servo i); 0 in normal running.
+  std::uint16_t dropped_mask() const { return dropped_mask_; }
   const RxStats& receiver_statistics() const { return rx_.stats(); }
 
   // One read transaction. Fills `out`; returns true if every servo gave a usable reading.
@@ -134,10 +156,12 @@ class ArmBus {
     out.servo_count = count_;
     out.invalid_mask = 0;
     out.alert_mask = 0;
+    out.dropped_mask = dropped_mask_;
     for (std::size_t i = 0; i < count_; ++i) out.servos[i].valid = false;
     ++stats_.reads;
     rx_.reset();
     next_reply_ = 0;
+    std::size_t answered = 0;
     const std::uint64_t start = clock_.now_ns();
     if (!bus_.send(std::span<const std::uint8_t>(read_request_.data(), read_request_size_))) {
       ++stats_.send_failures;
@@ -147,10 +171,9 @@ class ArmBus {
       // before its bytes are out (DMA, QEMU's UART) no longer shortens the wait; one that blocks past the
       // wire time shortens it by its overhead, microseconds against kReplyTimeoutMargin_ns.
       const std::uint64_t deadline = start + request_wire_ns_ + timeout_ns_;
-      std::size_t answered = 0;
       std::size_t want =
           expected_reply_bytes_ < rx_buffer_.size() ? expected_reply_bytes_ : rx_buffer_.size();
-      while (answered < count_) {
+      while (answered < asked_) {
         const std::size_t n = bus_.receive(std::span<std::uint8_t>(rx_buffer_.data(), want), deadline);
         // Replies are taken in place while they come as expected (a Sync Read's nine, a Fast Sync Read's
         // one). Anything else goes through the receiver up to its next event, as feed() would push it, and
@@ -186,6 +209,10 @@ class ArmBus {
         out.vanished_mask = static_cast<std::uint16_t>(out.vanished_mask | bit);
     }
     if (out.invalid_mask != 0) ++stats_.incomplete_reads;
+    // The one branch the normal tick pays for finding a silent extra servo: a read with no reading at all,
+    // or a read while the fallback is counting, checking, dropped or probing.
+    if (answered == 0 || fallback_ != Fallback::kOff) [[unlikely]]
+      after_unusual_read(answered, out);
     return out.invalid_mask == 0;
   }
 
@@ -223,6 +250,140 @@ class ArmBus {
   }
 
  private:
+  // One way to read: the request for the first `servo_count` servos, encoded once, and what its reply takes.
+  struct ReadPlan {
+    ReadMode mode = ReadMode::kFastSyncRead;
+    std::size_t servo_count = 0;
+    std::array<std::uint8_t, 64> request{};
+    std::size_t request_size = 0;
+    std::uint32_t request_wire_ns = 0;
+    std::size_t expected_reply_bytes = 0;
+    std::uint32_t timeout_ns = 0;
+    Receiver::PacketPrefix fast_reply_prefix{};
+  };
+
+  // Where the search for a silent extra servo stands (Fast Sync Read with extra servos only).
+  enum class Fallback : std::uint8_t {
+    kOff,       // every servo asked, the last read had readings
+    kFailing,   // every servo asked, failed_reads_ reads in a row without a reading
+    kChecking,  // this read asked the required servos alone
+    kDropped,   // the extra servos are left out
+    kProbing,   // this read is the Sync Read of every servo
+  };
+
+  Result make_plan(ReadMode mode, std::size_t n, std::uint32_t reply_timeout_ns, std::uint32_t return_delay_us,
+                   ReadPlan& plan) {
+    const auto ids = std::span<const std::uint8_t>(ids_.data(), n);
+    const EncodeResult r =
+        mode == ReadMode::kFastSyncRead
+            ? encode_fast_sync_read(xm::kPresentFeedbackBlock.address, xm::kPresentFeedbackBlock.size_bytes,
+                                    ids, plan.request)
+            : encode_sync_read(xm::kPresentFeedbackBlock.address, xm::kPresentFeedbackBlock.size_bytes, ids,
+                               plan.request);
+    if (!r.ok()) return r.result;
+    plan.mode = mode;
+    plan.servo_count = n;
+    plan.request_size = r.size_bytes;
+    plan.request_wire_ns =
+        static_cast<std::uint32_t>(plan.request_size * 10ull * 1'000'000'000ull / bus_.baud_rate());
+    // Unstuffed reply sizes; stuffing can only add bytes, which read_feedback() then waits for.
+    const std::size_t data = xm::kPresentFeedbackBlock.size_bytes;
+    plan.expected_reply_bytes = mode == ReadMode::kFastSyncRead
+                                    ? kPreambleBytes + 1 + n * (1 + 1 + data + kCrcBytes)
+                                    : n * (kPreambleBytes + 1 + 1 + data + kCrcBytes);
+    plan.timeout_ns = reply_timeout_ns;
+    if (plan.timeout_ns == 0) {
+      // 10 bits per byte on the wire; every servo of a Sync Read waits its Return Delay after the one before
+      // (a Fast Sync Read's first servo only, but the bound stays safe).
+      const std::uint64_t wire_ns = plan.expected_reply_bytes * 10ull * 1'000'000'000ull / bus_.baud_rate();
+      const std::uint64_t delays_ns = (mode == ReadMode::kFastSyncRead ? 1 : n) * return_delay_us * 1000ull;
+      plan.timeout_ns = static_cast<std::uint32_t>(wire_ns + delays_ns + kReplyTimeoutMargin_ns);
+    }
+    plan.fast_reply_prefix =
+        mode == ReadMode::kFastSyncRead
+            ? Receiver::make_prefix(kBroadcastId,
+                                    static_cast<std::uint16_t>(plan.expected_reply_bytes - kPreambleBytes),
+                                    static_cast<std::uint8_t>(Instruction::kStatus))
+            : Receiver::PacketPrefix{};
+    return Result::kOk;
+  }
+
+  // The plan's fields into the ones read_feedback() reads, so that the normal tick reads them as before.
+  void use_plan(const ReadPlan& plan) {
+    mode_ = plan.mode;
+    asked_ = plan.servo_count;
+    read_request_ = plan.request;
+    read_request_size_ = plan.request_size;
+    request_wire_ns_ = plan.request_wire_ns;
+    expected_reply_bytes_ = plan.expected_reply_bytes;
+    timeout_ns_ = plan.timeout_ns;
+    fast_reply_prefix_ = plan.fast_reply_prefix;
+  }
+
+  // After a read without any reading, or while the fallback runs: decides the next read's plan.
+  void after_unusual_read(std::size_t answered, ArmFeedback& out) {
+    if (!fallback_enabled_) return;
+    switch (fallback_) {
+      case Fallback::kOff:
+      case Fallback::kFailing:
+        if (answered != 0) {
+          fallback_ = Fallback::kOff;
+          failed_reads_ = 0;
+        } else if (++failed_reads_ >= check_after_) {
+          ++stats_.required_only_checks;
+          use_plan(plan_required_);
+          fallback_ = Fallback::kChecking;
+        } else {
+          fallback_ = Fallback::kFailing;
+        }
+        return;
+      case Fallback::kChecking:
+        if (answered != 0) {
+          // The required servos' reply came back without the extra servos: one of them silenced the
+          // combined reply. Reported from this read on.
+          ++stats_.drops;
+          dropped_mask_ = extra_mask_;
+          out.dropped_mask = dropped_mask_;
+          fallback_ = Fallback::kDropped;
+          ticks_to_probe_ = probe_every_;
+        } else {
+          // Not an extra servo (a joint, or the bus): back to every servo, counting again, so that a silent
+          // joint fails every read and stops the loop as it would without this.
+          use_plan(plan_all_);
+          failed_reads_ = 0;
+          fallback_ = Fallback::kFailing;
+        }
+        return;
+      case Fallback::kDropped:
+        // Probe only after a read with readings, so that probes never interrupt a joint's run of failures.
+        if (ticks_to_probe_ > 0) --ticks_to_probe_;
+        if (ticks_to_probe_ == 0 && answered != 0) {
+          ++stats_.probes;
+          use_plan(plan_probe_);
+          fallback_ = Fallback::kProbing;
+        }
+        return;
+      case Fallback::kProbing: {
+        bool all_extra_answered = true;
+        for (std::size_t i = plan_required_.servo_count; i < count_; ++i)
+          all_extra_answered = all_extra_answered && out.servos[i].valid;
+        if (all_extra_answered) {
+          ++stats_.readmissions;
+          dropped_mask_ = 0;
+          out.dropped_mask = 0;
+          use_plan(plan_all_);
+          failed_reads_ = 0;
+          fallback_ = Fallback::kOff;
+        } else {
+          use_plan(plan_required_);
+          fallback_ = Fallback::kDropped;
+          ticks_to_probe_ = probe_every_;
+        }
+        return;
+      }
+    }
+  }
+
   // Sync Write parameters: address (2), length (2), then per servo ID (1) and Goal Current (2).
   // One Sync Read status reply of the feedback block, unstuffed: preamble, INST, ERR, data, CRC.
   static constexpr std::size_t kSyncReplyBytes =
@@ -266,7 +427,7 @@ class ArmBus {
     constexpr std::size_t kDataBytes = xm::kPresentFeedbackBlock.size_bytes;
     constexpr std::size_t kReplyBytes = kSyncReplyBytes;
     std::size_t taken = 0;
-    while (n - at - taken >= kReplyBytes && answered < count_) {
+    while (n - at - taken >= kReplyBytes && answered < asked_) {
       const std::uint8_t* p = rx_buffer_.data() + at + taken;
       const std::size_t i = next_reply_;
       // Header, ID (the servo asked next), LEN and INST are compared with reply_prefixes_[i] below.
@@ -276,7 +437,7 @@ class ArmBus {
       if (has_fd_after_err(p) && has_stuffing_pattern(p)) break;
       if (!rx_.accept_whole_packet(std::span<const std::uint8_t>(p, kReplyBytes), reply_prefixes_[i])) break;
       answered += store(i, p[kErrIndex], std::span<const std::uint8_t>(p + kErrIndex + 1, kDataBytes), out);
-      next_reply_ = i + 1 == count_ ? 0 : i + 1;
+      next_reply_ = i + 1 == asked_ ? 0 : i + 1;
       taken += kReplyBytes;
     }
     return taken;
@@ -307,10 +468,10 @@ class ArmBus {
     constexpr std::size_t kDataBytes = xm::kPresentFeedbackBlock.size_bytes;
     constexpr std::size_t kStride = 2 + kDataBytes + kCrcBytes;
     const std::uint8_t* part = p + kInstructionIndex + 1;
-    for (std::size_t i = 0; i < count_; ++i)
+    for (std::size_t i = 0; i < asked_; ++i)
       if (part[i * kStride + 1] != ids_[i]) return 0;
     std::size_t n = 0;
-    for (std::size_t i = 0; i < count_; ++i, part += kStride)
+    for (std::size_t i = 0; i < asked_; ++i, part += kStride)
       n += store(i, part[0], std::span<const std::uint8_t>(part + 2, kDataBytes), out);
     return n;
   }
@@ -344,11 +505,11 @@ class ArmBus {
     if (mode_ == ReadMode::kFastSyncRead) {
       std::array<FastReadEntry, kMaxArmServos> entries{};
       const Result res = decode_fast_sync_read_reply(
-          r.packet(), std::span<const std::uint8_t>(ids_.data(), count_),
-          static_cast<std::uint16_t>(data_bytes), std::span<FastReadEntry>(entries.data(), count_));
+          r.packet(), std::span<const std::uint8_t>(ids_.data(), asked_),
+          static_cast<std::uint16_t>(data_bytes), std::span<FastReadEntry>(entries.data(), asked_));
       if (res != Result::kOk) return 0;
       std::size_t n = 0;
-      for (std::size_t i = 0; i < count_; ++i) n += store(i, entries[i].error, entries[i].data, out);
+      for (std::size_t i = 0; i < asked_; ++i) n += store(i, entries[i].error, entries[i].data, out);
       return n;
     }
     // The common case, read in place: a reply of exactly the block's size with no FD in its body, so nothing
@@ -373,9 +534,9 @@ class ArmBus {
   std::size_t store_reply(std::uint8_t id, std::uint8_t error, std::span<const std::uint8_t> data,
                           ArmFeedback& out) {
     // The servos answer in the order of the request: look where the last answer's successor is first.
-    for (std::size_t k = 0, i = next_reply_; k < count_; ++k, i = i + 1 == count_ ? 0 : i + 1) {
+    for (std::size_t k = 0, i = next_reply_; k < asked_; ++k, i = i + 1 == asked_ ? 0 : i + 1) {
       if (ids_[i] == id && !out.servos[i].valid) {
-        next_reply_ = i + 1 == count_ ? 0 : i + 1;
+        next_reply_ = i + 1 == asked_ ? 0 : i + 1;
         return store(i, error, data, out);
       }
     }
@@ -403,8 +564,9 @@ class ArmBus {
   Clock& clock_;
   std::array<std::uint8_t, kMaxArmServos> ids_{};
   std::size_t count_ = 0;
+  std::size_t asked_ = 0;       // the servos this read asks: the first asked_ of ids_
   std::size_t next_reply_ = 0;  // where on_event() looks first for the servo that answered
-  ReadMode mode_ = ReadMode::kFastSyncRead;
+  ReadMode mode_ = ReadMode::kFastSyncRead;  // this read's (a probe is a Sync Read)
   std::uint32_t timeout_ns_ = 0;
   std::uint32_t vanish_after_ = 5;
   std::array<std::uint8_t, 64> read_request_{};
@@ -421,6 +583,18 @@ class ArmBus {
   Receiver::PacketPrefix fast_reply_prefix_{};  // the combined Fast Sync Read reply (Fast Sync Read only)
   Receiver rx_{};
   ArmBusStatistics stats_{};
+  // The search for a silent extra servo (kept after the fields the normal tick reads).
+  Fallback fallback_ = Fallback::kOff;
+  bool fallback_enabled_ = false;
+  std::uint16_t extra_mask_ = 0;    // the servos after the required ones
+  std::uint16_t dropped_mask_ = 0;  // extra_mask_ while they are dropped
+  std::uint32_t failed_reads_ = 0;
+  std::uint32_t check_after_ = 3;
+  std::uint32_t probe_every_ = 20;
+  std::uint32_t ticks_to_probe_ = 0;
+  ReadPlan plan_all_{};
+  ReadPlan plan_required_{};
+  ReadPlan plan_probe_{};
 };
 
 }  // namespace airec::dxl
