@@ -130,19 +130,30 @@ TEST(LoopHil, FastSyncReadLosesTheWholeReadForOneTickPerFault) {
       "  Fast Sync Read, injected: %u corrupted, %u dropped of %u answers; detected: %u CRC errors, %u "
       "incomplete reads, %u missing servo replies, %u bus read errors, %u readings rejected; worst error of "
       "a "
-      "joint angle used: %.4f rad\n",
+      "joint angle used: %.4f rad; %u checks of the joints alone, %u probes, %u drops\n",
       injected.corrupted, injected.dropped, injected.answers, arm.receiver_statistics().crc_errors,
       arm.statistics().incomplete_reads, arm.statistics().missing_replies, rig.app().faults().bus_read_errors,
-      rig.app().faults().rejected_readings, worst);
+      rig.app().faults().rejected_readings, worst, arm.statistics().required_only_checks,
+      arm.statistics().probes, arm.statistics().drops);
   EXPECT_GT(injected.corrupted, 100u);
   EXPECT_GT(injected.dropped, 100u);
   // A corrupted part fails the packet's CRC; a dropped one ends the reply early (no CRC to fail).
   EXPECT_EQ(arm.receiver_statistics().crc_errors, injected.corrupted);
-  EXPECT_EQ(arm.statistics().incomplete_reads, injected.corrupted + injected.dropped);
-  EXPECT_EQ(arm.statistics().missing_replies, 9u * (injected.corrupted + injected.dropped));
-  // No servo answered in those reads: each is a bus read error, and no single reading is rejected.
-  EXPECT_EQ(rig.app().faults().bus_read_errors, injected.corrupted + injected.dropped);
-  EXPECT_EQ(rig.app().faults().rejected_readings, 0u);
+  // At 20 % faults, three lost reads in a row happen: ArmBus then checks the joints alone and, if they
+  // answer, does one Sync Read of every servo (a probe) to see whether the trigger is silent (dynamixel.md,
+  // "A silent servo under Fast Sync Read"). It never is here, so it is never dropped. A fault in a Fast
+  // Sync Read (the check included) loses the whole read: a bus read error, 9 servos missed (the check does
+  // not ask the trigger). A fault in a probe costs joint3 alone: one rejected reading, one missed. Each
+  // good check is one more incomplete read (the trigger not asked) and is followed by one probe.
+  const auto& s = arm.statistics();
+  EXPECT_EQ(s.drops, 0u);
+  EXPECT_LE(s.probes, s.required_only_checks);
+  EXPECT_EQ(rig.app().faults().bus_read_errors + rig.app().faults().rejected_readings,
+            injected.corrupted + injected.dropped);
+  EXPECT_LE(rig.app().faults().rejected_readings, s.probes);
+  EXPECT_EQ(s.incomplete_reads, injected.corrupted + injected.dropped + s.probes);
+  EXPECT_EQ(s.missing_replies, 9u * rig.app().faults().bus_read_errors + rig.app().faults().rejected_readings +
+                                   s.probes);
   EXPECT_EQ(rig.app().state(), firmware::AppState::kRunning);
   EXPECT_LT(worst, 0.02);  // every joint, not only joint3, is held a tick now and then
 }

@@ -70,8 +70,8 @@ std::uint16_t valid_mask(const dxl::ArmFeedback& f) {
 }
 
 // The trigger goes silent: 3 reads fail (every servo's reading lost, the cost of one combined reply), the
-// check of the joints alone answers, and from then on every read has every joint and reports the trigger
-// invalid and dropped, including the probe ticks. Once it answers again, the next probe (within 20 ticks)
+// check of the joints alone answers, the Sync Read after it finds the trigger silent and drops it, and from
+// then on every read has every joint and reports the trigger invalid and dropped, including the probe ticks. Once it answers again, the next probe (within 20 ticks)
 // asks it again and it reads valid every tick.
 TEST(ArmBusSilentServo, ASilentExtraServoIsDroppedTheJointsReadOnAndItComesBackAfterAProbe) {
   Rig rig;
@@ -89,17 +89,20 @@ TEST(ArmBusSilentServo, ASilentExtraServoIsDroppedTheJointsReadOnAndItComesBackA
       continue;
     }
     ASSERT_EQ(valid_mask(f), kJointMask) << t;
-    if (first_dropped < 0) first_dropped = t;
-    ASSERT_EQ(f.dropped_mask, kExtraBit) << t;
+    if (f.dropped_mask != 0 && first_dropped < 0) first_dropped = t;
+    if (t > 4) {
+      ASSERT_EQ(f.dropped_mask, kExtraBit) << t;
+    }
   }
-  // The default check_after_failed_reads: 3 reads lost, the fourth (the check) has the joints.
+  // The default check_after_failed_reads: 3 reads lost, the fourth (the check) has the joints, the fifth
+  // (the Sync Read) drops the trigger.
   EXPECT_EQ(lost_reads, 3);
-  EXPECT_EQ(first_dropped, 3);
+  EXPECT_EQ(first_dropped, 4);
   EXPECT_EQ(rig.arm.statistics().required_only_checks, 1u);
   EXPECT_EQ(rig.arm.statistics().drops, 1u);
-  // One probe per 20 reads after the drop: (500 - 4) / 20, give or take the first and last.
-  EXPECT_GE(rig.arm.statistics().probes, 23u);
-  EXPECT_LE(rig.arm.statistics().probes, 25u);
+  // The confirming probe, then one per 20 reads after the drop: 1 + (500 - 5) / 20, give or take one.
+  EXPECT_GE(rig.arm.statistics().probes, 24u);
+  EXPECT_LE(rig.arm.statistics().probes, 26u);
   EXPECT_EQ(rig.arm.statistics().readmissions, 0u);
   EXPECT_EQ(rig.feedback.vanished_mask, kExtraBit);  // reported vanished as it would be under Sync Read
 
@@ -149,6 +152,28 @@ TEST(ArmBusSilentServo, WhenEveryServoIsRequiredNothingIsDropped) {
   EXPECT_EQ(rig.arm.statistics().drops, 0u);
   EXPECT_EQ(rig.arm.configure({rig.ids, dxl::ReadMode::kFastSyncRead, 0, 0, 5, kServos + 1}),
             dxl::Result::kBadArgument);
+}
+
+// Three lost reads in a row that were noise (the trigger answers): the check and the Sync Read after it find
+// every servo answering, nothing is dropped and the full read goes on.
+TEST(ArmBusSilentServo, ThreeLostReadsOfNoiseDropNothing) {
+  Rig rig;
+  ASSERT_EQ(rig.configure(kJoints), dxl::Result::kOk);
+  rig.tick();
+  FaultConfig noisy;
+  noisy.drop_probability = 1.0;  // joint3's answers lost: every combined reply cut short
+  rig.bus.set_faults(2, noisy);
+  for (int t = 0; t < 3; ++t) ASSERT_EQ(valid_mask(rig.tick()), 0) << t;
+  rig.bus.set_faults(2, {});
+  EXPECT_EQ(valid_mask(rig.tick()), kJointMask);  // the check: the joints alone
+  EXPECT_EQ(rig.tick().invalid_mask, 0);          // the Sync Read: every servo
+  for (int t = 0; t < 100; ++t) {
+    ASSERT_EQ(rig.tick().invalid_mask, 0) << t;
+    ASSERT_EQ(rig.feedback.dropped_mask, 0) << t;
+  }
+  EXPECT_EQ(rig.arm.statistics().required_only_checks, 1u);
+  EXPECT_EQ(rig.arm.statistics().probes, 1u);
+  EXPECT_EQ(rig.arm.statistics().drops, 0u);
 }
 
 // A fault-free session never leaves the normal read: no check, no drop, no probe in 2000 ticks.

@@ -12,10 +12,11 @@
 // A Fast Sync Read has one reply for all servos, so one silent servo takes every reading with it. The
 // servos after the first `required_servos` (the leader's gripper trigger) are not joints and must not stop
 // the arm: after `check_after_failed_reads` Fast Sync Reads in a row with no reading, the next read asks the
-// required servos alone. If they answer, the extra servos are dropped from the request (each read reports
-// them invalid and in dropped_mask, so the caller sends NaN for them), and every `probe_every_ticks` reads
-// one Sync Read of every servo probes them (the joints answer in it as in any read); when all of them
-// answer, the full request comes back. If the required servos do not answer either, nothing is dropped: a
+// required servos alone. If they answer, one Sync Read of every servo (a probe: the joints answer in it as in
+// any read) tells whether an extra servo is silent; if one is, the extra servos are dropped from the request
+// (each read reports them invalid and in dropped_mask, so the caller sends NaN for them), and every
+// `probe_every_ticks` reads a probe asks them again; when all of them answer, the full request comes back.
+// If the required servos do not answer either, nothing is dropped: a
 // silent joint stops the loop as before (docs/dynamixel.md "A silent servo under Fast Sync Read"). The
 // normal tick pays one branch for this; the rest runs only on unusual reads.
 #pragma once
@@ -67,7 +68,7 @@ struct ArmBusStatistics {
   std::uint32_t last_read_ns = 0;  // the last read transaction, request to last byte
   std::uint32_t required_only_checks = 0;  // Fast Sync Reads of the required servos alone, after failures
   std::uint32_t drops = 0;                 // times the extra servos were dropped from the Fast Sync Read
-  std::uint32_t probes = 0;                // Sync Reads of every servo while they were dropped
+  std::uint32_t probes = 0;                // Sync Reads of every servo: after a good check, or while dropped
   std::uint32_t readmissions = 0;          // times a probe found them answering and they were asked again
 };
 
@@ -268,7 +269,7 @@ class ArmBus {
     kFailing,   // every servo asked, failed_reads_ reads in a row without a reading
     kChecking,  // this read asked the required servos alone
     kDropped,   // the extra servos are left out
-    kProbing,   // this read is the Sync Read of every servo
+    kProbing,   // this read is the Sync Read of every servo: after a good check, or while dropped
   };
 
   Result make_plan(ReadMode mode, std::size_t n, std::uint32_t reply_timeout_ns, std::uint32_t return_delay_us,
@@ -339,13 +340,12 @@ class ArmBus {
         return;
       case Fallback::kChecking:
         if (answered != 0) {
-          // The required servos' reply came back without the extra servos: one of them silenced the
-          // combined reply. Reported from this read on.
-          ++stats_.drops;
-          dropped_mask_ = extra_mask_;
-          out.dropped_mask = dropped_mask_;
-          fallback_ = Fallback::kDropped;
-          ticks_to_probe_ = probe_every_;
+          // The required servos' reply came back without the extra servos: one of them may have silenced
+          // the combined reply, or three faults in a row were noise. A Sync Read of every servo tells which
+          // (and gives the joints as any read does); only an extra servo seen silent there is dropped.
+          ++stats_.probes;
+          use_plan(plan_probe_);
+          fallback_ = Fallback::kProbing;
         } else {
           // Not an extra servo (a joint, or the bus): back to every servo, counting again, so that a silent
           // joint fails every read and stops the loop as it would without this.
@@ -368,13 +368,17 @@ class ArmBus {
         for (std::size_t i = plan_required_.servo_count; i < count_; ++i)
           all_extra_answered = all_extra_answered && out.servos[i].valid;
         if (all_extra_answered) {
-          ++stats_.readmissions;
+          if (dropped_mask_ != 0) ++stats_.readmissions;
           dropped_mask_ = 0;
           out.dropped_mask = 0;
           use_plan(plan_all_);
           failed_reads_ = 0;
           fallback_ = Fallback::kOff;
         } else {
+          // Reported from this read on.
+          if (dropped_mask_ == 0) ++stats_.drops;
+          dropped_mask_ = extra_mask_;
+          out.dropped_mask = dropped_mask_;
           use_plan(plan_required_);
           fallback_ = Fallback::kDropped;
           ticks_to_probe_ = probe_every_;
