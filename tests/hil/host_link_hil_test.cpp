@@ -151,10 +151,10 @@ TEST(HostLinkHil, ATriggerThatStopsAnsweringIsFlaggedAndTheJointsRunOn) {
   expect_trigger_flagged_and_joints_running(rig);
 }
 
-// The same under Fast Sync Read, the firmware's default, where the silent trigger first takes the one combined
-// reply with it: ArmBus loses 3 reads (check_after_failed_reads), finds the joints answering without the
-// trigger and drops it, and the joints run on; every state sent from then on has the trigger NaN and flagged.
-// Once the servo answers again, a probe (every 20 reads) brings it back and it is sent again.
+// The same under Fast Sync Read, the firmware's default, where the silent trigger first takes the one
+// combined reply with it: ArmBus loses 3 reads (check_after_failed_reads), finds the joints answering without
+// the trigger and drops it, and the joints run on; every state sent from then on has the trigger NaN and
+// flagged. Once the servo answers again, a probe (every 20 reads) brings it back and it is sent again.
 TEST(HostLinkHil, ATriggerThatStopsAnsweringUnderFastSyncReadIsDroppedFlaggedAndComesBack) {
   host::LeaderSessionOptions o;
   ASSERT_EQ(o.read_mode, dxl::ReadMode::kFastSyncRead);

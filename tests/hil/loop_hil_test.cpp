@@ -152,8 +152,8 @@ TEST(LoopHil, FastSyncReadLosesTheWholeReadForOneTickPerFault) {
             injected.corrupted + injected.dropped);
   EXPECT_LE(rig.app().faults().rejected_readings, s.probes);
   EXPECT_EQ(s.incomplete_reads, injected.corrupted + injected.dropped + s.probes);
-  EXPECT_EQ(s.missing_replies, 9u * rig.app().faults().bus_read_errors + rig.app().faults().rejected_readings +
-                                   s.probes);
+  EXPECT_EQ(s.missing_replies,
+            9u * rig.app().faults().bus_read_errors + rig.app().faults().rejected_readings + s.probes);
   EXPECT_EQ(rig.app().state(), firmware::AppState::kRunning);
   EXPECT_LT(worst, 0.02);  // every joint, not only joint3, is held a tick now and then
 }

@@ -71,8 +71,8 @@ std::uint16_t valid_mask(const dxl::ArmFeedback& f) {
 
 // The trigger goes silent: 3 reads fail (every servo's reading lost, the cost of one combined reply), the
 // check of the joints alone answers, the Sync Read after it finds the trigger silent and drops it, and from
-// then on every read has every joint and reports the trigger invalid and dropped, including the probe ticks. Once it answers again, the next probe (within 20 ticks)
-// asks it again and it reads valid every tick.
+// then on every read has every joint and reports the trigger invalid and dropped, including the probe ticks.
+// Once it answers again, the next probe (within 20 ticks) asks it again and it reads valid every tick.
 TEST(ArmBusSilentServo, ASilentExtraServoIsDroppedTheJointsReadOnAndItComesBackAfterAProbe) {
   Rig rig;
   ASSERT_EQ(rig.configure(kJoints), dxl::Result::kOk);

@@ -16,9 +16,9 @@
 // any read) tells whether an extra servo is silent; if one is, the extra servos are dropped from the request
 // (each read reports them invalid and in dropped_mask, so the caller sends NaN for them), and every
 // `probe_every_ticks` reads a probe asks them again; when all of them answer, the full request comes back.
-// If the required servos do not answer either, nothing is dropped: a
-// silent joint stops the loop as before (docs/dynamixel.md "A silent servo under Fast Sync Read"). The
-// normal tick pays one branch for this; the rest runs only on unusual reads.
+// If the required servos do not answer either, nothing is dropped: a silent joint stops the loop as before
+// (docs/dynamixel.md "A silent servo under Fast Sync Read"). The normal tick pays one branch for this; the
+// rest runs only on unusual reads.
 #pragma once
 
 #include <algorithm>
@@ -65,7 +65,7 @@ struct ArmBusStatistics {
   std::uint32_t missing_replies = 0;   // servo-ticks without a usable reading
   std::uint32_t writes = 0;
   std::uint32_t send_failures = 0;
-  std::uint32_t last_read_ns = 0;  // the last read transaction, request to last byte
+  std::uint32_t last_read_ns = 0;          // the last read transaction, request to last byte
   std::uint32_t required_only_checks = 0;  // Fast Sync Reads of the required servos alone, after failures
   std::uint32_t drops = 0;                 // times the extra servos were dropped from the Fast Sync Read
   std::uint32_t probes = 0;                // Sync Reads of every servo: after a good check, or while dropped
@@ -84,9 +84,9 @@ struct ArmBusConfig {
   // The first required_servos servos are the joints; the rest (the gripper trigger) may be dropped from a
   // Fast Sync Read when silent (above). 0: all are required, nothing is ever dropped.
   std::size_t required_servos = 0;
-  // 2026-12-17: 3 failed reads before the check, so that two corrupted replies in a row (noise) do not drop
-  // a servo that answers, and the joints lose at most 3 ticks, far from LeaderApp's 10. Probing every 20
-  // reads brings a returned trigger back within 20 ms, and costs a Sync Read's longer wait once per 20.
+  // 2026-12-17: 3 failed reads before the check, so that isolated faults (noise) cost no check and no probe,
+  // and a silent trigger costs the joints 3 ticks, far from LeaderApp's 10 in a row. Probing every 20 reads
+  // brings a returned trigger back within 20 ms, and costs a Sync Read's longer wait once per 20.
   std::uint32_t check_after_failed_reads = 3;
   std::uint32_t probe_every_ticks = 20;
 };
@@ -118,7 +118,8 @@ class ArmBus {
     failed_reads_ = 0;
     const std::size_t required = config.required_servos == 0 ? count_ : config.required_servos;
     if (required > count_) return Result::kBadArgument;
-    Result r = make_plan(config.read_mode, count_, config.reply_timeout_ns, config.return_delay_us, plan_all_);
+    Result r =
+        make_plan(config.read_mode, count_, config.reply_timeout_ns, config.return_delay_us, plan_all_);
     if (r != Result::kOk) return r;
     if (config.read_mode == ReadMode::kFastSyncRead && required < count_) {
       // The probe is a Sync Read of every servo: given at least the time its replies need, whatever
@@ -272,8 +273,8 @@ class ArmBus {
     kProbing,   // this read is the Sync Read of every servo: after a good check, or while dropped
   };
 
-  Result make_plan(ReadMode mode, std::size_t n, std::uint32_t reply_timeout_ns, std::uint32_t return_delay_us,
-                   ReadPlan& plan) {
+  Result make_plan(ReadMode mode, std::size_t n, std::uint32_t reply_timeout_ns,
+                   std::uint32_t return_delay_us, ReadPlan& plan) {
     const auto ids = std::span<const std::uint8_t>(ids_.data(), n);
     const EncodeResult r =
         mode == ReadMode::kFastSyncRead
@@ -568,8 +569,8 @@ class ArmBus {
   Clock& clock_;
   std::array<std::uint8_t, kMaxArmServos> ids_{};
   std::size_t count_ = 0;
-  std::size_t asked_ = 0;       // the servos this read asks: the first asked_ of ids_
-  std::size_t next_reply_ = 0;  // where on_event() looks first for the servo that answered
+  std::size_t asked_ = 0;                    // the servos this read asks: the first asked_ of ids_
+  std::size_t next_reply_ = 0;               // where on_event() looks first for the servo that answered
   ReadMode mode_ = ReadMode::kFastSyncRead;  // this read's (a probe is a Sync Read)
   std::uint32_t timeout_ns_ = 0;
   std::uint32_t vanish_after_ = 5;
