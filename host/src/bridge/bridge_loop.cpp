@@ -88,7 +88,7 @@ void BridgeLoop::add_local_requests() {
   // Stamped 0: they sort before the wake's received frames (the e-stop acts before the states with it).
   auto add = [&](const hal::CanFrame& f, bool to_leaders) {
     if (event_count_ < events_.size())
-      events_[event_count_++] = Event{Bus::kLeader, 0, ReceivedCanFrame{f, 0}, false};
+      events_[event_count_++] = Event{Bus::kLeader, 0, ReceivedCanFrame{f, 0}};
     if (to_leaders && !leader_.send(f)) ++send_failures_;
   };
   hal::CanFrame f;
@@ -111,48 +111,18 @@ void BridgeLoop::collect() {
   ReceivedCanFrame rx;
   while (event_count_ < events_.size() && leader_.receive(rx)) {
     rx.rx_time_ns += session_offset_ns_;
-    events_[event_count_++] = Event{Bus::kLeader, 0, rx, false};
+    events_[event_count_++] = Event{Bus::kLeader, 0, rx};
   }
   for (int i = 0; i < follower_count_; ++i)
     while (event_count_ < events_.size() && follower_[static_cast<std::size_t>(i)]->receive(rx)) {
       rx.rx_time_ns += session_offset_ns_;
-      events_[event_count_++] = Event{Bus::kFollower, i, rx, false};
+      events_[event_count_++] = Event{Bus::kFollower, i, rx};
     }
   // Receive-timestamp order across the channels (insertion sort: a handful of frames per wake, mostly
   // sorted already).
   for (std::size_t i = 1; i < event_count_; ++i)
     for (std::size_t j = i; j > 0 && events_[j].rx.rx_time_ns < events_[j - 1].rx.rx_time_ns; --j)
       std::swap(events_[j], events_[j - 1]);
-}
-
-void BridgeLoop::mark_superseded() {
-  // More than kMaxStatesPerArmPerWake LeaderStates of one arm in a wake: the thread fell behind (a stall) and
-  // the leader's frames queued. Only the newest is stepped, so the arm goes to the newest state through the
-  // limiter once; the older ones would be stepped at the same time (moving nothing) and sent back to back, a
-  // burst of identical commands on the follower bus. A few at once (the leader's frames bunched by the bus or
-  // a USB adapter) are all stepped, so each is commanded as before.
-  std::array<std::size_t, 2> waiting{};
-  auto arm_of = [](const Event& e, std::size_t& arm) {
-    if (e.bus != Bus::kLeader || e.rx.frame.extended) return false;
-    for (const link::Arm a : {link::Arm::kLeft, link::Arm::kRight})
-      if (e.rx.frame.id == link::frame_id(a, link::Message::kLeaderState)) {
-        arm = static_cast<std::size_t>(a);
-        return true;
-      }
-    return false;
-  };
-  std::size_t arm = 0;
-  for (std::size_t i = 0; i < event_count_; ++i)
-    if (arm_of(events_[i], arm)) ++waiting[arm];
-  std::array<bool, 2> newer_seen{};
-  for (std::size_t i = event_count_; i-- > 0;) {
-    if (!arm_of(events_[i], arm) || waiting[arm] <= kMaxStatesPerArmPerWake) continue;
-    if (newer_seen[arm]) {
-      events_[i].superseded = true;
-      ++superseded_states_[arm];
-    }
-    newer_seen[arm] = true;
-  }
 }
 
 void BridgeLoop::handle_output(const OutputFrame& o, std::uint64_t pipeline_ns) {
@@ -218,7 +188,6 @@ void BridgeLoop::publish_report(std::uint64_t now_ns) {
   report_.send_failures = send_failures_;
   report_.stalls = stalls_;
   report_.longest_stall_ns = longest_stall_ns_;
-  report_.superseded_states = superseded_states_;
   window_start_ns_ = now_ns;
   report_requested_.store(false);
   report_ready_.store(true);
@@ -274,7 +243,6 @@ void BridgeLoop::run(const std::atomic<bool>& stop) {
     event_count_ = 0;
     add_local_requests();
     collect();
-    mark_superseded();
     now = now_ns();
     if (deadline != std::numeric_limits<std::uint64_t>::max() && now > deadline + period_ns_) ++late_wakeups_;
     if (now > planned_wake_ns + kStallPeriods * period_ns_) {
@@ -293,7 +261,6 @@ void BridgeLoop::run(const std::atomic<bool>& stop) {
     const std::uint64_t earliest_t = wake_t > period_ns_ ? wake_t - period_ns_ : 0;
     for (std::size_t i = 0; i < event_count_; ++i) {
       const Event& e = events_[i];
-      if (e.superseded) continue;
       const std::uint64_t t =
           std::max(to_log_resolution(std::clamp(e.rx.rx_time_ns, earliest_t, wake_t)), pipeline_time_ns);
       pipeline_time_ns = t;
@@ -423,11 +390,10 @@ std::string format_report(const LoopReport& r, const std::array<bool, 2>& arms_e
     std::snprintf(
         line, sizeof line,
         "loop   late wake-ups %llu  send failures %llu  output overflows %llu  stalls %llu (longest "
-        "%.1f ms)  superseded states %llu  time jumps %llu\n",
+        "%.1f ms)  time jumps %llu\n",
         static_cast<unsigned long long>(r.late_wakeups), static_cast<unsigned long long>(r.send_failures),
         static_cast<unsigned long long>(r.pipeline.output_overflows),
         static_cast<unsigned long long>(r.stalls), static_cast<double>(r.longest_stall_ns) * 1e-6,
-        static_cast<unsigned long long>(r.superseded_states[0] + r.superseded_states[1]),
         static_cast<unsigned long long>(r.pipeline.time_jumps));
     out += line;
   }

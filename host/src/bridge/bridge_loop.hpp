@@ -7,12 +7,11 @@
 // Time (docs/bridge.md, "Time"): the loop's clock is the session clock, CLOCK_MONOTONIC shifted by one
 // constant, wall - monotonic, read when the loop is made. It never steps, and its readings look like wall
 // time, so the log is a valid candump log with the session's real times. Every input is given to the
-// pipeline at the time the loop processes it (the wake's session time), not at its receive stamp: the
-// safety filter's velocity limit then holds per unit of send time even when frames queued during a stall
-// of this thread. Receive stamps (monotonic, converted) only order the frames of one wake and feed the
-// latency statistics. After a stall (more than kMaxStatesPerArmPerWake states of an arm waiting) only the
-// newest LeaderState of the arm is taken (the older ones are counted, not stepped), and the pipeline jumps
-// over missed deadlines in one step (advance_to).
+// pipeline at its receive stamp bounded to [wake - period, wake]: the steps are as evenly spaced as the
+// leader sent them, and frames that queued during a stall of this thread are all taken at one time (a period
+// before the wake), so the safety filter's velocity limit holds per unit of send time: the queued states
+// move the command once, toward the newest. The pipeline jumps over deadlines missed by more than a period
+// in one step (advance_to), and the bridge's own absence is not taken for the leader's silence.
 //
 // Logging is deterministic on purpose: an input is recorded with the pipeline time it was given, an output
 // with the pipeline time that produced it (the input's time or the deadline), not with the send time. A
@@ -93,8 +92,6 @@ struct LoopReport {
   std::uint64_t send_failures = 0;
   std::uint64_t stalls = 0;            // wakes more than kStallPeriods periods later than planned
   std::uint64_t longest_stall_ns = 0;  // the worst of them (since start)
-  // Per arm: LeaderStates not stepped because more than kMaxStatesPerArmPerWake of the arm came in one wake.
-  std::array<std::uint64_t, 2> superseded_states{};
 };
 
 // The loop's clock sources, injectable so that a test can step the wall clock under a live loop.
@@ -115,10 +112,6 @@ class BridgeLoop {
   std::uint64_t now_ns() const { return clocks_.monotonic_ns() + session_offset_ns_; }
   // A wake this many periods later than the loop asked for is a stall (counted, LoopReport::stalls).
   static constexpr std::uint64_t kStallPeriods = 2;
-  // More LeaderStates of one arm than this in one wake: only the newest is stepped (mark_superseded). 4
-  // covers frames bunched by a USB CAN adapter (1 ms USB frames: ~2 per arm at 1 kHz) with room; a stall's
-  // queue is far longer (2026-12-17).
-  static constexpr std::size_t kMaxStatesPerArmPerWake = 4;
 
   // The loop; returns when stop becomes true (checked at least every 10 ms).
   void run(const std::atomic<bool>& stop);
@@ -139,9 +132,7 @@ class BridgeLoop {
     Bus bus = Bus::kLeader;
     int follower_index = 0;
     ReceivedCanFrame rx{};  // rx_time_ns on the session clock
-    bool superseded = false;
   };
-  void mark_superseded();
   void collect();
   void add_local_requests();
   void handle_output(const OutputFrame& o, std::uint64_t pipeline_ns);
@@ -168,7 +159,6 @@ class BridgeLoop {
   std::uint64_t send_failures_ = 0;
   std::uint64_t stalls_ = 0;
   std::uint64_t longest_stall_ns_ = 0;
-  std::array<std::uint64_t, 2> superseded_states_{};
   std::uint64_t window_start_ns_ = 0;
 
   std::atomic<bool> estop_requested_{false}, reset_requested_{false}, engage_requested_{false},

@@ -94,11 +94,7 @@ TEST(BridgeLoop, RelaysALiveSessionAndItsRecordingReplaysIdentically) {
     // The estimate is off by at most half the round trip (plus the reply's own queueing on a loaded machine).
     EXPECT_NEAR(static_cast<double>(p.leader_minus_host_us), kLeaderAhead_us,
                 static_cast<double>(p.time_sync_round_trip_us) / 2 + 2000.0);
-    // ~1200 states minus start-up, each stepped (one command) or, when the loop found several of the arm
-    // waiting in one wake (more than 4: this test's leader thread is delayed and catches up under load),
-    // superseded.
-    EXPECT_GT(p.commands_sent + report.superseded_states[k], 900u) << k;
-    EXPECT_GT(p.commands_sent, 300u) << k;
+    EXPECT_GT(p.commands_sent, 900u) << k;  // ~1200 ticks minus start-up, every state stepped
     EXPECT_EQ(p.state, BridgeState::kEstop);
     EXPECT_GT(report.arms[k].bridge_latency.count(), 500u);
     EXPECT_GT(report.arms[k].end_to_end_latency.count(), 500u);

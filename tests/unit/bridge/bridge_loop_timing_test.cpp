@@ -168,8 +168,10 @@ TEST(BridgeLoopTiming, AfterAStallTheCommandMovesWithinTheVelocityLimitPerSendTi
 
   EXPECT_GE(report.stalls, 2u);
   EXPECT_GE(report.longest_stall_ns, 150'000'000u);  // the 200 ms stall (less what the wake had planned)
-  // ~200 queued states per arm, of which only the newest of each wake was stepped.
-  EXPECT_GE(report.superseded_states[0], 150u);
+  // ~200 states per arm queued in the long stall, every one still stepped (commanded): none lost, and the
+  // send-time bound below holds because they were all taken at one time.
+  EXPECT_EQ(report.validator[0].missed_frames, 0u);
+  EXPECT_GE(report.pipeline.arms[0].commands_sent, static_cast<std::uint64_t>(kTicks) - 100u);
   EXPECT_GE(report.pipeline.time_jumps, 1u);  // the missed hold deadlines were not walked
   const std::string text = format_report(report, {true, true}, "can0", {"simfollower", ""});
   EXPECT_NE(text.find("stalls"), std::string::npos) << text;
