@@ -36,6 +36,19 @@ struct HostLinkStatistics {
   std::uint32_t trigger_readings_rejected = 0;
 };
 
+// now_ns / 1000 modulo 2^32 (the link's microsecond fields wrap), exactly, in 32-bit operations: the M4
+// divides a uint64 in a libgcc call (~50 instructions), this takes ~15. With n = ns / 8 = h * 2^32 + l,
+// ns / 1000 = n / 125, and modulo 2^32 that is (h % 125 * 2^32 + l) / 125, where 2^32 = 125 * 34359738 + 46
+// and l = 125 * (l / 125) + l % 125 (tests/hil/host_link_hil_test.cpp compares it with the division).
+constexpr std::uint32_t microseconds_mod_2p32(std::uint64_t ns) {
+  const std::uint64_t n = ns >> 3;
+  const auto h_rem = static_cast<std::uint32_t>(n >> 32) % 125u;
+  const auto l = static_cast<std::uint32_t>(n);
+  const std::uint32_t l_quot = l / 125u;
+  const std::uint32_t l_rem = l - 125u * l_quot;
+  return h_rem * 34'359'738u + l_quot + (h_rem * 46u + l_rem) / 125u;
+}
+
 template <hal::CanPort Port, typename App>
 class HostLink {
  public:
@@ -138,9 +151,11 @@ class HostLink {
       ++stats_.trigger_readings_rejected;
       trigger_rejected_ = true;
     }
-    link::LeaderState s;
+    // Members, not locals: a fresh LeaderState and CanFrame are zeroed on construction (two memsets of ~100
+    // bytes a tick) and every field that changes is written below anyway.
+    link::LeaderState& s = state_;
     s.sequence = sequence_++;
-    s.leader_time_us = static_cast<std::uint32_t>(now_ns / 1000);
+    s.leader_time_us = microseconds_mod_2p32(now_ns);
     const auto& cmd = app_.last_command();
     auto& core = app_.leader_core();
     s.shc_enabled = core.shc().enabled();
@@ -165,7 +180,7 @@ class HostLink {
     s.position_rad[kTrigger] = trigger ? raw.trigger_position_rad : std::nanf("");
     s.velocity_rad_s[kTrigger] = trigger ? raw.trigger_velocity_rad_s : std::nanf("");
     s.current_lsb[kTrigger] = trigger ? raw.trigger_current_lsb : link::kNotAvailable;
-    hal::CanFrame frame;
+    hal::CanFrame& frame = frame_;
     if (!config_.classic_can) {
       if (link::encode(config_.arm, s, frame) == link::LinkStatus::kOk && send(frame)) ++stats_.states_sent;
     } else if (s.sequence % 3 == 0) {
@@ -218,9 +233,8 @@ class HostLink {
                                       (trigger_rejected_ ? 1u << (link::kLinkJoints - 1) : 0u));
   }
 
-  static float clamp_nan(float v, float bound) {
-    return std::isfinite(v) && std::fabs(v) < bound ? v : std::nanf("");
-  }
+  // NaN unless finite and within the bound: NaN and +-inf fail the comparison (one test, not two, per value).
+  static float clamp_nan(float v, float bound) { return std::fabs(v) < bound ? v : std::nanf(""); }
 
   static link::LeaderAppState to_link_state(AppState s) {
     switch (s) {
@@ -254,6 +268,8 @@ class HostLink {
   std::uint16_t reported_faults_ = 0;
   bool trigger_rejected_ = false;
   BootDecision boot_{};
+  link::LeaderState state_{};  // publish()'s, see there
+  hal::CanFrame frame_{};
 };
 
 }  // namespace airec::firmware

@@ -6,6 +6,7 @@
 #   instructions per tick: N (target ≤ 5000)
 #   instructions per tick, codec + SHC + gravity: N (target ≤ 5000: ...)
 #   instructions per whole tick: N (target ≤ 5000: ...)
+#     ... the rest of the whole tick (outside codec + core), over N ticks: min, mean, max
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 "$here/build_and_run.sh" build >/dev/null

@@ -227,9 +227,14 @@ count_between() {
 #    and bench_codec_end without the validation and the current checks between them (the plugin's pause= and
 #    resume= markers). Met since 2026-12-12 (max 4888), so held to the issue's 5000 like the core step;
 #  - the whole tick in the tick-bench image: the above plus validation, stage watchdog, loop accounting,
-#    clock reads and the LeaderState encode. Not met, so held to a regression ceiling (7,500: the max of
-#    2026-12-12, 7023, plus ~7 %), and said so.
-whole_tick_ceiling=7500
+#    clock reads and the LeaderState encode, against the same 5000 target (issue 10, item 8). Not met
+#    (2026-12-17: max 6337 after the encode lost its roundf calls and memsets, 7041 before), so also held to
+#    a regression ceiling, 6,800: that max plus ~7 %, and above the 6,489 the whole tick would reach if the
+#    codec + core rose to its own 5000 ceiling;
+#  - the rest of the whole tick, the part outside codec + core (validation, current checks, stage watchdog,
+#    loop accounting, clock reads, the host link's LeaderState encode): the whole-tick bracket with the codec
+#    and core pieces paused, so that each stage's share is printed, not inferred.
+whole_tick_ceiling=6800
 codec_core_ceiling=$ticks_instruction_budget
 step_bench() {
   need qemu-system-arm arm-none-eabi-nm timeout "${CC:-gcc}"
@@ -248,11 +253,17 @@ step_bench() {
   codec=$(count_between "$bench_image" bench_codec_begin bench_codec_end "AIREC TICK BENCH PASS" "$plugin" \
             pause=bench_codec_pause resume=bench_tick_begin pause=bench_tick_end resume=bench_codec_resume) ||
     return 1
+  local rest
+  rest=$(count_between "$bench_image" bench_full_tick_begin bench_full_tick_end "AIREC TICK BENCH PASS" "$plugin" \
+           pause=bench_codec_begin resume=bench_codec_pause pause=bench_tick_begin resume=bench_tick_end \
+           pause=bench_codec_resume resume=bench_codec_end) || return 1
   local passes min mean max fpasses fmin fmean fmax bpasses bmin bmean bmax cpasses cmin cmean cmax
+  local rpasses rmin rmean rmax
   read -r passes min mean max <<<"$core"
   read -r fpasses fmin fmean fmax <<<"$full"
   read -r bpasses bmin bmean bmax <<<"$core_in_bench"
   read -r cpasses cmin cmean cmax <<<"$codec"
+  read -r rpasses rmin rmean rmax <<<"$rest"
   echo "instructions per tick: $max (target ≤ $ticks_instruction_budget)"
   echo "  one LeaderCore<float>::step (gravity + SHC + Goal Current, 8 joints) over $passes ticks of the self-test:" \
        "min $min, mean $mean, max $max"
@@ -269,9 +280,11 @@ step_bench() {
   echo "  Fast Sync Read decode of 9 servos + validation + core step + Sync Write encode + LeaderState encode, over" \
        "$fpasses ticks of the tick bench: min $fmin, mean $fmean, max $fmax; of which the core step min $bmin," \
        "mean $bmean, max $bmax"
+  echo "  the rest of the whole tick (validation, current checks, watchdog, loop accounting, clock reads," \
+       "LeaderState encode), over $rpasses ticks: min $rmin, mean $rmean, max $rmax"
   echo "  instructions counted by a QEMU TCG plugin, not cycles"
   if [ "$passes" -gt 0 ] && [ "$max" -le "$ticks_instruction_budget" ] && [ "$fpasses" -gt 0 ] &&
-     [ "$fmax" -le "$whole_tick_ceiling" ] && [ "$bpasses" -eq "$fpasses" ] && [ "$cpasses" -eq "$fpasses" ] &&
+     [ "$fmax" -le "$whole_tick_ceiling" ] && [ "$bpasses" -eq "$fpasses" ] && [ "$cpasses" -eq "$fpasses" ] && [ "$rpasses" -eq "$fpasses" ] &&
      [ "$cmax" -le "$codec_core_ceiling" ]; then
     echo "BENCH OK"
   else

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <random>
+#include <vector>
 
 #include "airec/sim/can_bus.hpp"
 #include "app/host_link.hpp"
@@ -53,6 +56,21 @@ struct LinkRig {
     host_port.send(f);
   }
 };
+
+// The LeaderState's leader time without the 64-bit division (the leader's instruction budget): equal to
+// now_ns / 1000 modulo 2^32 at the ends of each 32-bit half, around every wrap of the microsecond field, and
+// on a million random readings over the whole uint64 range.
+TEST(HostLinkHil, LeaderTimeInMicrosecondsIsExactlyTheDivision) {
+  const auto want = [](std::uint64_t ns) { return static_cast<std::uint32_t>(ns / 1000); };
+  std::vector<std::uint64_t> cases = {0, 1, 7, 8, 999, 1000, 1001, 0xFFFF'FFFFull, 0x1'0000'0000ull,
+                                      0x1'0000'0007ull, ~0ull, ~0ull - 999, ~0ull - 1000};
+  for (std::uint64_t wrap = 1; wrap < 2000; ++wrap)  // the microsecond field wraps every 2^32 us
+    for (const std::int64_t d : {-1001, -1000, -999, -1, 0, 1, 999, 1000})
+      cases.push_back(wrap * 1000ull * (1ull << 32) + static_cast<std::uint64_t>(d));
+  std::mt19937_64 rng(11);
+  for (int i = 0; i < 1'000'000; ++i) cases.push_back(rng() >> (rng() % 64));
+  for (const std::uint64_t ns : cases) ASSERT_EQ(firmware::microseconds_mod_2p32(ns), want(ns)) << ns;
+}
 
 TEST(HostLinkHil, PublishesTheStateEveryTick) {
   LinkRig rig;

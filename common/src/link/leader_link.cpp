@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "airec/core/actuator.hpp"
 #include "airec/link/wire_fields.hpp"
 
 namespace airec::link {
@@ -12,15 +13,21 @@ using hal::CanFrame;
 
 using namespace wire;
 
-// A scaled value into int16, refusing what does not fit; NaN means "not available".
+// A scaled value into int16, refusing what does not fit; NaN means "not available". Rounds half away from
+// zero, bit-identical to std::round(value / per_lsb) (tests/unit/link: every half-LSB and its neighbours),
+// without newlib's roundf call: ~16 instructions on the Cortex-M4F, and the LeaderState encode made 18 of
+// them per tick (docs/firmware.md, "Instructions per tick").
 bool scale(float value, float per_lsb, std::int16_t& out) {
-  if (std::isnan(value)) {
+  const float x = value / per_lsb;
+  // round(x) in (-32768, 32767] exactly when |x| < 32767.5 (round(-32767.5) is -32768, refused as before);
+  // NaN and +-inf fail it too, so the common case costs one test. That bound is below 2^23, the rounding's
+  // precondition.
+  if (!(std::fabs(x) < 32767.5f)) {
+    if (!std::isnan(value)) return false;
     out = kNotAvailable;
     return true;
   }
-  const float lsb = std::round(value / per_lsb);
-  if (!(lsb > -32768.0f && lsb <= 32767.0f)) return false;
-  out = static_cast<std::int16_t>(lsb);
+  out = static_cast<std::int16_t>(core::detail::round_half_away_from_zero_to_int_below_2p23(x));
   return true;
 }
 float unscale(std::int16_t raw, float per_lsb) {
@@ -58,7 +65,15 @@ const char* to_string(LinkStatus s) {
 // 4-7 app state) | 2-3 sequence | 4-7 leader time us | 8-9 fault flags | 10-27 positions | 28-45 velocities |
 // 46-63 currents, 9 x int16 each.
 LinkStatus encode(Arm arm, const LeaderState& s, CanFrame& f) {
-  start(f, frame_id(arm, Message::kLeaderState), true, kStateLength);
+  // Every one of the 64 data bytes is written below, so the frame's header is set without start()'s clearing
+  // of the data (the encode runs every tick on the leader, within its instruction budget).
+  f.id = frame_id(arm, Message::kLeaderState);
+  f.extended = false;
+  f.fd = true;
+  f.bit_rate_switch = true;
+  f.length_bytes = kStateLength;
+  static_assert(kStateLength == hal::kCanFdMaxBytes && 46 + 2 * kLinkJoints == kStateLength,
+                "the fields below cover the whole frame");
   f.data[0] = kProtocolVersion;
   f.data[1] = static_cast<std::uint8_t>((s.shc_enabled ? 1u : 0u) | (s.shc_transitioning ? 2u : 0u) |
                                         (s.gravity_feedforward ? 4u : 0u) | (s.servo_native ? 8u : 0u) |

@@ -84,6 +84,80 @@ TEST(LeaderLink, EncoderRefusesValuesThatDoNotFit) {
   EXPECT_EQ(encode(Arm::kLeft, s, f), LinkStatus::kOutOfRange);
 }
 
+// The encoder's rounding (no roundf since 2026-12-17, for the leader's instruction budget) against the rule
+// it replaced, written out here: lsb = std::round(value / per_lsb), refused unless -32768 < lsb <= 32767.
+// Every LSB's half-way point and its float neighbours, the LSB itself, and the ends of the range, for the
+// positions (1e-4 rad) and the velocities (1e-3 rad/s); the raw int16 on the wire must be what the old rule
+// gave, or the frame refused exactly where it refused.
+TEST(LeaderLink, StateEncodeRoundsExactlyAsStdRound) {
+  auto reference = [](float value, float per_lsb, std::int16_t& raw) {
+    const float lsb = std::round(value / per_lsb);
+    if (!(lsb > -32768.0f && lsb <= 32767.0f)) return false;
+    raw = static_cast<std::int16_t>(lsb);
+    return true;
+  };
+  int checked = 0, refused = 0;
+  auto check = [&](float position, float velocity) {
+    LeaderState s = sample_state();
+    s.position_rad[3] = position;
+    s.velocity_rad_s[6] = velocity;
+    std::int16_t want_p = 0, want_v = 0;
+    const bool fits = reference(position, kPositionPerLsb_rad, want_p) &&
+                      reference(velocity, kVelocityPerLsb_rad_s, want_v);
+    hal::CanFrame f;
+    const LinkStatus st = encode(Arm::kLeft, s, f);
+    if (!fits) {
+      ++refused;
+      return st == LinkStatus::kOutOfRange;
+    }
+    ++checked;
+    const auto raw = [&](int at) {
+      return static_cast<std::int16_t>(f.data[static_cast<std::size_t>(at)] |
+                                       (f.data[static_cast<std::size_t>(at + 1)] << 8));
+    };
+    return st == LinkStatus::kOk && raw(10 + 2 * 3) == want_p && raw(28 + 2 * 6) == want_v;
+  };
+  for (int k = -32770; k <= 32770; ++k) {
+    for (const float per_lsb : {kPositionPerLsb_rad, kVelocityPerLsb_rad_s}) {
+      const float half = (static_cast<float>(k) + 0.5f) * per_lsb;
+      const float on = static_cast<float>(k) * per_lsb;
+      for (const float v : {half, std::nextafter(half, 1e9f), std::nextafter(half, -1e9f), on,
+                            std::nextafter(on, 1e9f), std::nextafter(on, -1e9f)}) {
+        const bool is_position = per_lsb == kPositionPerLsb_rad;
+        ASSERT_TRUE(check(is_position ? v : 0.25f, is_position ? 0.5f : v)) << per_lsb << " " << v;
+      }
+    }
+  }
+  for (const float v : {3.27675f, -3.27675f, 3.2767f, -3.2768f, -3.27675f, 0.0f, -0.0f, 0.00005f, -0.00005f})
+    ASSERT_TRUE(check(v, 0.0f)) << v;
+  // Both kinds ran: values within the wire's range, and refusals beyond it.
+  EXPECT_GT(checked, 700'000);
+  EXPECT_GT(refused, 20);
+}
+
+// The state encode writes the whole frame (it no longer clears it first): a frame full of other bytes and a
+// fresh one encode to the same header and 64 data bytes.
+TEST(LeaderLink, StateEncodeOverwritesEveryByteOfAUsedFrame) {
+  const LeaderState in = sample_state();
+  hal::CanFrame fresh, used;
+  used.id = 0x7FF;
+  used.extended = true;
+  used.fd = false;
+  used.bit_rate_switch = false;
+  used.length_bytes = 3;
+  used.data.fill(0xA5);
+  ASSERT_EQ(encode(Arm::kLeft, in, fresh), LinkStatus::kOk);
+  ASSERT_EQ(encode(Arm::kLeft, in, used), LinkStatus::kOk);
+  EXPECT_EQ(used.id, fresh.id);
+  EXPECT_EQ(used.extended, fresh.extended);
+  EXPECT_EQ(used.fd, fresh.fd);
+  EXPECT_EQ(used.bit_rate_switch, fresh.bit_rate_switch);
+  EXPECT_EQ(used.length_bytes, fresh.length_bytes);
+  EXPECT_EQ(used.data, fresh.data);
+  LeaderState out;
+  EXPECT_EQ(decode(Arm::kLeft, used, out), LinkStatus::kOk);
+}
+
 TEST(LeaderLink, CommandsRoundTripAndRejectReservedBits) {
   hal::CanFrame f;
   ShcCommand c{true, 0, 0x00FF}, c2;

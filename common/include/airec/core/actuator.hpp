@@ -35,6 +35,14 @@ constexpr const ActuatorSpec* find_actuator_spec(std::uint16_t model_number) {
 }
 
 namespace detail {
+// The same rounding to an integer, for |x| < 2^23 (callers check a narrower range first), without a branch:
+// the remainder r = x - trunc(x) is exact and in (-1, 1), 2r is exact, and trunc(2r) is +-1 exactly when
+// |r| >= 0.5, else 0. Eight instructions on the M4F.
+inline std::int32_t round_half_away_from_zero_to_int_below_2p23(float x) {
+  const auto t = static_cast<std::int32_t>(x);  // toward zero
+  const float twice_remainder = 2.0f * (x - static_cast<float>(t));
+  return t + static_cast<std::int32_t>(twice_remainder);
+}
 // std::round for floats below 2^23 in magnitude (the only ones with a fraction), without newlib's roundf
 // call: 16 instructions per joint on the M4F (2026-12-12). Equal to std::round for every finite float but
 // the sign of a zero result (the callers convert to an integer).

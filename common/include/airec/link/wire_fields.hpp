@@ -3,22 +3,34 @@
 // fields.
 #pragma once
 
+#include <bit>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 
 #include "airec/hal/can_frame.hpp"
 #include "airec/link/leader_link.hpp"
 
 namespace airec::link::wire {
 
+// On a little-endian machine (the Cortex-M4, x86, ARM64) the field is copied as it is: one halfword or word
+// store instead of two or four byte stores, ~80 instructions a LeaderState on the M4 (docs/firmware.md).
 inline void put_u16(hal::CanFrame& f, int at, std::uint16_t v) {
-  f.data[static_cast<std::size_t>(at)] = static_cast<std::uint8_t>(v & 0xFF);
-  f.data[static_cast<std::size_t>(at + 1)] = static_cast<std::uint8_t>(v >> 8);
+  if constexpr (std::endian::native == std::endian::little) {
+    std::memcpy(&f.data[static_cast<std::size_t>(at)], &v, sizeof v);
+  } else {
+    f.data[static_cast<std::size_t>(at)] = static_cast<std::uint8_t>(v & 0xFF);
+    f.data[static_cast<std::size_t>(at + 1)] = static_cast<std::uint8_t>(v >> 8);
+  }
 }
 inline void put_u32(hal::CanFrame& f, int at, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i)
-    f.data[static_cast<std::size_t>(at + i)] = static_cast<std::uint8_t>(v >> (8 * i));
+  if constexpr (std::endian::native == std::endian::little) {
+    std::memcpy(&f.data[static_cast<std::size_t>(at)], &v, sizeof v);
+  } else {
+    for (int i = 0; i < 4; ++i)
+      f.data[static_cast<std::size_t>(at + i)] = static_cast<std::uint8_t>(v >> (8 * i));
+  }
 }
 inline std::uint16_t get_u16(const hal::CanFrame& f, int at) {
   return static_cast<std::uint16_t>(f.data[static_cast<std::size_t>(at)] |
