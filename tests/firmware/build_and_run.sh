@@ -228,9 +228,9 @@ count_between() {
 #    resume= markers). Met since 2026-12-12 (max 4888), so held to the issue's 5000 like the core step;
 #  - the whole tick in the tick-bench image: the above plus validation, stage watchdog, loop accounting,
 #    clock reads and the LeaderState encode, against the same 5000 target (issue 10, item 8). Not met
-#    (2026-12-17: max 6337 after the encode lost its roundf calls and memsets, 7041 before), so also held to
-#    a regression ceiling, 6,800: that max plus ~7 %, and above the 6,489 the whole tick would reach if the
-#    codec + core rose to its own 5000 ceiling;
+#    (2026-12-17: max 6259 after the encode lost its roundf calls and memsets, 7041 before), so also held to
+#    a regression ceiling, 6,800: that max plus ~9 %, and above the 6,485 the whole tick would reach if the
+#    codec + core (4774) rose to its own 5000 ceiling;
 #  - the rest of the whole tick, the part outside codec + core (validation, current checks, stage watchdog,
 #    loop accounting, clock reads, the host link's LeaderState encode): the whole-tick bracket with the codec
 #    and core pieces paused, so that each stage's share is printed, not inferred.

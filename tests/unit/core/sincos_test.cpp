@@ -74,11 +74,14 @@ TEST(SinCosDouble, IsExactlyTheLibrary) {
   }
 }
 
+// The integer rounding of the Goal Current and the LeaderState encode (2026-12-17; a float-returning version
+// before), on its domain |x| < 2^23.
 TEST(FloatRounding, EqualsStdRoundOnEveryHalfAndNeighbour) {
   auto same = [](float x) {
+    if (!(std::fabs(x) < 8388608.0f)) return true;  // outside the domain: the callers never pass it
     const float want = std::round(x);
-    const float got = detail::round_half_away_from_zero(x);
-    return want == got || (std::isnan(want) && std::isnan(got));
+    const std::int32_t got = detail::round_half_away_from_zero_to_int_below_2p23(x);
+    return static_cast<float>(got) == want;
   };
   for (int i = -40000; i <= 40000; ++i) {
     const float h = static_cast<float>(i) + 0.5f;
@@ -93,7 +96,8 @@ TEST(FloatRounding, EqualsStdRoundOnEveryHalfAndNeighbour) {
     std::memcpy(&x, &bits, sizeof x);
     ASSERT_TRUE(same(x)) << x;
   }
-  for (const float x : {0.49999997f, -0.49999997f, 8388607.5f, -8388607.5f, 8388608.0f, 1e30f})
+  for (const float x : {0.49999997f, -0.49999997f, 8388607.5f, -8388607.5f, 8388607.0f, -8388607.0f,
+                        4194303.5f, -4194303.5f})
     EXPECT_TRUE(same(x)) << x;
 }
 
@@ -106,6 +110,14 @@ TEST(FloatRounding, GoalCurrentUnchangedOverTheTorqueRange) {
     ASSERT_EQ(torque_to_goal_current_lsb<float>(kXm430W350, tau_Nm), static_cast<std::int16_t>(lsb))
         << tau_Nm;
   }
+  // Far beyond the limit, where the integer path takes +-2^15 for the value (2026-12-17): still the limit.
+  for (const float tau_Nm : {1e3f, -1e3f, 1e6f, -1e6f, 3.0e38f, -3.0e38f}) {
+    const float sign = tau_Nm > 0.0f ? 1.0f : -1.0f;
+    EXPECT_EQ(torque_to_goal_current_lsb<float>(kXm430W350, tau_Nm), static_cast<std::int16_t>(sign * 1193.0f))
+        << tau_Nm;
+  }
+  EXPECT_EQ(torque_to_goal_current_lsb<float>(kXm430W350, std::nanf("")), 0);
+  EXPECT_EQ(torque_to_goal_current_lsb<float>(kXm430W350, INFINITY), 0);
 }
 
 TEST(TicksToRadFloat, EqualsTheInt64Conversion) {

@@ -35,24 +35,14 @@ constexpr const ActuatorSpec* find_actuator_spec(std::uint16_t model_number) {
 }
 
 namespace detail {
-// The same rounding to an integer, for |x| < 2^23 (callers check a narrower range first), without a branch:
+// std::round to an integer for floats below 2^23 in magnitude (the only ones with a fraction; callers check a
+// narrower range first), without newlib's roundf call (~16 instructions on the M4F) and without a branch:
 // the remainder r = x - trunc(x) is exact and in (-1, 1), 2r is exact, and trunc(2r) is +-1 exactly when
 // |r| >= 0.5, else 0. Eight instructions on the M4F.
 inline std::int32_t round_half_away_from_zero_to_int_below_2p23(float x) {
   const auto t = static_cast<std::int32_t>(x);  // toward zero
   const float twice_remainder = 2.0f * (x - static_cast<float>(t));
   return t + static_cast<std::int32_t>(twice_remainder);
-}
-// std::round for floats below 2^23 in magnitude (the only ones with a fraction), without newlib's roundf
-// call: 16 instructions per joint on the M4F (2026-12-12). Equal to std::round for every finite float but
-// the sign of a zero result (the callers convert to an integer).
-inline float round_half_away_from_zero(float x) {
-  if (!(std::fabs(x) < 8388608.0f)) return x;                       // integral already (or not finite)
-  const auto t = static_cast<float>(static_cast<std::int32_t>(x));  // toward zero
-  const float fraction = x - t;                                     // exact
-  if (fraction >= 0.5f) return t + 1.0f;
-  if (fraction <= -0.5f) return t - 1.0f;
-  return t;
 }
 }  // namespace detail
 
@@ -62,11 +52,16 @@ std::int16_t torque_to_goal_current_lsb(const ActuatorSpec& spec, Scalar torque_
   if (!std::isfinite(torque_Nm)) return 0;
   const Scalar current_mA = torque_Nm / static_cast<Scalar>(spec.torque_constant_Nm_per_A) * Scalar(1000);
   const Scalar unrounded = current_mA / static_cast<Scalar>(spec.current_lsb_mA);
-  Scalar lsb;
-  if constexpr (std::is_same_v<Scalar, float>)
-    lsb = detail::round_half_away_from_zero(unrounded);
-  else
-    lsb = std::round(unrounded);
+  if constexpr (std::is_same_v<Scalar, float>) {
+    // In integers on the M4F (the leader's instruction budget): a value at or beyond +-2^15 LSB is past every
+    // int16 Current Limit, so it clamps as +-2^15 would; below that the rounding is exact and branch-free.
+    const std::int32_t lsb = std::fabs(unrounded) < 32768.0f
+                                 ? detail::round_half_away_from_zero_to_int_below_2p23(unrounded)
+                                 : (unrounded > 0.0f ? 32768 : -32768);
+    const std::int32_t limit = spec.current_limit_lsb;
+    return static_cast<std::int16_t>(lsb > limit ? limit : (lsb < -limit ? -limit : lsb));
+  }
+  Scalar lsb = std::round(unrounded);
   const auto limit = static_cast<Scalar>(spec.current_limit_lsb);
   lsb = lsb > limit ? limit : (lsb < -limit ? -limit : lsb);
   return static_cast<std::int16_t>(lsb);
