@@ -23,11 +23,16 @@ set(AIREC_FW_HEAP_GUARD
 list(TRANSFORM AIREC_FW_HEAP_GUARD PREPEND "-Wl,--wrap=" OUTPUT_VARIABLE airec_fw_heap_guard_flags)
 
 set(AIREC_FW_BOARD_DIR ${CMAKE_CURRENT_SOURCE_DIR}/boards/mps2_an386)
+# What every Cortex-M board shares: reset and hard-fault entry, the stack measurement, the SysTick clock's tick
+# count (boards/cortex_m; the boards add their vector table, handlers and clock frequency).
+set(AIREC_FW_CORTEX_M_DIR ${CMAKE_CURRENT_SOURCE_DIR}/boards/cortex_m)
+set(AIREC_FW_CORTEX_M_SOURCES ${AIREC_FW_CORTEX_M_DIR}/startup.cpp ${AIREC_FW_CORTEX_M_DIR}/systick_clock.cpp)
 
 # --- the emulated board (MPS2 AN386). INTERFACE sources: the vector table must be linked into each image, which
 # a static library would drop.
 add_library(airec_board_mps2_an386 INTERFACE)
 target_sources(airec_board_mps2_an386 INTERFACE
+  ${AIREC_FW_CORTEX_M_SOURCES}
   ${AIREC_FW_BOARD_DIR}/startup.cpp
   ${AIREC_FW_BOARD_DIR}/board.cpp
   ${AIREC_FW_BOARD_DIR}/systick.cpp
@@ -112,6 +117,7 @@ target_link_libraries(airec_leader_mps2_closed_loop PRIVATE airec_fw_app)
 # check_stm32g474.sh), never run here: no emulator models the G474.
 set(AIREC_FW_G474_DIR ${CMAKE_CURRENT_SOURCE_DIR}/boards/stm32g474)
 add_executable(airec_leader_stm32g474
+  ${AIREC_FW_CORTEX_M_SOURCES}
   ${AIREC_FW_G474_DIR}/startup.cpp
   ${AIREC_FW_G474_DIR}/board.cpp
   ${AIREC_FW_G474_DIR}/clock_tree.cpp

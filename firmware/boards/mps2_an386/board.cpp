@@ -2,13 +2,6 @@
 
 #include "semihosting.hpp"
 
-extern "C" {
-// From the linker script: the reserved stack, lowest address and one past the highest (the MPU guard lies
-// below __stack_start__ and must not be read).
-extern std::uint32_t __stack_start__;
-extern std::uint32_t __stack_end__;
-}
-
 namespace airec::board::mps2_an386 {
 namespace {
 Board g_board;
@@ -32,19 +25,6 @@ void ISR_board_tick() {
     semihosting::write0("WATCHDOG EXPIRED: the loop stopped kicking (a stage did not check in)\n");
     semihosting::exit(kExitWatchdogExpired);
   }
-}
-
-std::uint32_t stack_reserved_bytes() {
-  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(&__stack_end__) -
-                                    reinterpret_cast<std::uintptr_t>(&__stack_start__));
-}
-
-std::uint32_t stack_high_water_bytes() {
-  const volatile std::uint32_t* p = &__stack_start__;
-  const volatile std::uint32_t* const end = &__stack_end__;
-  while (p < end && *p == kStackPaint) ++p;
-  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(end) -
-                                    reinterpret_cast<std::uintptr_t>(p));
 }
 
 void board_exit(int code) {

@@ -4,6 +4,8 @@
 
 #include <cstdint>
 
+#include "../cortex_m/startup.hpp"
+
 #include "cmsdk_uart.hpp"
 #include "memory_map.hpp"
 #include "software_watchdog.hpp"
@@ -17,10 +19,6 @@ inline constexpr std::uint32_t kDynamixelBaud = 1'000'000;
 // ~75 carrier bytes per 1 ms tick, 750 kbit/s at 10 bits a byte, which 115200 Bd could not carry (QEMU
 // ignores the rate; a real CMSDK UART at 25 MHz would not).
 inline constexpr std::uint32_t kHostLinkBaud = 1'562'500;
-
-// Stack reserved by the linker script (mps2_an386.ld) and painted at reset so that its high-water mark can be
-// measured (stack_high_water_bytes()).
-inline constexpr std::uint32_t kStackPaint = 0xA5A5'A5A5u;
 
 struct Board {
   SysTickClock clock;
@@ -36,9 +34,10 @@ Board& board();
 // Returns false if a peripheral did not accept its configuration.
 bool board_init();
 
-// Bytes of the reserved stack ever used since reset (highest address below the top that lost its paint).
-std::uint32_t stack_high_water_bytes();
-std::uint32_t stack_reserved_bytes();
+// Bytes of the stack reserved by the linker script (mps2_an386.ld), and of it ever used since reset (highest
+// address below the top that lost its paint): the Cortex-M startup's (../cortex_m/startup.hpp).
+using cortex_m::stack_high_water_bytes;
+using cortex_m::stack_reserved_bytes;
 
 // Ends the emulation with an exit code (semihosting); on the real board this will be a reset.
 [[noreturn]] void board_exit(int code);

@@ -1,32 +1,15 @@
-// SysTick: the 1 kHz control tick and the board's monotonic clock (satisfies airec::hal::MonotonicClock).
-//
-// The counter runs from the 25 MHz CPU clock and reloads every 1 ms; the ISR counts reloads. now_ns()
-// combines the reload count with the counter's position inside the current millisecond, so it resolves 40 ns.
-// Call now_ns() and wait_for_next_tick() from thread mode only: they rely on the SysTick interrupt being able
-// to run between their reads.
+// SysTick: the 1 kHz control tick and the board's monotonic clock, the Cortex-M one
+// (../cortex_m/systick_clock.hpp) at the AN386's 25 MHz CPU clock, so now_ns() resolves 40 ns. What is the
+// board's own: the frequency, and the per-tick work its ISR does (the software watchdog, ISR_board_tick()).
 #pragma once
 
-#include <cstdint>
+#include "../cortex_m/systick_clock.hpp"
 
-#include "airec/hal/clock.hpp"
+#include "memory_map.hpp"
 
 namespace airec::board::mps2_an386 {
 
-class SysTickClock {
- public:
-  static constexpr std::uint32_t kTickHz = 1000;
-  static constexpr std::uint32_t kTickPeriodNs = 1'000'000'000u / kTickHz;
-
-  // Starts the counter and its interrupt (lowest priority). Returns false if the reload does not fit 24 bits.
-  bool start();
-
-  std::uint64_t now_ns() const;
-  // Ticks (milliseconds) since start(), wrapping after 2^32 (49.7 days); now_ns() does not wrap.
-  std::uint32_t ticks() const;
-  // Sleeps (WFI) until the next tick interrupt has run; returns the new tick count.
-  std::uint32_t wait_for_next_tick() const;
-};
-
+using SysTickClock = cortex_m::SysTickClock<kCoreClockHz>;
 static_assert(airec::hal::MonotonicClock<SysTickClock>);
 
 // The SysTick interrupt handler (in the vector table). Counts the tick, then calls ISR_board_tick().
@@ -37,3 +20,6 @@ extern "C" void ISR_SysTick_Handler();
 void ISR_board_tick();
 
 }  // namespace airec::board::mps2_an386
+
+// Instantiated once, in systick.cpp.
+extern template class airec::board::cortex_m::SysTickClock<airec::board::mps2_an386::kCoreClockHz>;

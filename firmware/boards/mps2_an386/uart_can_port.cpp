@@ -15,7 +15,7 @@ inline void publish_fence() {
 }
 
 void nvic_set_enabled(int irq, bool on) {
-  reg32(on ? kNvicIser0 : kNvicIcer0) = 1u << static_cast<unsigned>(irq);
+  reg32(on ? cortex_m::kNvicIser0 : cortex_m::kNvicIcer0) = 1u << static_cast<unsigned>(irq);
   if (!on) asm volatile("dsb\n\tisb" ::: "memory");  // the line is masked before the next instruction
 }
 
@@ -30,8 +30,8 @@ UartCanPort& host_link_port() {
 void UartCanPort::start() {
   for (const int irq : {rx_irq_, tx_irq_}) {
     // Priority 0xFF, SysTick's: the M4 implements the top bits of the byte.
-    reinterpret_cast<volatile std::uint8_t*>(kNvicIpr0)[irq] = 0xFFu;
-    reg32(kNvicIcpr0) = 1u << static_cast<unsigned>(irq);
+    reinterpret_cast<volatile std::uint8_t*>(cortex_m::kNvicIpr0)[irq] = 0xFFu;
+    reg32(cortex_m::kNvicIcpr0) = 1u << static_cast<unsigned>(irq);
   }
   uart_.clear_interrupts(R::kIntRx | R::kIntTx);
   uart_.set_interrupts(true, true);

@@ -1,12 +1,5 @@
 #include "board.hpp"
 
-extern "C" {
-// From the linker script: the reserved stack, lowest address and one past the highest (the MPU guard lies
-// below __stack_start__ and must not be read).
-extern std::uint32_t __stack_start__;
-extern std::uint32_t __stack_end__;
-}
-
 namespace airec::board::stm32g474 {
 namespace {
 
@@ -69,32 +62,19 @@ void ISR_record_fault_and_reset(FaultKind kind, const std::uint32_t* exception_f
   r.exception_number = ipsr & 0x1FFu;
   r.pc = exception_frame != nullptr ? exception_frame[6] : 0u;
   r.lr = exception_frame != nullptr ? exception_frame[5] : 0u;
-  r.cfsr = reg32(kScbCfsr);
-  r.hfsr = reg32(kScbHfsr);
-  r.bfar = reg32(kScbBfar);
+  r.cfsr = reg32(cortex_m::kScbCfsr);
+  r.hfsr = reg32(cortex_m::kScbHfsr);
+  r.bfar = reg32(cortex_m::kScbBfar);
   r.magic = kFaultRecordMagic;
   board_reset();
 }
 
 void board_reset() {
   asm volatile("dsb" ::: "memory");
-  reg32(kScbAircr) = kAircrVectKey | kAircrSysResetReq;
+  reg32(cortex_m::kScbAircr) = cortex_m::kAircrVectKey | cortex_m::kAircrSysResetReq;
   asm volatile("dsb" ::: "memory");
   for (;;) {
   }
-}
-
-std::uint32_t stack_reserved_bytes() {
-  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(&__stack_end__) -
-                                    reinterpret_cast<std::uintptr_t>(&__stack_start__));
-}
-
-std::uint32_t stack_high_water_bytes() {
-  const volatile std::uint32_t* p = &__stack_start__;
-  const volatile std::uint32_t* const end = &__stack_end__;
-  while (p < end && *p == kStackPaint) ++p;
-  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(end) -
-                                    reinterpret_cast<std::uintptr_t>(p));
 }
 
 }  // namespace airec::board::stm32g474

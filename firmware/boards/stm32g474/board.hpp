@@ -25,6 +25,8 @@
 
 #include <cstdint>
 
+#include "../cortex_m/startup.hpp"
+
 #include "clock_tree.hpp"
 #include "fdcan1.hpp"
 #include "gpio.hpp"
@@ -43,10 +45,6 @@ inline constexpr std::uintptr_t kArmSideStrapPort = kGpioABase;
 inline constexpr std::uint8_t kArmSideStrapPin = 0;
 inline constexpr AlternateFunctionPin kHostCanTxPin{
     kGpioABase, 12, 9, OutputType::kPushPull, Pull::kNone, Speed::kVeryHigh};
-
-// Painted over the reserved stack at reset, so that its high-water mark can be read
-// (stack_high_water_bytes()).
-inline constexpr std::uint32_t kStackPaint = 0xA5A5'A5A5u;
 
 struct Board {
   SysTickClock clock;
@@ -99,9 +97,10 @@ FaultRecord take_fault_record();
 // overflow).
 [[noreturn]] void ISR_record_fault_and_reset(FaultKind kind, const std::uint32_t* exception_frame);
 
-// Bytes of the reserved stack ever used since reset, and the reserve itself (linker script).
-std::uint32_t stack_high_water_bytes();
-std::uint32_t stack_reserved_bytes();
+// Bytes of the reserved stack ever used since reset, and the reserve itself (linker script): the Cortex-M
+// startup's (../cortex_m/startup.hpp).
+using cortex_m::stack_high_water_bytes;
+using cortex_m::stack_reserved_bytes;
 
 // A system reset through SCB AIRCR (ARMv7-M B3.2.6).
 [[noreturn]] void board_reset();

@@ -10,13 +10,13 @@
 namespace airec::board::stm32g474 {
 
 inline void enable_cycle_counter() {
-  reg32(kDemcr) |= kDemcrTrcEna;  // the DWT is powered only with TRCENA (C1.6.5)
-  reg32(kDwtCyccnt) = 0;
-  reg32(kDwtCtrl) |= kDwtCtrlCycCntEna;
+  reg32(cortex_m::kDemcr) |= cortex_m::kDemcrTrcEna;  // the DWT is powered only with TRCENA (C1.6.5)
+  reg32(cortex_m::kDwtCyccnt) = 0;
+  reg32(cortex_m::kDwtCtrl) |= cortex_m::kDwtCtrlCycCntEna;
 }
 
 inline std::uint32_t cycle_count() {
-  return reg32(kDwtCyccnt);
+  return reg32(cortex_m::kDwtCyccnt);
 }
 
 // Busy-waits at least `cycles` core cycles (unsigned difference: correct across one wrap).
