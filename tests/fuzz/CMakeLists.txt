@@ -2,6 +2,9 @@
 # Two ways they run in `make test`:
 #  - in every build, linked with a deterministic driver (mutations of valid inputs) as a plain bounded test;
 #  - in the `fuzz` preset (clang, AIREC_LIBFUZZER=ON), under libFuzzer with ASan + UBSan for a bounded time.
+# What targets and drivers share is in fuzz_harness.hpp (FUZZ_CHECK, require, the drivers' arguments and
+# random numbers, the CAN-frame targets' input layout and driver) and dxl_round_trip.hpp (the Dynamixel targets'
+# re-encode invariant); both are header-only, so a target stays one source file.
 set(AIREC_FUZZ_SECONDS 20 CACHE STRING "Seconds each libFuzzer target runs in ctest")
 
 function(airec_fuzz_target name driver)

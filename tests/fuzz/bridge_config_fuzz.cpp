@@ -10,18 +10,12 @@
 #include "airec/core/joint_map.hpp"
 #include "bridge/bridge_config.hpp"
 #include "bridge/safety_filter.hpp"
+#include "fuzz_harness.hpp"
 
 using namespace airec;
 using namespace airec::host::bridge;
 
-namespace {
-void require(bool ok, const char* what) {
-  if (!ok) {
-    std::fprintf(stderr, "invariant violated: %s\n", what);
-    std::abort();
-  }
-}
-}  // namespace
+using airec::fuzz::require;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

@@ -1,6 +1,6 @@
 // A main() for bridge_config_fuzz.cpp without libFuzzer: the shipped example config/bridge.toml, mutated the
 // ways a hand-edited file goes wrong (a value replaced by an odd one, a line dropped, duplicated or moved,
-// bytes changed, the file cut short), plus pure noise. Arguments: [inputs (default 4000)].
+// bytes changed, the file cut short), plus pure noise. Arguments: [inputs (default 4000)] [seed].
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
-extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
+#include "fuzz_harness.hpp"
 
 int main(int argc, char** argv) {
-  const long inputs = argc > 1 ? std::strtol(argv[1], nullptr, 10) : 4000;
+  const long inputs = airec::fuzz::input_count(argc, argv, 4000);
   std::ifstream in(AIREC_MODELS_DIR "/../config/bridge.toml");
   std::vector<std::string> lines;
   for (std::string line; std::getline(in, line);) lines.push_back(line);
@@ -20,13 +20,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "bridge_config_fuzz: cannot read config/bridge.toml\n");
     return 1;
   }
-  std::uint64_t x = 88172645463325252ull;
-  auto next = [&x] {
-    x ^= x << 13;
-    x ^= x >> 7;
-    x ^= x << 17;
-    return x;
-  };
+  airec::fuzz::Xorshift64 rng(airec::fuzz::seed_argument(argc, argv, 88172645463325252ull));
   // Values that sit on the edges the parser must handle: limits, non-finite, huge, wrong type, empty.
   const char* const odd_values[] = {"0",
                                     "-1",
@@ -53,13 +47,13 @@ int main(int argc, char** argv) {
                                     ""};
   for (long i = 0; i < inputs; ++i) {
     std::vector<std::string> doc = lines;
-    const int mutations = 1 + static_cast<int>(next() % 3);
+    const int mutations = 1 + static_cast<int>(rng.next_u64() % 3);
     for (int m = 0; m < mutations; ++m) {
-      std::string& line = doc[next() % doc.size()];
-      switch (next() % 6) {
+      std::string& line = doc[rng.next_u64() % doc.size()];
+      switch (rng.next_u64() % 6) {
         case 0:  // a value replaced
           if (const auto eq = line.find(" = "); eq != std::string::npos)
-            line = line.substr(0, eq + 3) + odd_values[next() % std::size(odd_values)];
+            line = line.substr(0, eq + 3) + odd_values[rng.next_u64() % std::size(odd_values)];
           break;
         case 1:  // a line dropped
           line.clear();
@@ -68,22 +62,22 @@ int main(int argc, char** argv) {
           doc.push_back(line);
           break;
         case 3:  // a line moved elsewhere (a key under the wrong table)
-          std::swap(line, doc[next() % doc.size()]);
+          std::swap(line, doc[rng.next_u64() % doc.size()]);
           break;
         case 4:  // a byte changed
-          if (!line.empty()) line[next() % line.size()] = static_cast<char>(next());
+          if (!line.empty()) line[rng.next_u64() % line.size()] = static_cast<char>(rng.next_u64());
           break;
         default:  // a key renamed by one character
           if (const auto eq = line.find(" = "); eq != std::string::npos && eq > 0)
-            line[next() % eq] = static_cast<char>('a' + next() % 26);
+            line[rng.next_u64() % eq] = static_cast<char>('a' + rng.next_u64() % 26);
           break;
       }
     }
     std::string text;
     for (const auto& line : doc) text += line + "\n";
-    if (next() % 16 == 0) text.resize(next() % text.size());  // cut short
-    if (next() % 32 == 0)
-      for (auto& c : text) c = static_cast<char>(next());  // noise
+    if (rng.next_u64() % 16 == 0) text.resize(rng.next_u64() % text.size());  // cut short
+    if (rng.next_u64() % 32 == 0)
+      for (auto& c : text) c = static_cast<char>(rng.next_u64());  // noise
     LLVMFuzzerTestOneInput(reinterpret_cast<const std::uint8_t*>(text.data()), text.size());
   }
   std::printf("bridge_config_fuzz: %ld inputs, all invariants held\n", inputs);

@@ -15,19 +15,11 @@
 
 #include "airec/core/calibration_blob.hpp"
 #include "airec/core/leader_core.hpp"
+#include "fuzz_harness.hpp"
 
 namespace {
 
 using namespace airec::core;
-
-#define FUZZ_CHECK(condition)                                                                         \
-  do {                                                                                                \
-    if (!(condition)) {                                                                               \
-      std::fprintf(stderr, "calibration_blob_fuzz: check failed: %s (%s:%d)\n", #condition, __FILE__, \
-                   __LINE__);                                                                         \
-      std::abort();                                                                                   \
-    }                                                                                                 \
-  } while (0)
 
 // Larger than any blob, so that over-long inputs are tried too.
 constexpr std::size_t kMaxInput = kCalibrationBlobMaxBytes + 64;

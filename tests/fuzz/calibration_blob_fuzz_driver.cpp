@@ -16,8 +16,7 @@
 #include "../support/test_arms.hpp"
 #include "airec/core/calibration_blob.hpp"
 #include "calibration_blob_io.hpp"
-
-extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
+#include "fuzz_harness.hpp"
 
 namespace {
 
@@ -25,22 +24,7 @@ using airec::core::BlobStatus;
 using Bytes = std::vector<std::uint8_t>;
 namespace layout = airec::core::blob_layout;
 
-class Xorshift {
- public:
-  explicit Xorshift(std::uint64_t seed) : state_(seed != 0 ? seed : 0x9E3779B97F4A7C15ull) {}
-  std::uint32_t next() {
-    state_ ^= state_ << 13;
-    state_ ^= state_ >> 7;
-    state_ ^= state_ << 17;
-    return static_cast<std::uint32_t>(state_ >> 16);
-  }
-  std::uint32_t below(std::size_t bound) {
-    return bound == 0 ? 0 : next() % static_cast<std::uint32_t>(bound);
-  }
-
- private:
-  std::uint64_t state_;
-};
+using Xorshift = airec::fuzz::Xorshift64;
 
 void put_u32(Bytes& b, std::size_t at, std::uint32_t v) {
   for (std::size_t i = 0; i < 4 && at + i < b.size(); ++i)
@@ -148,8 +132,8 @@ std::vector<Bytes> seed_blobs() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const long inputs = argc > 1 ? std::strtol(argv[1], nullptr, 10) : 100000;
-  Xorshift rng(argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 1);
+  const long inputs = airec::fuzz::input_count(argc, argv, 100000);
+  Xorshift rng(airec::fuzz::seed_argument(argc, argv, 1));
   const std::vector<Bytes> seeds = seed_blobs();
   std::array<long, 32> histogram{};
   for (long i = 0; i < inputs; ++i) {

@@ -8,18 +8,12 @@
 #include <string_view>
 
 #include "bridge/candump_log.hpp"
+#include "fuzz_harness.hpp"
 
 using namespace airec;
 using namespace airec::host::bridge;
 
-namespace {
-void require(bool ok, const char* what) {
-  if (!ok) {
-    std::fprintf(stderr, "invariant violated: %s\n", what);
-    std::abort();
-  }
-}
-}  // namespace
+using airec::fuzz::require;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view line(reinterpret_cast<const char*>(data), size);

@@ -17,28 +17,16 @@
 #include "airec/dxl/crc.hpp"
 #include "airec/dxl/packet.hpp"
 #include "airec/dxl/receiver.hpp"
+#include "dxl_round_trip.hpp"
+#include "fuzz_harness.hpp"
 
 namespace {
 
 using namespace airec::dxl;
 
-#define FUZZ_CHECK(condition)                                                                                \
-  do {                                                                                                       \
-    if (!(condition)) {                                                                                      \
-      std::fprintf(stderr, "dxl_receiver_fuzz: check failed: %s (%s:%d)\n", #condition, __FILE__, __LINE__); \
-      std::abort();                                                                                          \
-    }                                                                                                        \
-  } while (0)
-
 constexpr std::size_t kMaxInput = 8192;
 
-bool same(std::span<const std::uint8_t> a, std::span<const std::uint8_t> b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (a[i] != b[i]) return false;
-  }
-  return true;
-}
+using airec::fuzz::same_bytes;
 
 void check_status_round_trip(std::span<const std::uint8_t> packet) {
   std::array<std::uint8_t, kMaxPacketBytes> params{};
@@ -48,17 +36,7 @@ void check_status_round_trip(std::span<const std::uint8_t> packet) {
   if (decoded != Result::kOk) return;
   FUZZ_CHECK(status.params.size() + 4 + kPreambleBytes <= packet.size());
   if (status.id == kBroadcastId) return;  // fast reply: checked by check_fast_reply
-  std::array<std::uint8_t, kMaxPacketBytes> again{};
-  const EncodeResult encoded = encode_status(status.id, status.error, status.params, again);
-  // Re-stuffing a sender's unstuffed FF FF FD can only make the packet longer than the maximum, nothing else.
-  FUZZ_CHECK(encoded.ok() || encoded.result == Result::kPacketTooLong);
-  if (!encoded.ok()) return;
-  std::array<std::uint8_t, kMaxPacketBytes> params_again{};
-  StatusPacket status_again;
-  FUZZ_CHECK(decode_status(std::span(again).first(encoded.size_bytes), params_again, status_again) ==
-             Result::kOk);
-  FUZZ_CHECK(status_again.id == status.id && status_again.error == status.error);
-  FUZZ_CHECK(same(status_again.params, status.params));
+  airec::fuzz::check_status_reencodes(status);
 }
 
 void check_fast_reply(std::span<const std::uint8_t> packet) {
@@ -90,7 +68,7 @@ void check_fast_reply(std::span<const std::uint8_t> packet) {
       std::array<std::uint8_t, kMaxPacketBytes> again{};
       const EncodeResult encoded = encode_fast_read_reply(std::span(segments).first(servos), again);
       FUZZ_CHECK(encoded.ok());
-      FUZZ_CHECK(same(std::span(again).first(encoded.size_bytes), packet));
+      FUZZ_CHECK(same_bytes(std::span(again).first(encoded.size_bytes), packet));
     }
   }
 }
@@ -100,15 +78,7 @@ void check_instruction_round_trip(std::span<const std::uint8_t> packet, std::uin
   InstructionPacket decoded;
   FUZZ_CHECK(decode_instruction(packet, params, decoded) == Result::kOk);
   FUZZ_CHECK(decoded.instruction == instruction);
-  std::array<std::uint8_t, kMaxPacketBytes> again{};
-  const EncodeResult encoded = encode_instruction(decoded.id, decoded.instruction, decoded.params, again);
-  FUZZ_CHECK(encoded.ok() || encoded.result == Result::kPacketTooLong);
-  if (!encoded.ok()) return;
-  std::array<std::uint8_t, kMaxPacketBytes> params_again{};
-  InstructionPacket decoded_again;
-  FUZZ_CHECK(decode_instruction(std::span(again).first(encoded.size_bytes), params_again, decoded_again) ==
-             Result::kOk);
-  FUZZ_CHECK(decoded_again.id == decoded.id && same(decoded_again.params, decoded.params));
+  airec::fuzz::check_instruction_reencodes(decoded);
 }
 
 struct Harness {

@@ -18,24 +18,16 @@
 
 #include "airec/dxl/crc.hpp"
 #include "airec/dxl/packet.hpp"
+#include "dxl_round_trip.hpp"
+#include "fuzz_harness.hpp"
 
 namespace {
 
 using namespace airec::dxl;
 
-#define FUZZ_CHECK(condition)                                                                              \
-  do {                                                                                                     \
-    if (!(condition)) {                                                                                    \
-      std::fprintf(stderr, "dxl_status_fuzz: check failed: %s (%s:%d)\n", #condition, __FILE__, __LINE__); \
-      std::abort();                                                                                        \
-    }                                                                                                      \
-  } while (0)
-
 constexpr std::size_t kMaxInput = 2 * kMaxPacketBytes;
 
-bool same(std::span<const std::uint8_t> a, std::span<const std::uint8_t> b) {
-  return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin());
-}
+using airec::fuzz::same_bytes;
 
 bool inside(std::span<const std::uint8_t> part, std::span<const std::uint8_t> whole) {
   if (part.empty()) return true;
@@ -59,21 +51,13 @@ void check_status(std::span<const std::uint8_t> packet, std::size_t small_buffer
   StatusPacket status_small;
   const Result small_result = decode_status(packet, std::span(small).first(small_buffer), status_small);
   if (status.params.size() <= small_buffer) {
-    FUZZ_CHECK(small_result == Result::kOk && same(status_small.params, status.params));
+    FUZZ_CHECK(small_result == Result::kOk && same_bytes(status_small.params, status.params));
   } else {
     FUZZ_CHECK(small_result == Result::kBufferTooSmall);
   }
 
   if (status.id == kBroadcastId) return;
-  std::array<std::uint8_t, kMaxPacketBytes> again{};
-  const EncodeResult encoded = encode_status(status.id, status.error, status.params, again);
-  FUZZ_CHECK(encoded.ok() || encoded.result == Result::kPacketTooLong);
-  if (!encoded.ok()) return;
-  std::array<std::uint8_t, kMaxPacketBytes> params_again{};
-  StatusPacket status_again;
-  FUZZ_CHECK(decode_status(std::span(again).first(encoded.size_bytes), params_again, status_again) ==
-             Result::kOk);
-  FUZZ_CHECK(status_again.error == status.error && same(status_again.params, status.params));
+  airec::fuzz::check_status_reencodes(status);
 }
 
 void check_instruction(std::span<const std::uint8_t> packet) {
@@ -82,16 +66,7 @@ void check_instruction(std::span<const std::uint8_t> packet) {
   if (decode_instruction(packet, params, instruction) != Result::kOk) return;
   FUZZ_CHECK(inside(instruction.params, params));
   FUZZ_CHECK(instruction.params.size() + kPreambleBytes + kMinInstructionLength <= packet.size());
-  std::array<std::uint8_t, kMaxPacketBytes> again{};
-  const EncodeResult encoded =
-      encode_instruction(instruction.id, instruction.instruction, instruction.params, again);
-  FUZZ_CHECK(encoded.ok() || encoded.result == Result::kPacketTooLong);
-  if (!encoded.ok()) return;
-  std::array<std::uint8_t, kMaxPacketBytes> params_again{};
-  InstructionPacket again_decoded;
-  FUZZ_CHECK(decode_instruction(std::span(again).first(encoded.size_bytes), params_again, again_decoded) ==
-             Result::kOk);
-  FUZZ_CHECK(same(again_decoded.params, instruction.params));
+  airec::fuzz::check_instruction_reencodes(instruction);
 }
 
 void check_entries(std::span<const std::uint8_t> packet, std::span<const FastReadEntry> entries,
@@ -152,7 +127,7 @@ void check_stuffing(std::span<const std::uint8_t> raw) {
   std::array<std::uint8_t, kMaxInput * 2> back{};
   std::size_t back_bytes = 0;
   FUZZ_CHECK(unstuff(std::span(stuffed).first(stuffed_bytes), back, back_bytes) == Result::kOk);
-  FUZZ_CHECK(same(std::span(back).first(back_bytes), raw));
+  FUZZ_CHECK(same_bytes(std::span(back).first(back_bytes), raw));
 }
 
 }  // namespace

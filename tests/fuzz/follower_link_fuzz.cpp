@@ -8,17 +8,14 @@
 #include <cstring>
 
 #include "airec/link/follower_link.hpp"
+#include "fuzz_harness.hpp"
 
 using namespace airec;
 using namespace airec::link;
 
+using airec::fuzz::require;
+
 namespace {
-void require(bool ok, const char* what) {
-  if (!ok) {
-    std::fprintf(stderr, "invariant violated: %s\n", what);
-    std::abort();
-  }
-}
 bool same_bytes(const hal::CanFrame& a, const hal::CanFrame& b) {
   return a.id == b.id && a.fd == b.fd && a.extended == b.extended && a.length_bytes == b.length_bytes &&
          std::memcmp(a.data.data(), b.data.data(), a.length_bytes) == 0;
@@ -26,16 +23,10 @@ bool same_bytes(const hal::CanFrame& a, const hal::CanFrame& b) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  if (size < 3) return 0;
+  static constexpr std::uint32_t kIds[] = {kBridgeControlId, 0x200, 0x201, 0x210, 0x220, 0x221, 0x230, 0x7FF};
   hal::CanFrame f;
-  const std::uint32_t ids[] = {kBridgeControlId, 0x200, 0x201, 0x210, 0x220, 0x221, 0x230, 0x7FF};
-  f.id = ids[data[0] % 8];
-  f.fd = data[1] & 1;
+  if (!fuzz::can_frame_from_input(data, size, kIds, f)) return 0;
   f.bit_rate_switch = f.fd;
-  f.extended = (data[1] & 6) == 6;
-  f.length_bytes = static_cast<std::uint8_t>(data[2] % 65);
-  const std::size_t n = std::min<std::size_t>(size - 3, hal::kCanFdMaxBytes);
-  std::memcpy(f.data.data(), data + 3, n);
   for (const Arm arm : {Arm::kLeft, Arm::kRight}) {
     FollowerCommand c;
     if (decode(arm, f, c) == LinkStatus::kOk) {

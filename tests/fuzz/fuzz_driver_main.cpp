@@ -19,8 +19,7 @@
 #include <vector>
 
 #include "airec/dxl/packet.hpp"
-
-extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
+#include "fuzz_harness.hpp"
 
 namespace {
 
@@ -29,30 +28,17 @@ using Bytes = std::vector<std::uint8_t>;
 
 constexpr std::size_t kMaxInputBytes = 4096;
 
-class Xorshift {
- public:
-  explicit Xorshift(std::uint64_t seed) : state_(seed != 0 ? seed : 0x9E3779B97F4A7C15ull) {}
-  std::uint32_t next() {
-    state_ ^= state_ << 13;
-    state_ ^= state_ >> 7;
-    state_ ^= state_ << 17;
-    return static_cast<std::uint32_t>(state_ >> 16);
-  }
-  std::uint32_t below(std::uint32_t bound) { return bound == 0 ? 0 : next() % bound; }
-  std::uint8_t byte() { return static_cast<std::uint8_t>(next()); }
-  // Bytes that make stuffing, false headers and near misses likely.
-  std::uint8_t tricky_byte() {
-    static constexpr std::array<std::uint8_t, 6> kTricky{0xFF, 0xFF, 0xFD, 0x00, 0x55, 0xFE};
-    return below(3) == 0 ? byte() : kTricky[below(kTricky.size())];
-  }
+using Xorshift = airec::fuzz::Xorshift64;
 
- private:
-  std::uint64_t state_;
-};
+// Bytes that make stuffing, false headers and near misses likely.
+std::uint8_t tricky_byte(Xorshift& rng) {
+  static constexpr std::array<std::uint8_t, 6> kTricky{0xFF, 0xFF, 0xFD, 0x00, 0x55, 0xFE};
+  return rng.below(3) == 0 ? rng.byte() : kTricky[rng.below(kTricky.size())];
+}
 
 Bytes random_data(Xorshift& rng, std::size_t max_size) {
   Bytes data(1 + rng.below(static_cast<std::uint32_t>(max_size)));
-  for (auto& byte : data) byte = rng.tricky_byte();
+  for (auto& byte : data) byte = tricky_byte(rng);
   return data;
 }
 
@@ -112,7 +98,7 @@ Bytes valid_packet(Xorshift& rng) {
       std::vector<SyncWriteEntry> entries;
       for (std::size_t i = 0; i < servos; ++i) {
         data[i].resize(length);
-        for (auto& byte : data[i]) byte = rng.tricky_byte();
+        for (auto& byte : data[i]) byte = tricky_byte(rng);
         entries.push_back(SyncWriteEntry{ids[i], data[i]});
       }
       return encoded(encode_sync_write(address, length, entries, out), out);
@@ -150,7 +136,7 @@ Bytes valid_packet(Xorshift& rng) {
       std::vector<FastReadSegment> segments;
       for (std::size_t i = 0; i < servos; ++i) {
         data[i].resize(bulk ? 1 + rng.below(12) : length);
-        for (auto& byte : data[i]) byte = rng.tricky_byte();
+        for (auto& byte : data[i]) byte = tricky_byte(rng);
         segments.push_back(
             FastReadSegment{ids[i], rng.below(5) == 0 ? rng.byte() : std::uint8_t{0}, data[i]});
       }
@@ -178,10 +164,10 @@ void mutate(Xorshift& rng, Bytes& bytes) {
       bytes[static_cast<std::size_t>(at())] ^= static_cast<std::uint8_t>(1u << rng.below(8));
       break;
     case 1:
-      bytes[static_cast<std::size_t>(at())] = rng.tricky_byte();
+      bytes[static_cast<std::size_t>(at())] = tricky_byte(rng);
       break;
     case 2:
-      bytes.insert(bytes.begin() + at(), rng.tricky_byte());
+      bytes.insert(bytes.begin() + at(), tricky_byte(rng));
       break;
     case 3:
       bytes.erase(bytes.begin() + at());
@@ -226,7 +212,7 @@ Bytes make_input(Xorshift& rng) {
   const std::size_t parts = 1 + rng.below(rng.below(4) == 0 ? 12 : 2);
   for (std::size_t part = 0; part < parts; ++part) {
     const std::size_t noise = rng.below(3) == 0 ? rng.below(16) : 0;
-    for (std::size_t i = 0; i < noise; ++i) input.push_back(rng.tricky_byte());
+    for (std::size_t i = 0; i < noise; ++i) input.push_back(tricky_byte(rng));
     Bytes packet = valid_packet(rng);
     const std::size_t mutations = rng.below(3) == 0 ? 0 : 1 + rng.below(3);
     for (std::size_t i = 0; i < mutations; ++i) mutate(rng, packet);
@@ -240,8 +226,8 @@ Bytes make_input(Xorshift& rng) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const long inputs = argc > 1 ? std::strtol(argv[1], nullptr, 10) : 100000;
-  const unsigned long long seed = argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 1;
+  const long inputs = airec::fuzz::input_count(argc, argv, 100000);
+  const unsigned long long seed = airec::fuzz::seed_argument(argc, argv, 1);
   for (int i = 3; i < argc; ++i) {
     std::ifstream file(argv[i], std::ios::binary);
     const Bytes bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());

@@ -6,34 +6,20 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 
 #include "airec/link/leader_link.hpp"
+#include "fuzz_harness.hpp"
 
 using namespace airec;
 using namespace airec::link;
 
-namespace {
-void require(bool ok, const char* what) {
-  if (!ok) {
-    std::fprintf(stderr, "invariant violated: %s\n", what);
-    std::abort();
-  }
-}
-}  // namespace
+using airec::fuzz::require;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  if (size < 3) return 0;
+  static constexpr std::uint32_t kIds[] = {kEstopId, 0x100, 0x101, 0x102, 0x103, 0x108, 0x109, 0x10A,
+                                           0x10B,    0x110, 0x111, 0x112, 0x140, 0x148, 0x14A, 0x7FF};
   hal::CanFrame f;
-  // Ids concentrated on ours so the decoders' deep paths are reached.
-  const std::uint32_t ids[] = {kEstopId, 0x100, 0x101, 0x102, 0x103, 0x108, 0x109, 0x10A,
-                               0x10B,    0x110, 0x111, 0x112, 0x140, 0x148, 0x14A, 0x7FF};
-  f.id = ids[data[0] % 16];
-  f.fd = data[1] & 1;
-  f.extended = (data[1] & 6) == 6;
-  f.length_bytes = static_cast<std::uint8_t>(data[2] % 65);
-  const std::size_t n = std::min<std::size_t>(size - 3, hal::kCanFdMaxBytes);
-  std::memcpy(f.data.data(), data + 3, n);
+  if (!fuzz::can_frame_from_input(data, size, kIds, f)) return 0;
   for (const Arm arm : {Arm::kLeft, Arm::kRight}) {
     LeaderState s;
     if (decode(arm, f, s) == LinkStatus::kOk) {

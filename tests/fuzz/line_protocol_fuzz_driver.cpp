@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
+#include "fuzz_harness.hpp"
 
 namespace {
 
@@ -43,26 +43,17 @@ const char* const kSeeds[] = {
 };
 constexpr char kTricky[] = "0123456789ABCDEFabcdef#.()R \r\n\atTdDbBrRzZF_";
 
-class Xorshift {
- public:
-  explicit Xorshift(std::uint64_t seed) : state_(seed != 0 ? seed : 0x9E3779B97F4A7C15ull) {}
-  std::uint32_t below(std::uint32_t bound) {
-    state_ ^= state_ << 13;
-    state_ ^= state_ >> 7;
-    state_ ^= state_ << 17;
-    return bound == 0 ? 0 : static_cast<std::uint32_t>(state_ >> 16) % bound;
-  }
-  char tricky() { return below(4) == 0 ? static_cast<char>(below(256)) : kTricky[below(sizeof kTricky - 1)]; }
+using Xorshift = airec::fuzz::Xorshift64;
 
- private:
-  std::uint64_t state_;
-};
+char tricky(Xorshift& rng) {
+  return rng.below(4) == 0 ? static_cast<char>(rng.below(256)) : kTricky[rng.below(sizeof kTricky - 1)];
+}
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  const long inputs = argc > 1 ? std::strtol(argv[1], nullptr, 10) : 200000;
-  Xorshift rng(argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 1);
+  const long inputs = airec::fuzz::input_count(argc, argv, 200000);
+  Xorshift rng(airec::fuzz::seed_argument(argc, argv, 1));
   constexpr std::uint32_t kSeedCount = sizeof kSeeds / sizeof kSeeds[0];
   for (const char* s : kSeeds)
     LLVMFuzzerTestOneInput(reinterpret_cast<const std::uint8_t*>(s), std::string(s).size());
@@ -74,10 +65,10 @@ int main(int argc, char** argv) {
       const std::size_t at = rng.below(static_cast<std::uint32_t>(in.size()));
       switch (rng.below(6)) {
         case 0:
-          in[at] = rng.tricky();
+          in[at] = tricky(rng);
           break;
         case 1:
-          in.insert(at, 1, rng.tricky());
+          in.insert(at, 1, tricky(rng));
           break;
         case 2:
           in.erase(at, 1 + rng.below(4));
@@ -89,7 +80,7 @@ int main(int argc, char** argv) {
           in.insert(at, in.substr(rng.below(static_cast<std::uint32_t>(in.size())), 1 + rng.below(40)));
           break;
         default:
-          in.insert(at, std::string(rng.below(300), rng.tricky()));  // overlong lines
+          in.insert(at, std::string(rng.below(300), tricky(rng)));  // overlong lines
           break;
       }
     }

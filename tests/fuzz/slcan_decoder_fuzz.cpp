@@ -8,17 +8,14 @@
 #include <cstring>
 
 #include "bridge/slcan_codec.hpp"
+#include "fuzz_harness.hpp"
 
 using namespace airec;
 using namespace airec::host::bridge;
 
+using airec::fuzz::require;
+
 namespace {
-void require(bool ok, const char* what) {
-  if (!ok) {
-    std::fprintf(stderr, "invariant violated: %s\n", what);
-    std::abort();
-  }
-}
 
 bool same(const hal::CanFrame& a, const hal::CanFrame& b) {
   return a.id == b.id && a.extended == b.extended && a.fd == b.fd && a.bit_rate_switch == b.bit_rate_switch &&

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
+#include "fuzz_harness.hpp"
 
 namespace {
 std::string read(const std::string& path) {
@@ -18,14 +18,8 @@ std::string read(const std::string& path) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const long inputs = argc > 1 ? std::strtol(argv[1], nullptr, 10) : 3000;
-  std::uint64_t state = argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 1;
-  auto next = [&state] {
-    state ^= state << 13;
-    state ^= state >> 7;
-    state ^= state << 17;
-    return state;
-  };
+  const long inputs = airec::fuzz::input_count(argc, argv, 3000);
+  airec::fuzz::Xorshift64 rng(airec::fuzz::seed_argument(argc, argv, 1));
   const std::vector<std::string> seeds = {read(AIREC_MODELS_DIR "/leader_arm.urdf"),
                                           read(AIREC_MODELS_DIR "/follower_arm.urdf")};
   for (const auto& s : seeds) {
@@ -38,18 +32,18 @@ int main(int argc, char** argv) {
                             "-0",  "1e-320", "abc",  "",      "9999999999"};
   for (long i = 0; i < inputs; ++i) {
     std::string x = seeds[static_cast<std::size_t>(i) % seeds.size()];
-    const int mutations = 1 + static_cast<int>(next() % 4);
+    const int mutations = 1 + static_cast<int>(rng.next_u64() % 4);
     for (int m = 0; m < mutations && !x.empty(); ++m) {
-      const std::size_t at = next() % x.size();
-      switch (next() % 5) {
+      const std::size_t at = rng.next_u64() % x.size();
+      switch (rng.next_u64() % 5) {
         case 0:
-          x[at] = static_cast<char>(next());
+          x[at] = static_cast<char>(rng.next_u64());
           break;
         case 1:
-          x.erase(at, next() % 200);
+          x.erase(at, rng.next_u64() % 200);
           break;
         case 2:
-          x.insert(at, x.substr(next() % x.size(), next() % 300));
+          x.insert(at, x.substr(rng.next_u64() % x.size(), rng.next_u64() % 300));
           break;
         case 3:
           x.resize(at);
@@ -57,7 +51,7 @@ int main(int argc, char** argv) {
         default: {  // replace the number after a '"' with an extreme value
           const std::size_t q = x.find('"', at);
           if (q != std::string::npos)
-            x.replace(q + 1, x.find_first_of(" \"", q + 1) - q - 1, extremes[next() % 11]);
+            x.replace(q + 1, x.find_first_of(" \"", q + 1) - q - 1, extremes[rng.next_u64() % 11]);
         }
       }
     }

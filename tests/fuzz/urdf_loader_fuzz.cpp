@@ -8,16 +8,10 @@
 #include <string>
 
 #include "airec/core/gravity_model.hpp"
+#include "fuzz_harness.hpp"
 #include "urdf_arm_loader.hpp"
 
-namespace {
-void require(bool ok, const char* what) {
-  if (!ok) {
-    std::fprintf(stderr, "invariant violated: %s\n", what);
-    std::abort();
-  }
-}
-}  // namespace
+using airec::fuzz::require;
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size > 64 * 1024) return 0;
