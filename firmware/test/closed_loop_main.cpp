@@ -48,7 +48,8 @@ using App = fw::LeaderApp<mps2::SysTickClock, mps2::SoftwareWatchdog, JointBus>;
 
 constexpr std::size_t kServoCount = 9;  // joints 1..8, then the gripper trigger
 constexpr std::array<std::uint8_t, kServoCount> kServoIds = {1, 2, 3, 4, 5, 6, 7, 8, 9};
-static_assert(kServoIds[fw::kLeaderJointCount] == fw::kLeaderTrigger.servo_id, "the trigger after the joints");
+static_assert(kServoIds[fw::kLeaderJointCount] == fw::kLeaderTrigger.servo_id,
+              "the trigger after the joints");
 
 #ifndef AIREC_CLOSED_LOOP_TICKS
 #define AIREC_CLOSED_LOOP_TICKS 3000
@@ -149,8 +150,8 @@ bool configure_loop() {
   // The trigger, sent in the LeaderState's last slot; bounded as the app bounds a joint (default settings).
   jb.has_trigger = true;
   jb.angle_maps[fw::kLeaderJointCount] = fw::kLeaderTrigger.angle_map;
-  jb.trigger_bounds = fw::leader_trigger_bounds(fw::AppSettings{}.reach_margin_rad,
-                                                fw::AppSettings{}.velocity_bound_factor);
+  jb.trigger_bounds =
+      fw::leader_trigger_bounds(fw::AppSettings{}.reach_margin_rad, fw::AppSettings{}.velocity_bound_factor);
   if (g_joint_bus.configure(jb) != dxl::Result::kOk) return false;
   if (g_app.configure(g_arm, g_config) != core::Status::kOk) return false;
   g_app.set_shc_enabled(kShcOn);

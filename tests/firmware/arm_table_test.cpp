@@ -59,8 +59,8 @@ TEST_F(LeaderArmTable, SameJointsAndNumbersAsTheUrdf) {
 }
 
 // The gripper trigger's row: the URDF's joint below the arm's last (the loader's "gripper"), its range as the
-// firmware bounds a trigger reading with. (The loader keeps no velocity for it; the URDF gives the trigger the
-// joints' 4.817 rad/s, checked against joint8's.)
+// firmware bounds a trigger reading with. (The loader keeps no velocity for it; the URDF gives the trigger
+// the joints' 4.817 rad/s, checked against joint8's.)
 TEST_F(LeaderArmTable, TheTriggerRowIsTheUrdfsGripperTrigger) {
   ASSERT_TRUE(urdf_arm_.has_gripper);
   EXPECT_EQ(urdf_arm_.gripper.name, firmware::kLeaderTrigger.name);

@@ -62,8 +62,9 @@ struct LinkRig {
 // on a million random readings over the whole uint64 range.
 TEST(HostLinkHil, LeaderTimeInMicrosecondsIsExactlyTheDivision) {
   const auto want = [](std::uint64_t ns) { return static_cast<std::uint32_t>(ns / 1000); };
-  std::vector<std::uint64_t> cases = {0, 1, 7, 8, 999, 1000, 1001, 0xFFFF'FFFFull, 0x1'0000'0000ull,
-                                      0x1'0000'0007ull, ~0ull, ~0ull - 999, ~0ull - 1000};
+  std::vector<std::uint64_t> cases = {
+      0,     1,           7,           8, 999, 1000, 1001, 0xFFFF'FFFFull, 0x1'0000'0000ull, 0x1'0000'0007ull,
+      ~0ull, ~0ull - 999, ~0ull - 1000};
   for (std::uint64_t wrap = 1; wrap < 2000; ++wrap)  // the microsecond field wraps every 2^32 us
     for (const std::int64_t d : {-1001, -1000, -999, -1, 0, 1, 999, 1000})
       cases.push_back(wrap * 1000ull * (1ull << 32) + static_cast<std::uint64_t>(d));

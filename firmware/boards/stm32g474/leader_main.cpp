@@ -53,8 +53,8 @@ using HostLink = fw::HostLink<g474::Fdcan1, App>;
 
 static_assert(core::kCalibrationBlobMaxBytes <= 4096, "the blob must fit its 4 KiB page (stm32g474.ld)");
 
-// The gripper trigger's servo is not in the blob (format v1, docs/calibration.md): ID 9, after the joints, its
-// model and angle map from leader_arm_table.hpp.
+// The gripper trigger's servo is not in the blob (format v1, docs/calibration.md): ID 9, after the joints,
+// its model and angle map from leader_arm_table.hpp.
 constexpr std::uint8_t kGripperServoId = fw::kLeaderTrigger.servo_id;
 // In the safe state the blob's IDs are not trusted: torque off is confirmed from the factory layout's IDs
 // (after a broadcast that reaches every servo whatever its ID).

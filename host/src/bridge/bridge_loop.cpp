@@ -345,28 +345,29 @@ std::string format_report(const LoopReport& r, const std::array<bool, 2>& arms_e
     const FollowerHealthCounts& dropped = p.disengaged_by;
     const std::uint64_t resyncs = r.validator[k].resyncs;
     if (p.engage_refused || dropped.fault || dropped.torque_off || dropped.silent || p.follower_states_old ||
-        p.leader_estop_states || resyncs || p.follower_fault || (p.follower_states && !p.follower_torque_on)) {
-      std::snprintf(line, sizeof line,
-                    "health %-5s follower %s%s  engage refused %llu (pose unknown %llu fault %llu torque off "
-                    "%llu silent %llu)  disengaged by fault %llu torque off %llu silent %llu  last problem %s  "
-                    "old follower states %llu  leader e-stop states %llu  sequence resyncs %llu\n",
-                    k == 0 ? "left" : "right", p.follower_fault ? "FAULT" : "ok",
-                    p.follower_torque_on ? "" : " torque-off", static_cast<unsigned long long>(p.engage_refused),
-                    static_cast<unsigned long long>(refused.pose_unknown),
-                    static_cast<unsigned long long>(refused.fault),
-                    static_cast<unsigned long long>(refused.torque_off),
-                    static_cast<unsigned long long>(refused.silent), static_cast<unsigned long long>(dropped.fault),
-                    static_cast<unsigned long long>(dropped.torque_off),
-                    static_cast<unsigned long long>(dropped.silent), to_string(p.last_health_problem),
-                    static_cast<unsigned long long>(p.follower_states_old),
-                    static_cast<unsigned long long>(p.leader_estop_states),
-                    static_cast<unsigned long long>(resyncs));
+        p.leader_estop_states || resyncs || p.follower_fault ||
+        (p.follower_states && !p.follower_torque_on)) {
+      std::snprintf(
+          line, sizeof line,
+          "health %-5s follower %s%s  engage refused %llu (pose unknown %llu fault %llu torque off "
+          "%llu silent %llu)  disengaged by fault %llu torque off %llu silent %llu  last problem %s  "
+          "old follower states %llu  leader e-stop states %llu  sequence resyncs %llu\n",
+          k == 0 ? "left" : "right", p.follower_fault ? "FAULT" : "ok",
+          p.follower_torque_on ? "" : " torque-off", static_cast<unsigned long long>(p.engage_refused),
+          static_cast<unsigned long long>(refused.pose_unknown),
+          static_cast<unsigned long long>(refused.fault), static_cast<unsigned long long>(refused.torque_off),
+          static_cast<unsigned long long>(refused.silent), static_cast<unsigned long long>(dropped.fault),
+          static_cast<unsigned long long>(dropped.torque_off),
+          static_cast<unsigned long long>(dropped.silent), to_string(p.last_health_problem),
+          static_cast<unsigned long long>(p.follower_states_old),
+          static_cast<unsigned long long>(p.leader_estop_states), static_cast<unsigned long long>(resyncs));
       out += line;
     }
     if (p.classic_state_frames) {
-      std::snprintf(line, sizeof line,
-                    "leader %-5s classic CAN leader frames: %llu, unsupported: configure the leader for CAN FD\n",
-                    k == 0 ? "left" : "right", static_cast<unsigned long long>(p.classic_state_frames));
+      std::snprintf(
+          line, sizeof line,
+          "leader %-5s classic CAN leader frames: %llu, unsupported: configure the leader for CAN FD\n",
+          k == 0 ? "left" : "right", static_cast<unsigned long long>(p.classic_state_frames));
       out += line;
     }
   }

@@ -96,7 +96,7 @@ class SocketCanChannel final : public CanChannel {
   // QEMU's emulation a clock read costs tens of microseconds, and two per frame made the bridge fall behind
   // (2026-12-17).
   bool have_stamp_offset_ = false;
-  std::uint64_t stamp_offset_at_ns_ = 0;     // the kernel stamp when the pair was read
+  std::uint64_t stamp_offset_at_ns_ = 0;  // the kernel stamp when the pair was read
   std::uint64_t wall_minus_monotonic_ns_ = 0;
 
   // Preallocated buffers for send()/receive() (the real-time path allocates nothing).

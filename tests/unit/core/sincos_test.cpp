@@ -96,8 +96,8 @@ TEST(FloatRounding, EqualsStdRoundOnEveryHalfAndNeighbour) {
     std::memcpy(&x, &bits, sizeof x);
     ASSERT_TRUE(same(x)) << x;
   }
-  for (const float x : {0.49999997f, -0.49999997f, 8388607.5f, -8388607.5f, 8388607.0f, -8388607.0f,
-                        4194303.5f, -4194303.5f})
+  for (const float x :
+       {0.49999997f, -0.49999997f, 8388607.5f, -8388607.5f, 8388607.0f, -8388607.0f, 4194303.5f, -4194303.5f})
     EXPECT_TRUE(same(x)) << x;
 }
 
@@ -113,7 +113,8 @@ TEST(FloatRounding, GoalCurrentUnchangedOverTheTorqueRange) {
   // Far beyond the limit, where the integer path takes +-2^15 for the value (2026-12-17): still the limit.
   for (const float tau_Nm : {1e3f, -1e3f, 1e6f, -1e6f, 3.0e38f, -3.0e38f}) {
     const float sign = tau_Nm > 0.0f ? 1.0f : -1.0f;
-    EXPECT_EQ(torque_to_goal_current_lsb<float>(kXm430W350, tau_Nm), static_cast<std::int16_t>(sign * 1193.0f))
+    EXPECT_EQ(torque_to_goal_current_lsb<float>(kXm430W350, tau_Nm),
+              static_cast<std::int16_t>(sign * 1193.0f))
         << tau_Nm;
   }
   EXPECT_EQ(torque_to_goal_current_lsb<float>(kXm430W350, std::nanf("")), 0);

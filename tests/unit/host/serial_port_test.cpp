@@ -144,7 +144,8 @@ TEST(DxlSerialCommands, ScanReadWriteAgainstAServoOnAPty) {
   const std::string wait = " --timeout-ms 2000";
   int status = 0;
   std::string out =
-      run(airec + " dxl scan --port " + servo.path() + " --baud 4000000 --from 0 --to 6 --timeout-ms 250", status);
+      run(airec + " dxl scan --port " + servo.path() + " --baud 4000000 --from 0 --to 6 --timeout-ms 250",
+          status);
   EXPECT_EQ(status, 0) << out;
   EXPECT_NE(out.find("id   3  model 1020 (XM430-W350)  firmware 52"), std::string::npos) << out;
   EXPECT_NE(out.find("1 servo(s)"), std::string::npos) << out;
