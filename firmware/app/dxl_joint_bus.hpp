@@ -18,6 +18,7 @@
 
 #include "airec/core/actuator.hpp"
 #include "airec/dxl/arm_bus.hpp"
+#include "airec/link/leader_link.hpp"
 #include "bench_markers.hpp"
 #include "joint_bus.hpp"
 
@@ -115,8 +116,8 @@ class DxlJointBus {
  private:
   static constexpr float kRadPerSecondPerLsb = 0.229f * 2.0f * std::numbers::pi_v<float> / 60.0f;
 
-  static constexpr float kLinkMaxAngle_rad = 3.2f;
-  static constexpr float kLinkMaxSpeed_rad_s = 32.0f;
+  static constexpr float kLinkMaxAngle_rad = link::kLeaderSentMaxPosition_rad;
+  static constexpr float kLinkMaxSpeed_rad_s = link::kLeaderSentMaxVelocity_rad_s;
 
   // The joints' conversion (ticks_to_rad, 0.229 rpm per LSB) with its constants folded at configure(), and
   // LeaderApp's test of a joint reading on the trigger's bounds. The whole tick is budgeted in instructions

@@ -166,8 +166,10 @@ class HostLink {
     for (int j = 0; j < core::kMaxJoints; ++j) {
       const auto k = static_cast<std::size_t>(j);
       const bool joint = j < app_.joint_count();
-      s.position_rad[k] = joint ? clamp_nan(raw.position_rad[j], 3.2f) : std::nanf("");
-      s.velocity_rad_s[k] = joint ? clamp_nan(raw.velocity_rad_s[j], 32.0f) : std::nanf("");
+      s.position_rad[k] =
+          joint ? clamp_nan(raw.position_rad[j], link::kLeaderSentMaxPosition_rad) : std::nanf("");
+      s.velocity_rad_s[k] =
+          joint ? clamp_nan(raw.velocity_rad_s[j], link::kLeaderSentMaxVelocity_rad_s) : std::nanf("");
       s.current_lsb[k] = joint ? app_.last_currents()[k] : link::kNotAvailable;
     }
     // The last slot is the gripper trigger's, whatever the joint count (docs/protocol.md): its reading as the

@@ -46,7 +46,7 @@ LinkStatus encode(Arm arm, const FollowerCommand& c, CanFrame& f) {
     std::int16_t q = 0;
     if (!to_i16(c.target_rad[k], kFollowerPositionPerLsb_rad, q)) return LinkStatus::kOutOfRange;
     const double ma = std::round(c.current_limit_A[k] / kFollowerCurrentPerLsb_A);
-    if (!(ma >= 0.0 && ma <= 65535.0)) return LinkStatus::kOutOfRange;
+    if (!(ma >= 0.0 && ma <= kU16MaxLsb)) return LinkStatus::kOutOfRange;
     put_u16(f, 8 + 2 * i, static_cast<std::uint16_t>(q));
     put_u16(f, 26 + 2 * i, static_cast<std::uint16_t>(ma));
   }

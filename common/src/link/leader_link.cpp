@@ -20,9 +20,10 @@ using namespace wire;
 bool scale(float value, float per_lsb, std::int16_t& out) {
   const float x = value / per_lsb;
   // round(x) in (-32768, 32767] exactly when |x| < 32767.5 (round(-32767.5) is -32768, refused as before);
+  // 32767.5 is kI16MaxLsb + 0.5, exact in float.
   // NaN and +-inf fail it too, so the common case costs one test. That bound is below 2^23, the rounding's
   // precondition.
-  if (!(std::fabs(x) < 32767.5f)) {
+  if (!(std::fabs(x) < static_cast<float>(kI16MaxLsb) + 0.5f)) {
     if (!std::isnan(value)) return false;
     out = kNotAvailable;
     return true;
@@ -37,7 +38,6 @@ float unscale(std::int16_t raw, float per_lsb) {
 constexpr std::uint8_t kMaxAppState = static_cast<std::uint8_t>(LeaderAppState::kSafeState);
 constexpr int kStateLength = 64;
 constexpr int kLimitsLength = 20;
-constexpr float kLimitPerLsb_Nm = 1e-4f;
 
 }  // namespace
 
@@ -225,7 +225,7 @@ LinkStatus encode(Arm arm, const LimitsUpdate& m, CanFrame& f) {
   f.data[0] = kProtocolVersion;
   for (int j = 0; j < 8; ++j) {
     const float lsb = std::round(m.limit_Nm[static_cast<std::size_t>(j)] / kLimitPerLsb_Nm);
-    if (!(lsb >= 0.0f && lsb <= 65535.0f)) return LinkStatus::kOutOfRange;
+    if (!(lsb >= 0.0f && lsb <= static_cast<float>(kU16MaxLsb))) return LinkStatus::kOutOfRange;
     put_u16(f, 4 + 2 * j, static_cast<std::uint16_t>(lsb));
   }
   return LinkStatus::kOk;

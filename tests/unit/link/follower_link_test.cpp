@@ -62,6 +62,28 @@ TEST(FollowerLink, CommandEncoderRefusesWhatDoesNotFitInsteadOfWrapping) {
   EXPECT_EQ(encode(Arm::kLeft, c, f), LinkStatus::kBadValue);
 }
 
+// The named ranges are the encoder's: their ends encode and decode back, one LSB beyond is refused.
+TEST(FollowerLink, TheNamedWireRangesAreWhatTheCommandEncoderTakes) {
+  EXPECT_NEAR(kFollowerMaxPosition_rad, 3.2767, 1e-12);
+  EXPECT_NEAR(kFollowerMaxCurrent_A, 65.535, 1e-12);
+  hal::CanFrame f;
+  FollowerCommand out;
+  for (const double sign : {1.0, -1.0}) {
+    FollowerCommand c = sample_command();
+    c.target_rad[0] = sign * kFollowerMaxPosition_rad;
+    c.current_limit_A[0] = kFollowerMaxCurrent_A;
+    ASSERT_EQ(encode(Arm::kLeft, c, f), LinkStatus::kOk);
+    ASSERT_EQ(decode(Arm::kLeft, f, out), LinkStatus::kOk);
+    EXPECT_NEAR(out.target_rad[0], sign * kFollowerMaxPosition_rad, 1e-12);
+    EXPECT_NEAR(out.current_limit_A[0], kFollowerMaxCurrent_A, 1e-12);
+    c.target_rad[0] = sign * (kFollowerMaxPosition_rad + kFollowerPositionPerLsb_rad);
+    EXPECT_EQ(encode(Arm::kLeft, c, f), LinkStatus::kOutOfRange);
+  }
+  FollowerCommand c = sample_command();
+  c.current_limit_A[0] = kFollowerMaxCurrent_A + kFollowerCurrentPerLsb_A;
+  EXPECT_EQ(encode(Arm::kLeft, c, f), LinkStatus::kOutOfRange);
+}
+
 TEST(FollowerLink, CommandDecoderRefusesMalformedFrames) {
   FollowerCommand c = sample_command();
   c.channel_count = 5;

@@ -84,6 +84,33 @@ TEST(LeaderLink, EncoderRefusesValuesThatDoNotFit) {
   EXPECT_EQ(encode(Arm::kLeft, s, f), LinkStatus::kOutOfRange);
 }
 
+// The named ranges are the encoders': their ends encode, one LSB beyond is refused.
+TEST(LeaderLink, TheNamedWireRangesAreWhatTheEncodersTake) {
+  EXPECT_NEAR(kMaxPosition_rad, 3.2767f, 1e-6f);
+  EXPECT_NEAR(kMaxVelocity_rad_s, 32.767f, 1e-5f);
+  EXPECT_NEAR(kMaxLimit_Nm, 6.5535f, 1e-6f);
+  hal::CanFrame f;
+  for (const float sign : {1.0f, -1.0f}) {
+    LeaderState s = sample_state();
+    s.position_rad[0] = sign * kMaxPosition_rad;
+    s.velocity_rad_s[0] = sign * kMaxVelocity_rad_s;
+    EXPECT_EQ(encode(Arm::kLeft, s, f), LinkStatus::kOk);
+    s.position_rad[0] = sign * (kMaxPosition_rad + kPositionPerLsb_rad);
+    EXPECT_EQ(encode(Arm::kLeft, s, f), LinkStatus::kOutOfRange);
+    s = sample_state();
+    s.velocity_rad_s[0] = sign * (kMaxVelocity_rad_s + kVelocityPerLsb_rad_s);
+    EXPECT_EQ(encode(Arm::kLeft, s, f), LinkStatus::kOutOfRange);
+  }
+  LimitsUpdate m;
+  m.limit_Nm.fill(kMaxLimit_Nm);
+  ASSERT_EQ(encode(Arm::kLeft, m, f), LinkStatus::kOk);
+  LimitsUpdate back;
+  ASSERT_EQ(decode(Arm::kLeft, f, back), LinkStatus::kOk);
+  EXPECT_NEAR(back.limit_Nm[7], kMaxLimit_Nm, 1e-6f);
+  m.limit_Nm[7] = kMaxLimit_Nm + kLimitPerLsb_Nm;
+  EXPECT_EQ(encode(Arm::kLeft, m, f), LinkStatus::kOutOfRange);
+}
+
 // The encoder's rounding (no roundf since 2026-12-17, for the leader's instruction budget) against the rule
 // it replaced, written out here: lsb = std::round(value / per_lsb), refused unless -32768 < lsb <= 32767.
 // Every LSB's half-way point and its float neighbours, the LSB itself, and the ends of the range, for the

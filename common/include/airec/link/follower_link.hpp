@@ -32,6 +32,9 @@ constexpr std::uint32_t follower_frame_id(Arm arm, FollowerMessage m) {
 // Wire scaling: targets 1e-4 rad in int16 like the leader's positions; current limits 1 mA in uint16.
 inline constexpr double kFollowerPositionPerLsb_rad = 1e-4;
 inline constexpr double kFollowerCurrentPerLsb_A = 1e-3;
+// The FollowerCommand's ranges: targets within +-3.2767 rad, current limits within [0, 65.535] A.
+inline constexpr double kFollowerMaxPosition_rad = kI16MaxLsb * kFollowerPositionPerLsb_rad;
+inline constexpr double kFollowerMaxCurrent_A = kU16MaxLsb * kFollowerCurrentPerLsb_A;
 
 // The bridge's state for this arm as the follower sees it (a follower may refuse to move unless engaged).
 enum class FollowerCommandState : std::uint8_t {

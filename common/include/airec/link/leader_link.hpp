@@ -44,6 +44,26 @@ inline constexpr float kPositionPerLsb_rad = 1e-4f;
 inline constexpr float kVelocityPerLsb_rad_s = 1e-3f;
 inline constexpr std::int16_t kNotAvailable = INT16_MIN;
 
+// The fields' widths, in LSB: a signed field carries +-32767 (-32768 is kNotAvailable, or refused where a
+// value is always present), an unsigned one 0..65535. Every wire range below is one of these times its LSB,
+// so the encoders, the bridge's validation and its configuration refuse at the same value.
+inline constexpr std::int32_t kI16MaxLsb = INT16_MAX;
+inline constexpr std::int32_t kU16MaxLsb = UINT16_MAX;
+
+// The LeaderState's ranges (+-3.2767 rad, +-32.767 rad/s) and the LimitsUpdate's (0..6.5535 N.m).
+inline constexpr float kLimitPerLsb_Nm = 1e-4f;
+inline constexpr float kMaxPosition_rad = static_cast<float>(kI16MaxLsb) * kPositionPerLsb_rad;
+inline constexpr float kMaxVelocity_rad_s = static_cast<float>(kI16MaxLsb) * kVelocityPerLsb_rad_s;
+inline constexpr float kMaxLimit_Nm = static_cast<float>(kU16MaxLsb) * kLimitPerLsb_Nm;
+
+// What the leader sends at most (firmware: the host link's clamps, the trigger's bounds): inside the wire's
+// range with a margin, so that a reading the leader accepted always encodes, float rounding included.
+inline constexpr float kLeaderSentMaxPosition_rad = 3.2f;
+inline constexpr float kLeaderSentMaxVelocity_rad_s = 32.0f;
+static_assert(kLeaderSentMaxPosition_rad < kMaxPosition_rad &&
+                  kLeaderSentMaxVelocity_rad_s < kMaxVelocity_rad_s,
+              "the leader's bounds are inside the LeaderState's range");
+
 enum class LeaderAppState : std::uint8_t {
   kUnconfigured = 0,
   kWaitingForReadings,
@@ -114,7 +134,7 @@ struct ShcCommand {
 };
 
 struct LimitsUpdate {
-  std::array<float, 8> limit_Nm{};  // per joint L, 1e-4 N.m per LSB on the wire (u16: 0..6.5535 N.m)
+  std::array<float, 8> limit_Nm{};  // per joint L, kLimitPerLsb_Nm on the wire (u16: 0..kMaxLimit_Nm)
 };
 
 struct NeutralUpdate {

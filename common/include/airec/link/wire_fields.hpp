@@ -69,7 +69,7 @@ inline LinkStatus check(const hal::CanFrame& f, std::uint32_t id, bool fd, std::
 // value / per_lsb rounded into int16; false if it does not fit or is not finite (never wraps).
 inline bool to_i16(double value, double per_lsb, std::int16_t& out) {
   const double lsb = std::round(value / per_lsb);
-  if (!(lsb >= -32767.0 && lsb <= 32767.0)) return false;
+  if (!(lsb >= -kI16MaxLsb && lsb <= kI16MaxLsb)) return false;
   out = static_cast<std::int16_t>(lsb);
   return true;
 }
