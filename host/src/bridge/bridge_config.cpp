@@ -137,6 +137,19 @@ std::string num(double v) {
   return buffer;
 }
 
+std::string period_why(double period_s) {
+  return num(period_s) + " is outside [" + num(kMinPeriod_s) + ", " + num(kMaxPeriod_s) + "] s";
+}
+
+std::string current_limit_why(double limit_A) {
+  return "must be >= 0 and <= " + num(link::kFollowerMaxCurrent_A) + " A (the follower wire's range), is " +
+         num(limit_A);
+}
+
+std::string arm_key(std::size_t i) {
+  return i == 0 ? "arm.left" : "arm.right";
+}
+
 template <typename T, std::size_t N>
 std::string list(const T (&values)[N]) {
   std::string out;
@@ -270,8 +283,8 @@ void read_joint(const Section& s, int j, ArmBridgeConfig& arm) {
   limits.max_acceleration_rad_s2 = positive(
       s, "max_acceleration_rad_s2", s.number("max_acceleration_rad_s2", limits.max_acceleration_rad_s2));
   arm.current_limit_A[k] = s.required_number("current_limit_A");
-  if (arm.current_limit_A[k] < 0.0)
-    s.fail("current_limit_A", "must be >= 0, is " + num(arm.current_limit_A[k]));
+  if (!current_limit_in_range(arm.current_limit_A[k]))
+    s.fail("current_limit_A", current_limit_why(arm.current_limit_A[k]));
 }
 
 // The gripper's follower-side keys carry the gripper's own unit; returns the family in use.
@@ -339,8 +352,8 @@ void read_gripper(const Section& s, ArmBridgeConfig& arm) {
   limits.max_velocity_rad_s = positive(s, u.max_velocity, s.required_number(u.max_velocity));
   limits.max_acceleration_rad_s2 = positive(s, u.max_acceleration, s.required_number(u.max_acceleration));
   arm.current_limit_A[channel] = s.required_number("current_limit_A");
-  if (arm.current_limit_A[channel] < 0.0)
-    s.fail("current_limit_A", "must be >= 0, is " + num(arm.current_limit_A[channel]));
+  if (!current_limit_in_range(arm.current_limit_A[channel]))
+    s.fail("current_limit_A", current_limit_why(arm.current_limit_A[channel]));
 }
 
 void read_actuators(const Section& arm_section, const ArmContext& ctx, ArmBridgeConfig& arm) {
@@ -490,9 +503,11 @@ void read_safety(const Section& s, const ArmContext& ctx, ArmBridgeConfig& arm) 
 void check_engage_speed(const Section& arm_section, const Section& gripper_section, const Section& safety,
                         const ArmBridgeConfig& arm) {
   const double speed = arm.safety.engage_speed_rad_s;
-  for (int j = 0; j < arm.safety.joint_count; ++j) {
+  // The rule is validate()'s (first_channel_slower_than_engage); this report names the gripper's key in the
+  // unit the file uses, with its line.
+  const int j = first_channel_slower_than_engage(arm);
+  if (j >= 0) {
     const double max = arm.safety.joints[static_cast<std::size_t>(j)].max_velocity_rad_s;
-    if (speed <= max) continue;
     const bool gripper = j == arm.mapping.joint_count;
     const std::string which =
         gripper ? gripper_section.key_path(gripper_units(gripper_section).max_velocity)
@@ -570,6 +585,59 @@ ArmBridgeConfig read_arm(const Section& s, link::Arm side, const ArmContext& ctx
 
 }  // namespace
 
+bool period_in_range(double period_s) {
+  return period_s >= kMinPeriod_s && period_s <= kMaxPeriod_s;
+}
+
+bool current_limit_in_range(double limit_A) {
+  return limit_A >= 0.0 && limit_A <= link::kFollowerMaxCurrent_A;
+}
+
+bool within_follower_wire_range(double position_rad) {
+  return std::fabs(position_rad) <= link::kFollowerMaxPosition_rad;
+}
+
+int first_channel_slower_than_engage(const ArmBridgeConfig& arm) {
+  const int channels = std::clamp(arm.safety.joint_count, 0, kMaxBridgeJoints);
+  for (int j = 0; j < channels; ++j)
+    if (!(arm.safety.engage_speed_rad_s <= arm.safety.joints[static_cast<std::size_t>(j)].max_velocity_rad_s))
+      return j;
+  return -1;
+}
+
+void validate(const BridgeConfig& config) {
+  if (!period_in_range(config.period_s)) throw BridgeConfigError("period_s", period_why(config.period_s));
+  for (std::size_t i = 0; i < config.arms.size(); ++i) {
+    const ArmBridgeConfig& arm = config.arms[i];
+    if (!arm.enabled) continue;
+    // Channels 0..n-1 are the joints, n the gripper (named as in the file).
+    const auto channel_key = [&](int j) {
+      return j == arm.mapping.joint_count ? arm_key(i) + ".gripper"
+                                          : arm_key(i) + ".joint[" + std::to_string(j) + "]";
+    };
+    // (A hand-built config with more channels than the follower wire carries is refused by the pipeline's
+    // channel count check.)
+    const int channels = std::clamp(arm.safety.joint_count, 0, static_cast<int>(arm.current_limit_A.size()));
+    for (int j = 0; j < channels; ++j) {
+      const JointSafetyLimits& l = arm.safety.joints[static_cast<std::size_t>(j)];
+      if (!within_follower_wire_range(l.lower_rad) || !within_follower_wire_range(l.upper_rad))
+        throw BridgeConfigError(channel_key(j), "follower limits [" + num(l.lower_rad) + ", " +
+                                                    num(l.upper_rad) + "] beyond the wire's +-" +
+                                                    num(link::kFollowerMaxPosition_rad) + " rad");
+      const double amps = arm.current_limit_A[static_cast<std::size_t>(j)];
+      if (!current_limit_in_range(amps))
+        throw BridgeConfigError(channel_key(j) + ".current_limit_A", current_limit_why(amps));
+    }
+    const int slower = first_channel_slower_than_engage(arm);
+    if (slower >= 0)
+      throw BridgeConfigError(
+          arm_key(i) + ".safety.engage_speed_rad_s",
+          num(arm.safety.engage_speed_rad_s) + " is above " + channel_key(slower) + "'s max velocity (" +
+              num(arm.safety.joints[static_cast<std::size_t>(slower)].max_velocity_rad_s) +
+              "); the bumpless ramp must be slower than every channel");
+  }
+}
+
 BridgeConfig parse_bridge_config(const std::string& toml_text, const std::string& source_name) {
   toml::table root;
   try {
@@ -585,8 +653,8 @@ BridgeConfig parse_bridge_config(const std::string& toml_text, const std::string
 
   BridgeConfig c;
   c.period_s = top.number("period_s", c.period_s);
-  if (!(c.period_s >= kMinPeriod_s && c.period_s <= kMaxPeriod_s))
-    top.fail("period_s", num(c.period_s) + " is outside [0.0005, 0.1] s");
+  // Checked here too, before the checks that depend on the period (stale timeout, watchdog), with its line.
+  if (!period_in_range(c.period_s)) top.fail("period_s", period_why(c.period_s));
   c.engage_on_start = top.boolean("engage_on_start", c.engage_on_start);
   c.stats_period_s = top.number("stats_period_s", c.stats_period_s);
   if (!(c.stats_period_s >= c.period_s && c.stats_period_s <= 3600.0))
@@ -620,6 +688,13 @@ BridgeConfig parse_bridge_config(const std::string& toml_text, const std::string
         .table("dynamixel")
         .fail("device",
               "\"" + c.arms[1].dynamixel.device + "\" is the left arm's bus too; each arm has its own");
+  // Every rule the pipeline relies on, whichever the parser already reported (the file as location: the
+  // rules span fields, and the wire ranges of the limits are only checked here).
+  try {
+    validate(c);
+  } catch (const BridgeConfigError& e) {
+    throw BridgeConfigError(e.key(), e.why(), source_name);
+  }
   return c;
 }
 

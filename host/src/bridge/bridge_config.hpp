@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "airec/core/joint_map.hpp"
+#include "airec/link/follower_link.hpp"
 #include "airec/link/leader_link.hpp"
 #include "bridge/leader_validator.hpp"
 #include "bridge/safety_filter.hpp"
@@ -78,8 +79,10 @@ class BridgeConfigError : public std::runtime_error {
   BridgeConfigError(std::string key, const std::string& why, std::string location = {})
       : std::runtime_error(message(key, why, location)),
         key_(std::move(key)),
+        why_(why),
         location_(std::move(location)) {}
   const std::string& key() const { return key_; }
+  const std::string& why() const { return why_; }
   const std::string& location() const { return location_; }
 
  private:
@@ -89,8 +92,25 @@ class BridgeConfigError : public std::runtime_error {
     return m + why;
   }
   std::string key_;
+  std::string why_;
   std::string location_;
 };
+
+// Every rule of the bridge configuration that the pipeline relies on and that spans fields or the wire:
+// the period's range, each enabled arm's follower limits within the FollowerCommand's target range
+// (link::kFollowerMaxPosition_rad), its current limits within [0, link::kFollowerMaxCurrent_A], and its
+// engage speed at or below every channel's max velocity. Throws BridgeConfigError naming the key (dotted
+// path, no location). The one owner of these rules: parse_bridge_config calls it on what it read (its own
+// earlier, line-located reports use the same predicates, below), and BridgePipeline's constructor calls it
+// on the config it is given, so that a hand-built config is held to the same rules.
+void validate(const BridgeConfig& config);
+
+// The rules' predicates, shared by validate() and the parser's located reports.
+bool period_in_range(double period_s);
+bool current_limit_in_range(double limit_A);
+bool within_follower_wire_range(double position_rad);
+// The first channel of the arm whose max velocity is below the engage speed; -1 if there is none.
+int first_channel_slower_than_engage(const ArmBridgeConfig& arm);
 
 // Parses TOML text (source_name for messages); throws BridgeConfigError. Unknown keys are errors.
 BridgeConfig parse_bridge_config(const std::string& toml_text, const std::string& source_name);

@@ -10,7 +10,6 @@ namespace {
 
 constexpr std::uint64_t kTimeSyncPeriod_ns = 1'000'000'000;
 constexpr double kHoldAfterPeriods = 1.5;
-constexpr double kWireMaxPosition_rad = 32767 * link::kFollowerPositionPerLsb_rad;
 
 link::FollowerCommandState wire_state(BridgeState s) {
   switch (s) {
@@ -55,8 +54,9 @@ const char* to_string(FollowerHealth h) {
 }
 
 BridgePipeline::BridgePipeline(const BridgeConfig& config) : config_(config) {
-  if (!(config.period_s >= 0.0005) || !(config.period_s <= 0.1))
-    throw BridgeConfigError("period_s", "must be in [0.0005, 0.1] s");
+  // The configuration's rules (period, wire ranges, current limits, engage speed) are validate()'s, the
+  // same the parser applies; what follows are the runtime's own structural checks.
+  validate(config);
   period_ns_ = static_cast<std::uint64_t>(std::llround(config.period_s * 1e9));
   hold_delay_ns_ = static_cast<std::uint64_t>(std::llround(kHoldAfterPeriods * config.period_s * 1e9));
   bool any = false;
@@ -75,21 +75,11 @@ BridgePipeline::BridgePipeline(const BridgeConfig& config) : config_(config) {
     safety.period_s = config.period_s;
     if (safety.joint_count != a.channels)
       throw BridgeConfigError(arm_key(i) + ".safety", "needs one channel per joint plus the gripper");
-    for (int j = 0; j < safety.joint_count; ++j) {
-      const auto& l = safety.joints[static_cast<std::size_t>(j)];
-      if (std::fabs(l.lower_rad) > kWireMaxPosition_rad || std::fabs(l.upper_rad) > kWireMaxPosition_rad)
-        throw BridgeConfigError(arm_key(i) + ".joint[" + std::to_string(j) + "]",
-                                "follower limits beyond the wire's +-3.2767 rad");
-    }
     if (!a.safety.configure(safety))
       throw BridgeConfigError(arm_key(i) + ".safety", "the safety limits are invalid");
     a.validator = LeaderValidator(c.leader);
     for (int j = 0; j < a.channels; ++j) {
-      const double amps = c.current_limit_A[static_cast<std::size_t>(j)];
-      if (!(amps >= 0.0 && amps <= 65.535))
-        throw BridgeConfigError(arm_key(i) + ".joint[" + std::to_string(j) + "].current_limit_A",
-                                "must be in [0, 65.535] A");
-      a.current_limit_A[static_cast<std::size_t>(j)] = amps;
+      a.current_limit_A[static_cast<std::size_t>(j)] = c.current_limit_A[static_cast<std::size_t>(j)];
     }
     a.engage_when_ready = config.engage_on_start;
     a.has_trigger = c.leader.has_trigger;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <toml++/toml.h>
+#include <cmath>
 #include <fstream>
 #include <functional>
 #include <regex>
@@ -405,6 +406,74 @@ TEST(BridgeConfig, InconsistentValuesNameTheKey) {
   for (std::size_t at = right.find("arm.left"); at != std::string::npos; at = right.find("arm.left"))
     right.replace(at, 8, "arm.right");
   expect_error(both + right, "arm.right.dynamixel.device", "the left arm's bus too");
+}
+
+// validate() owns the rules the pipeline relies on. The parser applies it: a current limit the follower wire
+// cannot carry is refused at the key (the parser used to pass it on, and only the pipeline refused it).
+TEST(BridgeConfig, TheParserHoldsTheFileToValidatesRules) {
+  expect_error(with(kMinimal, "arm.left.joint[0]", "current_limit_A", 65.536),
+               "arm.left.joint[0].current_limit_A", "<= 65.535 A");
+  expect_error(with(kMinimal, "arm.left.gripper", "current_limit_A", 70.0),
+               "arm.left.gripper.current_limit_A", "<= 65.535 A");
+  // The wire's end is allowed.
+  EXPECT_EQ(
+      parse_bridge_config(with(kMinimal, "arm.left.joint[0]", "current_limit_A", link::kFollowerMaxCurrent_A),
+                          "test.toml")
+          .arms[0]
+          .current_limit_A[0],
+      link::kFollowerMaxCurrent_A);
+}
+
+// A config built by hand (not parsed) is held to the same rules, named by key, at their bounds.
+TEST(BridgeConfig, ValidateNamesEachRulesKeyAndAcceptsItsBounds) {
+  const BridgeConfig good = parse_bridge_config(kMinimal, "test.toml");
+  EXPECT_NO_THROW(validate(good));
+  const auto expect_refused = [](const BridgeConfig& c, const std::string& key, const std::string& part) {
+    try {
+      validate(c);
+      ADD_FAILURE() << "accepted; expected an error at " << key;
+    } catch (const BridgeConfigError& e) {
+      EXPECT_EQ(e.key(), key) << e.what();
+      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+      EXPECT_TRUE(e.location().empty()) << e.what();
+    }
+  };
+  BridgeConfig c = good;
+  c.period_s = 0.10001;
+  expect_refused(c, "period_s", "outside [0.0005, 0.1]");
+  c.period_s = 0.0005;
+  EXPECT_NO_THROW(validate(c));
+  c = good;
+  c.arms[0].safety.joints[0].upper_rad = link::kFollowerMaxPosition_rad;
+  c.arms[0].safety.joints[0].lower_rad = -link::kFollowerMaxPosition_rad;
+  EXPECT_NO_THROW(validate(c));
+  c.arms[0].safety.joints[0].lower_rad = -3.2768;
+  expect_refused(c, "arm.left.joint[0]", "beyond the wire's +-3.2767 rad");
+  c = good;
+  const int gripper = c.arms[0].mapping.joint_count;
+  c.arms[0].safety.joints[static_cast<std::size_t>(gripper)].upper_rad = 4.0;
+  expect_refused(c, "arm.left.gripper", "beyond the wire's");
+  c = good;
+  c.arms[0].current_limit_A[0] = -0.001;
+  expect_refused(c, "arm.left.joint[0].current_limit_A", ">= 0 and <= 65.535 A");
+  c.arms[0].current_limit_A[0] = std::nan("");
+  expect_refused(c, "arm.left.joint[0].current_limit_A", "65.535");
+  c = good;
+  // Up to the slowest channel's max velocity (here the gripper's, 0.5 rad/s in kMinimal).
+  const double slowest = c.arms[0].safety.joints[static_cast<std::size_t>(gripper)].max_velocity_rad_s;
+  for (int j = 0; j < gripper; ++j)
+    ASSERT_GT(c.arms[0].safety.joints[static_cast<std::size_t>(j)].max_velocity_rad_s, slowest);
+  c.arms[0].safety.engage_speed_rad_s = slowest;
+  EXPECT_NO_THROW(validate(c));
+  c.arms[0].safety.engage_speed_rad_s = std::nextafter(slowest, 1e9);
+  expect_refused(c, "arm.left.safety.engage_speed_rad_s", "arm.left.gripper's max velocity");
+  c.arms[0].safety.joints[0].max_velocity_rad_s = 0.4;  // the first channel slower than the speed is named
+  expect_refused(c, "arm.left.safety.engage_speed_rad_s", "arm.left.joint[0]'s max velocity (0.4)");
+  // A disabled arm is not validated (as the pipeline never runs it).
+  c = good;
+  c.arms[1].enabled = false;
+  c.arms[1].current_limit_A[0] = 100.0;
+  EXPECT_NO_THROW(validate(c));
 }
 
 TEST(BridgeConfig, ADisabledArmWithJointsIsStillChecked) {

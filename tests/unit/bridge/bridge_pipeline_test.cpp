@@ -492,5 +492,48 @@ TEST(BridgePipeline, RefusesConfigurationsItCannotRun) {
   EXPECT_THROW(BridgePipeline{c}, BridgeConfigError);
 }
 
+// The constructor applies the same validate() as the parser: for each rule, the pipeline refuses a hand-built
+// config at the same key as validate(), and accepts the rule's bounds.
+TEST(BridgePipeline, AppliesTheConfigsValidateRules) {
+  const auto key_refused = [](const BridgeConfig& c) {
+    try {
+      BridgePipeline p{c};
+    } catch (const BridgeConfigError& e) {
+      return e.key();
+    }
+    return std::string("accepted");
+  };
+  const auto validate_key = [](const BridgeConfig& c) {
+    try {
+      validate(c);
+    } catch (const BridgeConfigError& e) {
+      return e.key();
+    }
+    return std::string("accepted");
+  };
+  std::vector<BridgeConfig> refused;
+  BridgeConfig c = testing::test_bridge_config();
+  c.period_s = 0.2;
+  refused.push_back(c);
+  c = testing::test_bridge_config();
+  c.arms[1].safety.joints[0].lower_rad = -link::kFollowerMaxPosition_rad - link::kFollowerPositionPerLsb_rad;
+  refused.push_back(c);
+  c = testing::test_bridge_config();
+  c.arms[0].current_limit_A[2] = link::kFollowerMaxCurrent_A + link::kFollowerCurrentPerLsb_A;
+  refused.push_back(c);
+  c = testing::test_bridge_config();
+  c.arms[0].safety.engage_speed_rad_s = 2.0 * c.arms[0].safety.joints[3].max_velocity_rad_s;
+  refused.push_back(c);
+  const std::string keys[] = {"period_s", "arm.right.joint[0]", "arm.left.joint[2].current_limit_A",
+                              "arm.left.safety.engage_speed_rad_s"};
+  for (std::size_t i = 0; i < refused.size(); ++i) {
+    EXPECT_EQ(validate_key(refused[i]), keys[i]) << i;
+    EXPECT_EQ(key_refused(refused[i]), keys[i]) << i;
+  }
+  c = testing::test_bridge_config();
+  c.arms[0].current_limit_A[2] = link::kFollowerMaxCurrent_A;
+  EXPECT_EQ(key_refused(c), "accepted");
+}
+
 }  // namespace
 }  // namespace airec::host::bridge
