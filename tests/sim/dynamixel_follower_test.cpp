@@ -17,23 +17,6 @@
 namespace airec::host::bridge {
 namespace {
 
-// Two joints and the gripper on four servos: joint 0 driven by ids 1 and 2 in tandem (mirrored), joint 1 by
-// id 3 with a 0.1 rad offset, the gripper by id 4.
-ArmBridgeConfig follower_config() {
-  ArmBridgeConfig c = testing::test_arm_config(link::Arm::kLeft);
-  c.mapping.joint_count = 2;
-  c.safety.joint_count = 3;
-  c.mapping.actuator_count = 4;
-  c.mapping.actuators[0] = {0, 1.0, 0.0};
-  c.mapping.actuators[1] = {0, -1.0, 0.0};
-  c.mapping.actuators[2] = {1, 1.0, 0.1};
-  c.mapping.actuators[3] = {core::kGripperJoint, 1.0, 0.0};
-  c.dynamixel.actuator_count = 4;
-  c.dynamixel.ids = {1, 2, 3, 4};
-  c.dynamixel.bus_watchdog_ms = 100;
-  return c;
-}
-
 struct Rig {
   sim::testing::InertiaPlant plant{4, 0.002, 0.05};
   sim::World world{plant};
@@ -64,8 +47,8 @@ hal::CanFrame command(double j0, double j1, double gripper) {
 
 TEST(DynamixelFollower, BringUpEnablesTorqueWithoutMovingAndReportsThePose) {
   Rig rig;
-  DynamixelFollower<sim::SimServoBus, sim::World> follower(rig.bus, rig.world, link::Arm::kLeft,
-                                                           follower_config(), "dxl-test");
+  DynamixelFollower<sim::SimServoBus, sim::World> follower(
+      rig.bus, rig.world, link::Arm::kLeft, testing::dynamixel_follower_arm_config(), "dxl-test");
   follower.open();
   for (const auto& s : rig.servos) {
     EXPECT_TRUE(s->torque_enabled());
@@ -91,8 +74,8 @@ TEST(DynamixelFollower, BringUpEnablesTorqueWithoutMovingAndReportsThePose) {
 
 TEST(DynamixelFollower, CommandsReachEveryActuatorThroughTheMappingAndTheWatchdogStopsThem) {
   Rig rig;
-  DynamixelFollower<sim::SimServoBus, sim::World> follower(rig.bus, rig.world, link::Arm::kLeft,
-                                                           follower_config(), "dxl-test");
+  DynamixelFollower<sim::SimServoBus, sim::World> follower(
+      rig.bus, rig.world, link::Arm::kLeft, testing::dynamixel_follower_arm_config(), "dxl-test");
   follower.open();
   for (int i = 0; i < 800; ++i) {
     ASSERT_TRUE(follower.send(command(0.5, 0.6, 0.1)));
@@ -120,7 +103,7 @@ TEST(DynamixelFollower, CommandsReachEveryActuatorThroughTheMappingAndTheWatchdo
 
 TEST(DynamixelFollower, ASilentServoFailsBringUpNamingIt) {
   Rig rig;
-  ArmBridgeConfig c = follower_config();
+  ArmBridgeConfig c = testing::dynamixel_follower_arm_config();
   c.dynamixel.ids = {1, 2, 9, 4};  // nobody answers id 9
   DynamixelFollower<sim::SimServoBus, sim::World> follower(rig.bus, rig.world, link::Arm::kLeft, c,
                                                            "dxl-test");
@@ -136,8 +119,8 @@ TEST(DynamixelFollower, ASilentServoFailsBringUpNamingIt) {
 // D2 of issue 9: a kDisengaged command makes no servo move: no Goal Position is written, the servos hold.
 TEST(DynamixelFollower, ADisengagedCommandWritesNoGoalPosition) {
   Rig rig;
-  DynamixelFollower<sim::SimServoBus, sim::World> follower(rig.bus, rig.world, link::Arm::kLeft,
-                                                           follower_config(), "dxl-test");
+  DynamixelFollower<sim::SimServoBus, sim::World> follower(
+      rig.bus, rig.world, link::Arm::kLeft, testing::dynamixel_follower_arm_config(), "dxl-test");
   follower.open();
   const std::uint32_t goal = rig.servos[0]->register_value(dxl::xm::kGoalPosition);
   hal::CanFrame f = command(1.0, 1.0, 0.5);
@@ -163,8 +146,8 @@ TEST(DynamixelFollower, ADisengagedCommandWritesNoGoalPosition) {
 // servo's torque went off; faulted when the Bus Watchdog stopped the servos; the sequence counts up.
 TEST(DynamixelFollower, FollowerStateReportsTorqueAndFaultTruthfully) {
   Rig rig;
-  DynamixelFollower<sim::SimServoBus, sim::World> follower(rig.bus, rig.world, link::Arm::kLeft,
-                                                           follower_config(), "dxl-test", 10);
+  DynamixelFollower<sim::SimServoBus, sim::World> follower(
+      rig.bus, rig.world, link::Arm::kLeft, testing::dynamixel_follower_arm_config(), "dxl-test", 10);
   follower.open();
   auto next_state = [&]() {
     for (int i = 0; i < 10; ++i) {

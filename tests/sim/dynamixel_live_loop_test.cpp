@@ -36,23 +36,6 @@ namespace {
 
 constexpr std::size_t kServos = 4;
 
-// Two joints and the gripper on four servos (as tests/sim/dynamixel_follower_test.cpp): joint 0 on ids 1 and
-// 2 in tandem (mirrored), joint 1 on id 3 with a 0.1 rad offset, the gripper on id 4.
-ArmBridgeConfig follower_arm_config() {
-  ArmBridgeConfig c = testing::test_arm_config(link::Arm::kLeft);
-  c.mapping.joint_count = 2;
-  c.safety.joint_count = 3;
-  c.mapping.actuator_count = 4;
-  c.mapping.actuators[0] = {0, 1.0, 0.0};
-  c.mapping.actuators[1] = {0, -1.0, 0.0};
-  c.mapping.actuators[2] = {1, 1.0, 0.1};
-  c.mapping.actuators[3] = {core::kGripperJoint, 1.0, 0.0};
-  c.dynamixel.actuator_count = 4;
-  c.dynamixel.ids = {1, 2, 3, 4};
-  c.dynamixel.bus_watchdog_ms = 100;
-  return c;
-}
-
 // The servos behind the pty. Everything the test reads is published through atomics.
 class PtyServoPeer {
  public:
@@ -163,7 +146,7 @@ TEST(DynamixelLiveLoop, EngagesFollowsEstopHoldsStopsPromptlyAndTheWatchdogStops
   ASSERT_FALSE(peer.path().empty());
   BridgeConfig config = testing::test_bridge_config();
   config.follower = FollowerKind::kDynamixel;
-  config.arms[0] = follower_arm_config();
+  config.arms[0] = testing::dynamixel_follower_arm_config();
   config.arms[1].enabled = false;
   BridgePipeline pipeline(config);
 

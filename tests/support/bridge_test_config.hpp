@@ -45,4 +45,21 @@ inline BridgeConfig test_bridge_config() {
   return c;
 }
 
+// A Dynamixel follower arm of two joints and the gripper on four servos: joint 0 on ids 1 and 2 in tandem
+// (mirrored), joint 1 on id 3 with a 0.1 rad offset, the gripper on id 4 (the sim_hal follower tests).
+inline ArmBridgeConfig dynamixel_follower_arm_config() {
+  ArmBridgeConfig c = test_arm_config(link::Arm::kLeft);
+  c.mapping.joint_count = 2;
+  c.safety.joint_count = 3;
+  c.mapping.actuator_count = 4;
+  c.mapping.actuators[0] = {0, 1.0, 0.0};
+  c.mapping.actuators[1] = {0, -1.0, 0.0};
+  c.mapping.actuators[2] = {1, 1.0, 0.1};
+  c.mapping.actuators[3] = {core::kGripperJoint, 1.0, 0.0};
+  c.dynamixel.actuator_count = 4;
+  c.dynamixel.ids = {1, 2, 3, 4};
+  c.dynamixel.bus_watchdog_ms = 100;
+  return c;
+}
+
 }  // namespace airec::host::bridge::testing
