@@ -6,10 +6,10 @@ find_package(tomlplusplus REQUIRED)  # Debian's libtomlplusplus-dev (3.x, shared
 
 # One source per line (several people add files here at once).
 add_library(airec_host STATIC
-  src/urdf_arm_loader.cpp
-  src/dxl_format.cpp
-  src/serial_port.cpp
-  src/calibration_blob_io.cpp
+  src/model/urdf_arm_loader.cpp
+  src/dxl/dxl_format.cpp
+  src/dxl/serial_port.cpp
+  src/calibration/calibration_blob_io.cpp
   src/bridge/safety_filter.cpp
   src/bridge/leader_validator.cpp
   src/bridge/can_channel.cpp
@@ -31,9 +31,17 @@ target_link_libraries(airec_host PUBLIC airec_core ${urdfdom_LIBRARIES} PUBLIC t
                                                                                 airec_warnings)
 target_include_directories(airec_host SYSTEM PUBLIC ${urdfdom_INCLUDE_DIRS})
 
-add_executable(airec src/main.cpp src/model_command.cpp src/dxl_command.cpp src/dxl_serial_commands.cpp
-                     src/sim_command.cpp src/calib_command.cpp src/bridge_command.cpp
-                     ${PROJECT_SOURCE_DIR}/firmware/app/bench_markers.cpp)
+# host/src/cli/: one file per subcommand; main.cpp only wires them into CLI11.
+add_executable(airec
+  src/cli/main.cpp
+  src/cli/model_command.cpp
+  src/cli/dxl_command.cpp
+  src/cli/dxl_serial_commands.cpp
+  src/cli/sim_command.cpp
+  src/cli/calib_command.cpp
+  src/cli/bridge_command.cpp
+  ${PROJECT_SOURCE_DIR}/firmware/app/bench_markers.cpp
+)
 # The simulator runs the leader firmware's application code (firmware/app) against sim_hal.
 target_include_directories(airec PRIVATE ${PROJECT_SOURCE_DIR}/firmware)
 target_link_libraries(airec PRIVATE airec_host airec_sim_hal CLI11::CLI11 airec_warnings)

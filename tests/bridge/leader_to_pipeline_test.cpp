@@ -27,7 +27,7 @@
 #include "app/host_link.hpp"
 #include "bridge/bridge_config.hpp"
 #include "bridge/bridge_pipeline.hpp"
-#include "leader_session.hpp"
+#include "sim/leader_session.hpp"
 
 namespace airec::test {
 namespace {

@@ -18,7 +18,7 @@
 
 #include "airec/core/gravity_model.hpp"
 #include "test_arms.hpp"
-#include "urdf_arm_loader.hpp"
+#include "model/urdf_arm_loader.hpp"
 
 namespace airec {
 namespace {

@@ -8,7 +8,7 @@
 
 #include "airec/core/gravity_model.hpp"
 #include "leader_arm_table.hpp"
-#include "urdf_arm_loader.hpp"
+#include "model/urdf_arm_loader.hpp"
 
 namespace airec {
 namespace {

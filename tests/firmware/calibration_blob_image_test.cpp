@@ -8,7 +8,7 @@
 #include <iterator>
 #include <string>
 
-#include "calibration_blob_io.hpp"
+#include "calibration/calibration_blob_io.hpp"
 #include "leader_arm_table.hpp"
 #include "leader_calibration_blob.hpp"
 

@@ -15,7 +15,7 @@
 
 #include "../support/test_arms.hpp"
 #include "airec/core/calibration_blob.hpp"
-#include "calibration_blob_io.hpp"
+#include "calibration/calibration_blob_io.hpp"
 #include "fuzz_harness.hpp"
 
 namespace {

@@ -9,7 +9,7 @@
 
 #include "airec/core/gravity_model.hpp"
 #include "fuzz_harness.hpp"
-#include "urdf_arm_loader.hpp"
+#include "model/urdf_arm_loader.hpp"
 
 using airec::fuzz::require;
 

@@ -9,7 +9,7 @@
 
 #include "airec/sim/can_bus.hpp"
 #include "app/host_link.hpp"
-#include "leader_session.hpp"
+#include "sim/leader_session.hpp"
 
 namespace airec::test {
 namespace {

@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <cstring>
 
-#include "leader_session.hpp"
+#include "sim/leader_session.hpp"
 
 namespace airec::test {
 namespace {

@@ -29,7 +29,7 @@
 #include "bridge/memory_can_channel.hpp"
 #include "bridge_test_config.hpp"
 #include "inertia_plant.hpp"
-#include "serial_port.hpp"
+#include "dxl/serial_port.hpp"
 
 namespace airec::host::bridge {
 namespace {

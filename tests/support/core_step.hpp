@@ -10,7 +10,7 @@
 
 #include "airec/core/joint_map.hpp"
 #include "airec/core/leader_core.hpp"
-#include "urdf_arm_loader.hpp"
+#include "model/urdf_arm_loader.hpp"
 
 namespace airec::test {
 

@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <thread>
 
-#include "serial_port.hpp"
+#include "dxl/serial_port.hpp"
 
 namespace airec::host::bridge {
 

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "airec/core/leader_core.hpp"
-#include "calibration_blob_io.hpp"
+#include "calibration/calibration_blob_io.hpp"
 #include "test_arms.hpp"
 
 namespace airec {

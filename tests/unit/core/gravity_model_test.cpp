@@ -5,7 +5,7 @@
 #include <random>
 
 #include "test_arms.hpp"
-#include "urdf_arm_loader.hpp"
+#include "model/urdf_arm_loader.hpp"
 
 namespace airec::core {
 namespace {

@@ -1,7 +1,7 @@
 // The termios serial port and `airec dxl scan/read/write` against a servo on the other end of a
 // pseudo-terminal: a small responder built on the project's own codec answers Ping, Read and Write like an
 // XM430 with ID 3.
-#include "serial_port.hpp"
+#include "dxl/serial_port.hpp"
 
 #include <gtest/gtest.h>
 #include <pty.h>

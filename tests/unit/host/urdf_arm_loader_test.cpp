@@ -1,4 +1,4 @@
-#include "urdf_arm_loader.hpp"
+#include "model/urdf_arm_loader.hpp"
 
 #include <gtest/gtest.h>
 

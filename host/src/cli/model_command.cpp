@@ -1,4 +1,4 @@
-#include "model_command.hpp"
+#include "cli/model_command.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "airec/core/gravity_model.hpp"
-#include "urdf_arm_loader.hpp"
+#include "model/urdf_arm_loader.hpp"
 
 namespace airec::host {
 namespace {

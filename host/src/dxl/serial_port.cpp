@@ -1,4 +1,4 @@
-#include "serial_port.hpp"
+#include "dxl/serial_port.hpp"
 
 #include "bridge/can_channel.hpp"
 

@@ -1,4 +1,4 @@
-#include "dxl_command.hpp"
+#include "cli/dxl_command.hpp"
 
 #include <array>
 #include <cstdio>
@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "airec/dxl/packet.hpp"
-#include "dxl_format.hpp"
-#include "dxl_serial_commands.hpp"
+#include "dxl/dxl_format.hpp"
+#include "cli/dxl_serial_commands.hpp"
 
 namespace airec::host {
 namespace {

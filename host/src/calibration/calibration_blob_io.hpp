@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "airec/core/calibration_blob.hpp"
-#include "urdf_arm_loader.hpp"
+#include "model/urdf_arm_loader.hpp"
 
 namespace airec::host {
 

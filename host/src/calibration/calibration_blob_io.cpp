@@ -1,4 +1,4 @@
-#include "calibration_blob_io.hpp"
+#include "calibration/calibration_blob_io.hpp"
 
 #include <cmath>
 #include <cstdio>

@@ -1,4 +1,4 @@
-#include "dxl_format.hpp"
+#include "dxl/dxl_format.hpp"
 
 #include <array>
 #include <cctype>

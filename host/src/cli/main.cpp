@@ -4,11 +4,11 @@
 
 #include <iostream>
 
-#include "bridge_command.hpp"
-#include "calib_command.hpp"
-#include "dxl_command.hpp"
-#include "model_command.hpp"
-#include "sim_command.hpp"
+#include "cli/bridge_command.hpp"
+#include "cli/calib_command.hpp"
+#include "cli/dxl_command.hpp"
+#include "cli/model_command.hpp"
+#include "cli/sim_command.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{

@@ -1,4 +1,4 @@
-#include "bridge_command.hpp"
+#include "cli/bridge_command.hpp"
 
 #include <signal.h>
 #include <termios.h>
@@ -26,7 +26,7 @@
 #include "bridge/sim_follower.hpp"
 #include "bridge/slcan_channel.hpp"
 #include "bridge/socketcan_channel.hpp"
-#include "serial_port.hpp"
+#include "dxl/serial_port.hpp"
 
 namespace airec::host {
 namespace {

@@ -21,7 +21,7 @@
 #include "app/dxl_joint_bus.hpp"
 #include "app/leader_app.hpp"
 #include "app/leader_arm_table.hpp"
-#include "urdf_arm_loader.hpp"
+#include "model/urdf_arm_loader.hpp"
 
 namespace airec::host {
 

@@ -1,4 +1,4 @@
-#include "calib_command.hpp"
+#include "cli/calib_command.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "calibration_blob_io.hpp"
+#include "calibration/calibration_blob_io.hpp"
 
 namespace airec::host {
 namespace {

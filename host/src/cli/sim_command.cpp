@@ -1,4 +1,4 @@
-#include "sim_command.hpp"
+#include "cli/sim_command.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "airec/sim/posture_metrics.hpp"
-#include "leader_session.hpp"
+#include "sim/leader_session.hpp"
 
 namespace airec::host {
 namespace {

@@ -1,4 +1,4 @@
-#include "dxl_serial_commands.hpp"
+#include "cli/dxl_serial_commands.hpp"
 
 #include <array>
 #include <cstdio>
@@ -11,8 +11,8 @@
 #include "airec/dxl/control_table.hpp"
 #include "airec/dxl/packet.hpp"
 #include "airec/dxl/receiver.hpp"
-#include "dxl_format.hpp"
-#include "serial_port.hpp"
+#include "dxl/dxl_format.hpp"
+#include "dxl/serial_port.hpp"
 
 namespace airec::host {
 namespace {
