@@ -46,3 +46,12 @@ target_link_libraries(airec_leader_to_pipeline_test PRIVATE airec_sim_hal airec_
                                                             airec_warnings)
 target_compile_definitions(airec_leader_to_pipeline_test PRIVATE AIREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(airec_leader_to_pipeline_test PROPERTIES LABELS hil DISCOVERY_TIMEOUT 60)
+
+# The whole chain in one process: the leader's firmware on sim_hal, the leader bus, the bridge's pipeline,
+# the follower bus and the simulated follower, both buses with their CAN FD wire time (label hil).
+add_executable(airec_whole_chain_test whole_chain_test.cpp ${PROJECT_SOURCE_DIR}/firmware/app/bench_markers.cpp)
+target_include_directories(airec_whole_chain_test PRIVATE ${PROJECT_SOURCE_DIR}/firmware
+                                                          ${PROJECT_SOURCE_DIR}/tests/support)
+target_link_libraries(airec_whole_chain_test PRIVATE airec_sim_hal airec_host GTest::gtest_main airec_warnings)
+target_compile_definitions(airec_whole_chain_test PRIVATE AIREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(airec_whole_chain_test PROPERTIES LABELS hil DISCOVERY_TIMEOUT 60)
