@@ -53,11 +53,11 @@ struct CanBitRates {
 };
 constexpr CanBitRates kBitRates{};
 
-// The worst-case time one frame holds the bus (ISO 11898-1; docs/protocol.md "Bus load" counts the same bits),
-// n data bytes:
+// The worst-case time one frame holds the bus (ISO 11898-1; docs/protocol.md "Bus load" counts the same
+// bits), n data bytes:
 //  classic:  SOF, id, RTR, IDE, r0, DLC = 19; data 8n; CRC 15 + delimiter; ACK slot + delimiter; EOF 7;
-//            intermission 3: 47 + 8n bits, plus stuff bits, at most one per 4 bits of SOF..CRC (34 + 8n bits):
-//            n = 8: 111 + 24 = 135 bits.
+//            intermission 3: 47 + 8n bits, plus stuff bits, at most one per 4 bits of SOF..CRC (34 + 8n
+//            bits): n = 8: 111 + 24 = 135 bits.
 //  CAN FD:   at the nominal rate SOF, id, RRS, IDE, FDF, res, BRS = 17, ACK slot + delimiter, EOF,
 //            intermission = 12, and up to 4 stuff bits (33 bits); at the data rate (with bit-rate switch)
 //            ESI + DLC = 5, data 8n, stuff count 4, CRC-17 (n <= 16) or CRC-21 with its delimiter, dynamic
@@ -73,10 +73,11 @@ std::uint64_t worst_case_wire_time_ns(const hal::CanFrame& f, const CanBitRates&
   }
   const double crc_bits = f.length_bytes <= 16 ? 17 : 21;
   const double nominal_bits = 17 + 12 + 4;
-  const double data_bits = 5 + 8 * n + 4 + (crc_bits + 1) + std::floor((5 + 8 * n) / 4) +
-                           (1 + std::floor((4 + crc_bits - 1) / 4));
+  const double data_bits =
+      5 + 8 * n + 4 + (crc_bits + 1) + std::floor((5 + 8 * n) / 4) + (1 + std::floor((4 + crc_bits - 1) / 4));
   const double data_rate = f.bit_rate_switch ? rates.data_bit_s : rates.nominal_bit_s;
-  return static_cast<std::uint64_t>(std::ceil((nominal_bits / rates.nominal_bit_s + data_bits / data_rate) * 1e9));
+  return static_cast<std::uint64_t>(
+      std::ceil((nominal_bits / rates.nominal_bit_s + data_bits / data_rate) * 1e9));
 }
 
 // One CAN bus's timing: a frame holds the bus for its wire time; when the bus falls idle the waiting frame
@@ -173,6 +174,7 @@ class WholeChain {
   }
 
   void step_ms(int ms) {
+    ms_run_ += std::max(ms, 0);
     for (int k = 0; k < ms; ++k) {
       run_events_until(next_tick_ns_);
       session_.run_ticks(1);
@@ -180,6 +182,7 @@ class WholeChain {
     }
   }
   std::uint64_t now_ns() { return session_.world().now_ns(); }
+  int ms_run() const { return ms_run_; }  // leader ticks since construction (the operator's path time)
 
   // The leader arm (the MuJoCo plant's joint, rad) and what it published.
   double leader_joint_rad(int j) const { return session_.joint_positions_rad()[static_cast<std::size_t>(j)]; }
@@ -187,13 +190,16 @@ class WholeChain {
   auto& leader_app() { return session_.app(); }
 
   // The follower: where the simulated follower is, and the target of the last command it took.
-  double follower_pose_rad(int channel) {
-    return follower_.pose(kArm)[static_cast<std::size_t>(channel)];
-  }
+  double follower_pose_rad(int channel) { return follower_.pose(kArm)[static_cast<std::size_t>(channel)]; }
   double follower_target_rad(int channel) const {
-    return taken_.empty() ? std::nan("") : taken_.back().command.target_rad[static_cast<std::size_t>(channel)];
+    return taken_.empty() ? std::nan("")
+                          : taken_.back().command.target_rad[static_cast<std::size_t>(channel)];
   }
   const std::vector<Taken>& taken() const { return taken_; }
+  // The e-stop frames (latch and reset) the follower took off its bus, and when.
+  const std::vector<std::pair<std::uint64_t, link::Estop>>& follower_estops() const {
+    return follower_estops_;
+  }
   std::uint64_t follower_commands_taken() const { return follower_.commands_taken(kArm); }
 
   // The bridge.
@@ -288,6 +294,8 @@ class WholeChain {
     if (d.from == FollowerNode::kFollower) return to_pipeline(Bus::kFollower, d.frame, d.end_ns);
     const std::uint64_t before = follower_.commands_taken(kArm);
     follower_.send(d.frame);
+    if (link::Estop e; link::decode(d.frame, e) == link::LinkStatus::kOk)
+      follower_estops_.emplace_back(d.end_ns, e);
     link::FollowerCommand c;
     if (follower_.commands_taken(kArm) == before || link::decode(kArm, d.frame, c) != link::LinkStatus::kOk)
       return;
@@ -331,25 +339,25 @@ class WholeChain {
   TimedCanWire<LeaderNode> leader_bus_;
   TimedCanWire<FollowerNode> follower_bus_;
   BridgePipeline pipeline_{config_};
-  std::uint64_t event_ns_ = session_.world().now_ns();  // the time of the event being run: the follower's clock
+  std::uint64_t event_ns_ =
+      session_.world().now_ns();  // the time of the event being run: the follower's clock
   host::bridge::SimFollowerChannel follower_;
   std::uint64_t next_follower_report_ns_ = event_ns_;
   std::uint64_t next_tick_ns_ = session_.world().now_ns() + 1'000'000;  // LeaderSession's schedule
   std::vector<Published> published_;
   std::vector<Taken> taken_;
+  std::vector<std::pair<std::uint64_t, link::Estop>> follower_estops_;
   std::map<std::uint16_t, link::RawTargetRecord> raw_by_sequence_;
   std::uint64_t last_leader_state_ns_ = 0;
   std::uint16_t estop_sequence_ = 0;
   bool leader_muted_ = false;
+  int ms_run_ = 0;
 };
 
 // The operator's task: rest, then a reach of 5 cm forward and 4 cm up and back, at a human pace
 // (minimum-jerk segments of 1.5 s: peak hand speed 1.9 * 5 cm / 1.5 s = 6 cm/s).
 std::vector<sim::PathWaypoint> reach_and_back() {
-  return {{0.0, {0.0, 0.0, 0.0}},
-          {0.5, {0.0, 0.0, 0.0}},
-          {2.0, {0.05, 0.0, 0.04}},
-          {3.5, {0.0, 0.0, 0.0}}};
+  return {{0.0, {0.0, 0.0, 0.0}}, {0.5, {0.0, 0.0, 0.0}}, {2.0, {0.05, 0.0, 0.04}}, {3.5, {0.0, 0.0, 0.0}}};
 }
 
 sim::OperatorConfig operator_config() {
@@ -418,8 +426,10 @@ TEST(WholeChain, ALeaderJointMovedByTheOperatorArrivesAtTheFollowerWithinOnePeri
   for (int j = 0; j < kJoints; ++j) {
     double lo = start_rad[static_cast<std::size_t>(j)], hi = lo;
     for (std::size_t i = first_state; i < chain.published().size(); ++i) {
-      lo = std::min(lo, static_cast<double>(chain.published()[i].state.position_rad[static_cast<std::size_t>(j)]));
-      hi = std::max(hi, static_cast<double>(chain.published()[i].state.position_rad[static_cast<std::size_t>(j)]));
+      lo = std::min(
+          lo, static_cast<double>(chain.published()[i].state.position_rad[static_cast<std::size_t>(j)]));
+      hi = std::max(
+          hi, static_cast<double>(chain.published()[i].state.position_rad[static_cast<std::size_t>(j)]));
     }
     if (hi - lo > moved_by) moved_by = hi - lo, moved = j;
   }
@@ -445,9 +455,9 @@ TEST(WholeChain, ALeaderJointMovedByTheOperatorArrivesAtTheFollowerWithinOnePeri
     // record of the double map: 1e-6 rad).
     ASSERT_TRUE(t.raw.has_value()) << p.state.sequence;
     for (int j = 0; j < kJoints; ++j)
-      ASSERT_NEAR(t.raw->raw_rad[static_cast<std::size_t>(j)],
-                  chain.mapped_joint(j, static_cast<double>(p.state.position_rad[static_cast<std::size_t>(j)])),
-                  1e-6)
+      ASSERT_NEAR(
+          t.raw->raw_rad[static_cast<std::size_t>(j)],
+          chain.mapped_joint(j, static_cast<double>(p.state.position_rad[static_cast<std::size_t>(j)])), 1e-6)
           << "state " << p.state.sequence << " joint " << j;
     if (p.state.position_rad[k] != chain.published()[i - 1].state.position_rad[k]) ++new_values;
     const std::uint64_t publish_delay_ns = p.publish_ns - p.sample_ns;
@@ -462,7 +472,8 @@ TEST(WholeChain, ALeaderJointMovedByTheOperatorArrivesAtTheFollowerWithinOnePeri
   // Most states carried a new value of the moved joint (an encoder tick is 1.5 mrad: a slow joint repeats).
   EXPECT_GT(new_values, 300u);
   std::printf(
-      "  joint%d moved %.3f rad; %zu states with a new value; worst latency %.1f us (publish delay up to %.1f us,"
+      "  joint%d moved %.3f rad; %zu states with a new value; worst latency %.1f us (publish delay up to "
+      "%.1f us,"
       " wire bound %.1f us), least margin to the bound %.1f us\n",
       moved + 1, moved_by, new_values, worst_latency_ns * 1e-3, worst_publish_delay_ns * 1e-3, wire_ns * 1e-3,
       worst_margin_ns * 1e-3);
@@ -476,8 +487,186 @@ TEST(WholeChain, ALeaderJointMovedByTheOperatorArrivesAtTheFollowerWithinOnePeri
   const link::LeaderState& last = chain.published().back().state;
   for (int j = 0; j < kJoints; ++j)
     EXPECT_NEAR(chain.follower_pose_rad(j),
-                chain.mapped_joint(j, static_cast<double>(last.position_rad[static_cast<std::size_t>(j)])), 2e-3)
+                chain.mapped_joint(j, static_cast<double>(last.position_rad[static_cast<std::size_t>(j)])),
+                2e-3)
         << "joint " << j;
+}
+
+std::array<double, kFollowerChannels> follower_pose(WholeChain& chain) {
+  std::array<double, kFollowerChannels> p{};
+  for (int j = 0; j < kFollowerChannels; ++j) p[static_cast<std::size_t>(j)] = chain.follower_pose_rad(j);
+  return p;
+}
+std::array<double, kJoints> leader_pose(WholeChain& chain) {
+  std::array<double, kJoints> q{};
+  for (int j = 0; j < kJoints; ++j) q[static_cast<std::size_t>(j)] = chain.leader_joint_rad(j);
+  return q;
+}
+double largest_change(const std::array<double, kJoints>& a, const std::array<double, kJoints>& b) {
+  double d = 0.0;
+  for (std::size_t j = 0; j < a.size(); ++j) d = std::max(d, std::fabs(a[j] - b[j]));
+  return d;
+}
+
+// 2. An operator's button raises the e-stop on the leader bus while the operator is mid-reach. The leader
+// latches it (limp, the operator carries the arm on), the bridge latches it and forwards it: the follower
+// freezes within the two buses' wire time, every command after it is an e-stop command, and the follower does
+// not move for 1.2 s of virtual time while the leader is moved on. A reset alone moves nothing (disengaged);
+// only reset + engage brings the follower back, through the bumpless ramp, to the leader.
+TEST(WholeChain, AnEstopOnTheLeaderBusStopsTheFollowerAndStaysLatchedUntilResetAndEngage) {
+  WholeChain chain;
+  sim::OperatorConfig hand = operator_config();
+  hand.weight_support_fraction = 1.0;  // when the leader goes limp, the operator's hand holds the arm up
+  chain.grab_with_operator(reach_and_back(), hand);
+  engage_and_wait(chain);
+  chain.step_ms(600 - chain.ms_run());  // into the reach (path time 0.6 s)
+  ASSERT_EQ(chain.bridge_state(), BridgeState::kEngaged);
+
+  const std::uint64_t raised_ns = chain.now_ns();
+  chain.raise_estop();
+  chain.step_ms(5);
+  // The e-stop frame (classic, 4 bytes) on the leader bus behind at most one frame on the wire (a 64-byte
+  // LeaderState), then forwarded by the pipeline on the follower bus behind at most one (a 48-byte command).
+  hal::CanFrame estop_frame, leader_state_frame = chain.published().back().frame,
+                             command_frame = chain.taken().back().frame;
+  ASSERT_EQ(link::encode(link::Estop{true, 1}, estop_frame), link::LinkStatus::kOk);
+  const std::uint64_t wire_ns = 2 * worst_case_wire_time_ns(estop_frame) +
+                                worst_case_wire_time_ns(leader_state_frame) +
+                                worst_case_wire_time_ns(command_frame);
+  ASSERT_EQ(chain.follower_estops().size(), 1u);
+  EXPECT_TRUE(chain.follower_estops()[0].second.latch);
+  EXPECT_LE(chain.follower_estops()[0].first - raised_ns, wire_ns);
+  EXPECT_TRUE(chain.leader_app().estop_latched());
+  EXPECT_EQ(chain.bridge_state(), BridgeState::kEstop);
+
+  const auto frozen = follower_pose(chain);
+  const auto leader_at_estop = leader_pose(chain);
+  const std::size_t first_estop_command = chain.taken().size();
+  for (int ms = 0; ms < 1200; ++ms) {
+    chain.step_ms(1);
+    ASSERT_EQ(follower_pose(chain), frozen) << ms << " ms after the e-stop";
+    ASSERT_EQ(chain.bridge_state(), BridgeState::kEstop) << ms;
+  }
+  // The leader moved on meanwhile (the reach goes on), and its states say it is e-stopped.
+  EXPECT_GT(largest_change(leader_pose(chain), leader_at_estop), 0.05);
+  EXPECT_TRUE(chain.published().back().state.fault_flags & link::kFaultEstopLatched);
+  EXPECT_GT(chain.pipeline().stats().arms[0].leader_estop_states, 1000u);
+  // The bridge kept commanding (the hold), every command an e-stop command.
+  ASSERT_GT(chain.taken().size(), first_estop_command + 700);
+  for (std::size_t i = first_estop_command; i < chain.taken().size(); ++i)
+    ASSERT_EQ(chain.taken()[i].command.state, link::FollowerCommandState::kEstop) << i;
+
+  // A reset alone: the latch is released on both sides, but nothing moves.
+  chain.reset_estop();
+  chain.step_ms(300);
+  EXPECT_FALSE(chain.leader_app().estop_latched());
+  EXPECT_EQ(chain.leader_app().state(), firmware::AppState::kRunning);
+  EXPECT_EQ(chain.bridge_state(), BridgeState::kDisengaged);
+  ASSERT_EQ(chain.follower_estops().size(), 2u);
+  EXPECT_FALSE(chain.follower_estops()[1].second.latch);
+  EXPECT_EQ(follower_pose(chain), frozen);
+  EXPECT_EQ(chain.taken().back().command.state, link::FollowerCommandState::kDisengaged);
+
+  // Reset + engage: the follower ramps to the leader, which the operator has brought to rest (path end).
+  chain.engage();
+  chain.step_ms(50);
+  EXPECT_NE(follower_pose(chain), frozen);
+  for (int ms = 0; ms < 6000 && chain.bridge_state() != BridgeState::kEngaged; ++ms) chain.step_ms(1);
+  ASSERT_EQ(chain.bridge_state(), BridgeState::kEngaged);
+  chain.step_ms(500);
+  const link::LeaderState& last = chain.published().back().state;
+  for (int j = 0; j < kJoints; ++j)  // 2 mrad: as in the first test
+    EXPECT_NEAR(chain.follower_pose_rad(j),
+                chain.mapped_joint(j, static_cast<double>(last.position_rad[static_cast<std::size_t>(j)])),
+                2e-3)
+        << "joint " << j;
+}
+
+// 3. The leader's frames stop reaching the bus (its transmitter dead) early in the operator's reach, and the
+// operator moves it on. The last LeaderState the pipeline received is the reference. Within 20 ms of it the
+// follower's commanded target stops changing and stays put; the command state is the engaged hold until the
+// staleness timeout (stale_timeout_ms) and stale hold from the first hold step after it on (the pipeline
+// steps every 1.5 periods without a state, so the timeout is seen at most 1.5 periods late, plus the
+// command's wire time and one frame ahead of it). The bridge keeps commanding the hold: it does not fall
+// silent.
+//
+// The condition of "within 20 ms": the command moves with the leader, and when the states stop the safety
+// stage brakes it to rest at each channel's acceleration limit, one period's worth per hold step, i.e. per
+// 1.5 periods: ~1.5 |v| / a_max of wall time. At the shipped limits (15 rad/s^2 on joints 1-4) that is under
+// 20 ms for joint speeds up to ~0.2 rad/s. The mute is where the reach is that slow (path time 0.75 s), and
+// the test asserts it from the leader's own velocities. (Muted at the reach's fastest, 0.47 rad/s on joint1,
+// the command moves on for ~30 ms: the safety stage's braking, measured 2026-12-17, reported to the lead.)
+TEST(WholeChain, ALeaderThatStopsSendingMakesTheFollowerHoldWithin20Milliseconds) {
+  WholeChain chain;
+  chain.grab_with_operator(reach_and_back(), operator_config());
+  engage_and_wait(chain);
+  chain.step_ms(750 - chain.ms_run());
+  ASSERT_EQ(chain.bridge_state(), BridgeState::kEngaged);
+  const auto leader_at_mute = leader_pose(chain);
+  const std::size_t states_before = chain.published().size();
+  // The leader's speed at the mute (the servos' velocities, averaged over the last 10 states against their
+  // 0.024 rad/s resolution), as braking time; and the command was moving (the chain was following).
+  double braking_ms = 0.0;
+  for (int j = 0; j < kJoints; ++j) {
+    const auto k = static_cast<std::size_t>(j);
+    double v = 0.0;
+    for (std::size_t i = states_before - 10; i < states_before; ++i)
+      v += static_cast<double>(chain.published()[i].state.velocity_rad_s[k]) / 10;
+    braking_ms = std::max(
+        braking_ms, 1.5e3 * std::fabs(v) / chain.config().arms[0].safety.joints[k].max_acceleration_rad_s2);
+  }
+  ASSERT_LT(braking_ms, 15.0) << "muted where the leader is too fast for the 20 ms claim (see above)";
+  const std::size_t n = chain.taken().size();
+  ASSERT_GT(n, 5u);
+  EXPECT_NE(chain.taken()[n - 1].command.target_rad, chain.taken()[n - 5].command.target_rad);
+  std::printf("  braking from the leader's speed at the mute: %.1f ms\n", braking_ms);
+  chain.mute_leader();
+  chain.step_ms(600);
+
+  const std::uint64_t last_ns = chain.last_leader_state_received_ns();
+  ASSERT_GT(last_ns, 0u);
+  for (std::size_t i = states_before; i < chain.published().size(); ++i)
+    ASSERT_TRUE(chain.published()[i].dropped);
+  EXPECT_GT(largest_change(leader_pose(chain), leader_at_mute), 0.05);  // a following chain would have moved
+
+  const auto& config = chain.config();
+  const std::uint64_t period_ns = static_cast<std::uint64_t>(std::llround(config.period_s * 1e9));
+  const std::uint64_t stale_ns = config.arms[0].safety.stale_timeout_ns;
+  ASSERT_EQ(stale_ns, 20'000'000u);  // the shipped 20 ms
+  const std::uint64_t hold_ns = last_ns + 20'000'000;
+  const std::uint64_t stale_by_ns =
+      last_ns + stale_ns + 3 * period_ns / 2 + worst_case_wire_time_ns(chain.taken().back().frame) +
+      worst_case_wire_time_ns(chain.taken().back().frame);  // its own and one frame ahead of it
+  const WholeChain::Taken* at_hold = nullptr;
+  std::size_t after_hold = 0;
+  std::uint64_t last_change_ns = 0;
+  const WholeChain::Taken* previous = nullptr;
+  for (const WholeChain::Taken& t : chain.taken()) {
+    if (t.taken_ns <= last_ns) {
+      previous = &t;
+      continue;
+    }
+    if (previous && previous->command.target_rad != t.command.target_rad) last_change_ns = t.taken_ns;
+    previous = &t;
+    if (t.taken_ns <= stale_ns + last_ns) {
+      ASSERT_EQ(t.command.state, link::FollowerCommandState::kEngaged) << (t.taken_ns - last_ns) << " ns";
+    } else if (t.taken_ns > stale_by_ns) {
+      ASSERT_EQ(t.command.state, link::FollowerCommandState::kStaleHold) << (t.taken_ns - last_ns) << " ns";
+    }
+    if (t.taken_ns < hold_ns) continue;
+    if (!at_hold) at_hold = &t;
+    ++after_hold;
+    ASSERT_EQ(t.command.target_rad, at_hold->command.target_rad) << (t.taken_ns - last_ns) << " ns";
+  }
+  ASSERT_NE(at_hold, nullptr);
+  EXPECT_GT(after_hold, 300u);  // ~580 ms of hold steps every 1.5 ms: the hold is commanded
+  EXPECT_EQ(chain.bridge_state(), BridgeState::kStaleHold);
+  EXPECT_EQ(chain.pipeline().safety_counters(kArm).stale_events, 1u);
+  std::printf("  commanded target last changed %.1f ms after the last LeaderState\n",
+              (last_change_ns - last_ns) * 1e-6);
+  // The follower settles on the held target (at 4 rad/s a residual of at most the command's last moves).
+  for (int j = 0; j < kFollowerChannels; ++j)
+    EXPECT_NEAR(chain.follower_pose_rad(j), at_hold->command.target_rad[static_cast<std::size_t>(j)], 1e-12);
 }
 
 }  // namespace
