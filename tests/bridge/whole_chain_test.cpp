@@ -13,12 +13,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <limits>
 #include <map>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "airec/link/follower_link.hpp"
@@ -107,7 +109,6 @@ class TimedCanWire {
     if (!waiting_.empty()) start_next(d.end_ns);
     return d;
   }
-  std::uint64_t frames() const { return frames_; }
 
   static constexpr std::uint64_t kNever = std::numeric_limits<std::uint64_t>::max();
 
@@ -120,12 +121,10 @@ class TimedCanWire {
     waiting_.erase(next);
     d.end_ns = now_ns + worst_case_wire_time_ns(d.frame);
     on_wire_ = d;
-    ++frames_;
   }
 
   std::vector<Delivery> waiting_;
   std::optional<Delivery> on_wire_;
-  std::uint64_t frames_ = 0;
 };
 
 host::bridge::BridgeConfig shipped_config() {
@@ -200,7 +199,6 @@ class WholeChain {
   const std::vector<std::pair<std::uint64_t, link::Estop>>& follower_estops() const {
     return follower_estops_;
   }
-  std::uint64_t follower_commands_taken() const { return follower_.commands_taken(kArm); }
 
   // The bridge.
   BridgeState bridge_state() const { return pipeline_.safety_state(kArm); }
@@ -473,8 +471,8 @@ TEST(WholeChain, ALeaderJointMovedByTheOperatorArrivesAtTheFollowerWithinOnePeri
   EXPECT_GT(new_values, 300u);
   std::printf(
       "  joint%d moved %.3f rad; %zu states with a new value; worst latency %.1f us (publish delay up to "
-      "%.1f us,"
-      " wire bound %.1f us), least margin to the bound %.1f us\n",
+      "%.1f "
+      "us, wire bound %.1f us), least margin to the bound %.1f us\n",
       moved + 1, moved_by, new_values, worst_latency_ns * 1e-3, worst_publish_delay_ns * 1e-3, wire_ns * 1e-3,
       worst_margin_ns * 1e-3);
   EXPECT_EQ(chain.pipeline().validator_counters(kArm).missed_frames, 0u);
@@ -635,38 +633,42 @@ TEST(WholeChain, ALeaderThatStopsSendingMakesTheFollowerHoldWithin20Milliseconds
   ASSERT_EQ(stale_ns, 20'000'000u);  // the shipped 20 ms
   const std::uint64_t hold_ns = last_ns + 20'000'000;
   const std::uint64_t stale_by_ns =
-      last_ns + stale_ns + 3 * period_ns / 2 + worst_case_wire_time_ns(chain.taken().back().frame) +
-      worst_case_wire_time_ns(chain.taken().back().frame);  // its own and one frame ahead of it
-  const WholeChain::Taken* at_hold = nullptr;
-  std::size_t after_hold = 0;
-  std::uint64_t last_change_ns = 0;
+      last_ns + stale_ns + 3 * period_ns / 2 +
+      2 * worst_case_wire_time_ns(chain.taken().back().frame);  // its own and one frame (as long) ahead of it
+  // The hold: the command the follower took last at or before 20 ms after the last state; every command after
+  // it carries the same targets (the wire's values, exactly).
+  const WholeChain::Taken* held = nullptr;
   const WholeChain::Taken* previous = nullptr;
+  std::size_t after_hold = 0;
+  std::uint64_t last_change_ns = last_ns;
   for (const WholeChain::Taken& t : chain.taken()) {
-    if (t.taken_ns <= last_ns) {
-      previous = &t;
-      continue;
-    }
-    if (previous && previous->command.target_rad != t.command.target_rad) last_change_ns = t.taken_ns;
+    if (t.taken_ns > last_ns && previous && previous->command.target_rad != t.command.target_rad)
+      last_change_ns = t.taken_ns;
     previous = &t;
-    if (t.taken_ns <= stale_ns + last_ns) {
+    if (t.taken_ns <= last_ns) continue;
+    if (t.taken_ns <= last_ns + stale_ns) {
       ASSERT_EQ(t.command.state, link::FollowerCommandState::kEngaged) << (t.taken_ns - last_ns) << " ns";
     } else if (t.taken_ns > stale_by_ns) {
       ASSERT_EQ(t.command.state, link::FollowerCommandState::kStaleHold) << (t.taken_ns - last_ns) << " ns";
     }
-    if (t.taken_ns < hold_ns) continue;
-    if (!at_hold) at_hold = &t;
+    if (t.taken_ns <= hold_ns) {
+      held = &t;
+      continue;
+    }
+    ASSERT_NE(held, nullptr);
     ++after_hold;
-    ASSERT_EQ(t.command.target_rad, at_hold->command.target_rad) << (t.taken_ns - last_ns) << " ns";
+    ASSERT_EQ(t.command.target_rad, held->command.target_rad) << (t.taken_ns - last_ns) << " ns";
   }
-  ASSERT_NE(at_hold, nullptr);
+  ASSERT_NE(held, nullptr);
+  EXPECT_LE(last_change_ns, hold_ns);
   EXPECT_GT(after_hold, 300u);  // ~580 ms of hold steps every 1.5 ms: the hold is commanded
   EXPECT_EQ(chain.bridge_state(), BridgeState::kStaleHold);
   EXPECT_EQ(chain.pipeline().safety_counters(kArm).stale_events, 1u);
   std::printf("  commanded target last changed %.1f ms after the last LeaderState\n",
-              (last_change_ns - last_ns) * 1e-6);
-  // The follower settles on the held target (at 4 rad/s a residual of at most the command's last moves).
+              static_cast<double>(last_change_ns - last_ns) * 1e-6);
+  // The follower stands on the held target (it moves at 4 rad/s: long there).
   for (int j = 0; j < kFollowerChannels; ++j)
-    EXPECT_NEAR(chain.follower_pose_rad(j), at_hold->command.target_rad[static_cast<std::size_t>(j)], 1e-12);
+    EXPECT_EQ(chain.follower_pose_rad(j), chain.follower_target_rad(j)) << "channel " << j;
 }
 
 }  // namespace
