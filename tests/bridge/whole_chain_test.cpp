@@ -534,6 +534,9 @@ TEST(WholeChain, AnEstopOnTheLeaderBusStopsTheFollowerAndStaysLatchedUntilResetA
   ASSERT_EQ(chain.follower_estops().size(), 1u);
   EXPECT_TRUE(chain.follower_estops()[0].second.latch);
   EXPECT_LE(chain.follower_estops()[0].first - raised_ns, wire_ns);
+  std::printf("  e-stop at the follower %.1f us after the button (bound %.1f us)\n",
+              static_cast<double>(chain.follower_estops()[0].first - raised_ns) * 1e-3,
+              static_cast<double>(wire_ns) * 1e-3);
   EXPECT_TRUE(chain.leader_app().estop_latched());
   EXPECT_EQ(chain.bridge_state(), BridgeState::kEstop);
 
