@@ -338,12 +338,22 @@ void SimServoBus::flush_input() {
   while (read_index_ < schedule_.size() && schedule_[read_index_].arrival_ns <= now_ns) ++read_index_;
 }
 
+std::size_t SimServoBus::arrived_bytes() const {
+  const std::uint64_t now_ns = world_.now_ns();
+  std::size_t i = read_index_;
+  while (i < schedule_.size() && schedule_[i].arrival_ns <= now_ns) ++i;
+  return i - read_index_;
+}
+
 std::size_t SimServoBus::receive(std::span<std::uint8_t> rx, std::uint64_t deadline_ns) {
   const std::uint64_t now_ns = world_.now_ns();
+  // Bytes that arrived before the call waited in the UART: they come even when the deadline has passed (a
+  // UART or a serial port reads what it holds before it looks at the clock; the ServoBus contract).
+  const std::uint64_t take_until_ns = std::max(now_ns, deadline_ns);
   std::size_t n = 0;
   std::uint64_t last_arrival_ns = now_ns;
   while (n < rx.size() && read_index_ < schedule_.size() &&
-         schedule_[read_index_].arrival_ns <= deadline_ns) {
+         schedule_[read_index_].arrival_ns <= take_until_ns) {
     rx[n++] = schedule_[read_index_].value;
     last_arrival_ns = std::max(last_arrival_ns, schedule_[read_index_].arrival_ns);
     ++read_index_;

@@ -105,6 +105,8 @@ class SimServoBus {
   std::uint64_t wire_time_ns(std::size_t bytes) const;
   // Answer bytes scheduled but not yet handed to receive() (including those still to arrive).
   std::size_t pending_bytes() const { return schedule_.size() - read_index_; }
+  // Of those, the ones that have arrived by now and wait to be received (a UART's input count, FIONREAD).
+  std::size_t arrived_bytes() const;
   // Drops the answer bytes that have arrived but were not received (a host flushing its UART before a new
   // request); bytes still on their way arrive as usual.
   void flush_input();
