@@ -41,6 +41,9 @@ if(airec_hil_test_sources)
   gtest_discover_tests(airec_hil_tests PROPERTIES LABELS hil DISCOVERY_TIMEOUT 60)
 endif()
 
+# One contract suite per HAL concept, run on every host backend (tests/hal_contract/, label unit).
+add_subdirectory(hal_contract)
+
 # Independent references for the gravity model and the shipped models' consistency.
 file(GLOB airec_crosscheck_sources CONFIGURE_DEPENDS crosscheck/*_test.cpp)
 add_executable(airec_crosscheck_tests ${airec_crosscheck_sources})

@@ -3,6 +3,9 @@
 // that arrive, until the buffer is full or the deadline passes. Deadlines are in the ns of the system's
 // hal::MonotonicClock, so the same loop code runs on a UART (firmware), a termios serial port (host) and the
 // simulated bus (sim_hal), where wire time and return delays advance virtual time.
+//
+// The promises in full (a past deadline, a silent peer, late bytes, echo, failure) are the ServoBus contract:
+// tests/hal_contract/servo_bus_contract.hpp, run on every backend the host can run (docs/dynamixel.md).
 #pragma once
 
 #include <concepts>
