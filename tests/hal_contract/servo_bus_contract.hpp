@@ -24,8 +24,8 @@
 //   9. A closed or failed bus's send() returns false, and nothing comes back.
 // Time: with a virtual clock (kVirtualTime) every duration is asserted exactly; with a real one, a lower
 // bound and an upper bound of kRealTimeSlack_ns (justified in the backend).
-// Where a backend cannot keep a promise, its trait says so and the test says why (GTEST_SKIP with the
-// reason), or the test asserts what the backend does instead.
+// Where a backend cannot keep a promise, its trait says so and the test asserts what the backend does
+// instead (never a skip).
 #pragma once
 
 #include <gtest/gtest.h>
@@ -295,7 +295,14 @@ TYPED_TEST_P(ServoBusContract, OwnTransmissionIsNotTakenForAReply) {
 // Promise 7.
 TYPED_TEST_P(ServoBusContract, SendReturnsOnceTheLastByteHasLeft) {
   if constexpr (!TypeParam::kWireTimeObservable) {
-    GTEST_SKIP() << TypeParam::kNoWireTimeReason;
+    // No wire to time (the trait says why). What is left of the promise still holds and is asserted: when
+    // send() returns, every byte has been handed to the line, so the peer hears the whole request and
+    // answers without anything more being sent.
+    SCOPED_TRACE(TypeParam::kNoWireTimeReason);
+    ASSERT_TRUE(this->bus().send(ping_request(1)));
+    Bytes rx(ping_reply(1).size());
+    rx.resize(this->bus().receive(rx, this->now_ns() + kFarWait_ns));
+    EXPECT_EQ(rx, ping_reply(1));
   } else {
     const Bytes request = ping_request(kAbsentId);
     const std::uint32_t baud = this->bus().baud_rate();
