@@ -27,6 +27,7 @@ add_subdirectory(hal)
 add_subdirectory(common)
 
 if(NOT CMAKE_CROSSCOMPILING)
+  add_subdirectory(firmware/app)  # the leader application, which the host simulator runs (airec_leader_app)
   add_subdirectory(sim_hal)
   add_subdirectory(host)
   if(AIREC_BUILD_TESTS)

@@ -43,12 +43,9 @@ target_link_libraries(airec_board_mps2_an386 INTERFACE airec_hal airec_fw_rules)
 target_link_options(airec_board_mps2_an386 INTERFACE
   -nostartfiles --specs=nano.specs -Wl,--gc-sections -Wl,-L,${AIREC_FW_BOARD_DIR} -Wl,--no-warn-rwx-segments)
 
-# --- the leader application (hal/ concepts + the core; header-only apart from the bench markers)
-add_library(airec_fw_app INTERFACE)
-target_sources(airec_fw_app INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/app/bench_markers.cpp)
-target_include_directories(airec_fw_app INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/app)
-# airec_core for its headers (and Eigen's); the templates are instantiated in our own objects for float.
-target_link_libraries(airec_fw_app INTERFACE airec_core airec_hal airec_fw_rules)
+# --- the leader application: airec_leader_app (firmware/app/CMakeLists.txt, the same target the host build
+# links), and airec_leader_test_tables, what only the test images use (firmware/test).
+add_subdirectory(app)
 
 # An image for the emulated board: NAME.elf with its map file; the linker prints each region's use.
 function(airec_add_mps2_image name)
@@ -69,7 +66,7 @@ airec_add_mps2_image(airec_leader_selftest
   SOURCES test/selftest_main.cpp
   LINK_OPTIONS ${airec_fw_heap_guard_flags})
 target_include_directories(airec_leader_selftest PRIVATE test)
-target_link_libraries(airec_leader_selftest PRIVATE airec_fw_app)
+target_link_libraries(airec_leader_selftest PRIVATE airec_leader_test_tables)
 
 # The tick-bench image: one whole control tick (Dynamixel codec, validation, core step, host-link encode) per
 # period against the in-image plant, for the instruction count (tests/firmware/build_and_run.sh bench).
@@ -77,7 +74,7 @@ airec_add_mps2_image(airec_leader_tick_bench
   SOURCES test/tick_bench_main.cpp
   LINK_OPTIONS ${airec_fw_heap_guard_flags})
 target_include_directories(airec_leader_tick_bench PRIVATE test)
-target_link_libraries(airec_leader_tick_bench PRIVATE airec_fw_app)
+target_link_libraries(airec_leader_tick_bench PRIVATE airec_leader_test_tables)
 
 # Canaries that prove the guards work (built only by tests/firmware, never by `all`).
 airec_add_mps2_image(airec_fw_heap_canary
@@ -110,7 +107,7 @@ airec_add_mps2_image(airec_leader_mps2_closed_loop
   SOURCES test/closed_loop_main.cpp ${AIREC_FW_BOARD_DIR}/uart_can_port.cpp
   LINK_OPTIONS ${airec_fw_heap_guard_flags})
 target_include_directories(airec_leader_mps2_closed_loop PRIVATE test)
-target_link_libraries(airec_leader_mps2_closed_loop PRIVATE airec_fw_app)
+target_link_libraries(airec_leader_mps2_closed_loop PRIVATE airec_leader_test_tables)
 
 # --- the real leader controller board: STM32G474 (docs/firmware.md, "STM32G474 port"). Same compile rules, heap
 # guard and budget as the emulated board. It is built, linked, sized and stack-checked (tests/firmware/
@@ -129,7 +126,7 @@ add_executable(airec_leader_stm32g474
   ${AIREC_FW_G474_DIR}/leader_main.cpp)
 set_target_properties(airec_leader_stm32g474 PROPERTIES SUFFIX .elf LINK_DEPENDS ${AIREC_FW_G474_DIR}/stm32g474.ld)
 target_include_directories(airec_leader_stm32g474 PRIVATE ${AIREC_FW_G474_DIR})
-target_link_libraries(airec_leader_stm32g474 PRIVATE airec_fw_app airec_hal airec_fw_rules)
+target_link_libraries(airec_leader_stm32g474 PRIVATE airec_leader_app airec_hal airec_fw_rules)
 target_link_options(airec_leader_stm32g474 PRIVATE
   -nostartfiles --specs=nano.specs -Wl,--gc-sections -Wl,--no-warn-rwx-segments
   -T ${AIREC_FW_G474_DIR}/stm32g474.ld -Wl,-Map=$<TARGET_FILE_DIR:airec_leader_stm32g474>/airec_leader_stm32g474.map

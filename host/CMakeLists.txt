@@ -40,9 +40,8 @@ add_executable(airec
   src/cli/sim_command.cpp
   src/cli/calib_command.cpp
   src/cli/bridge_command.cpp
-  ${PROJECT_SOURCE_DIR}/firmware/app/bench_markers.cpp
 )
-# The simulator runs the leader firmware's application code (firmware/app) against sim_hal.
-target_include_directories(airec PRIVATE ${PROJECT_SOURCE_DIR}/firmware)
-target_link_libraries(airec PRIVATE airec_host airec_sim_hal CLI11::CLI11 airec_warnings)
+# The simulator (host/src/sim) runs the leader firmware's application (airec_leader_app: firmware/app, never
+# firmware/boards) against sim_hal.
+target_link_libraries(airec PRIVATE airec_host airec_sim_hal airec_leader_app CLI11::CLI11 airec_warnings)
 install(TARGETS airec)

@@ -35,9 +35,10 @@ if(airec_sim_test_sources)
 endif()
 file(GLOB airec_hil_test_sources CONFIGURE_DEPENDS hil/*_test.cpp)
 if(airec_hil_test_sources)
-  add_executable(airec_hil_tests ${airec_hil_test_sources} ${PROJECT_SOURCE_DIR}/firmware/app/bench_markers.cpp)
-  target_include_directories(airec_hil_tests PRIVATE support ${PROJECT_SOURCE_DIR}/firmware)
-  target_link_libraries(airec_hil_tests PRIVATE airec_sim_hal airec_host GTest::gtest_main airec_warnings)
+  add_executable(airec_hil_tests ${airec_hil_test_sources})
+  target_include_directories(airec_hil_tests PRIVATE support)
+  target_link_libraries(airec_hil_tests PRIVATE airec_sim_hal airec_host airec_leader_app GTest::gtest_main
+                                                airec_warnings)
   gtest_discover_tests(airec_hil_tests PROPERTIES LABELS hil DISCOVERY_TIMEOUT 60)
 endif()
 
@@ -73,6 +74,12 @@ add_subdirectory(bridge)  # the bridge's logs read by python-can and can-utils
 # common/ and hal/ include nothing that allocates or touches the OS.
 add_test(NAME core_layering COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_core_includes.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(core_layering PROPERTIES LABELS unit)
+# Which room includes which: common/ and hal/ nothing of host/, sim_hal/ or firmware/; firmware/app nothing of
+# firmware/boards, firmware/test or host/; host/ and sim_hal/ nothing of firmware/boards (host may include
+# firmware/app). The self-test plants one violation per rule and expects each reported.
+add_test(NAME layer_includes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layer_includes.sh ${PROJECT_SOURCE_DIR})
+add_test(NAME layer_includes_self_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layer_includes.sh --self-test)
+set_tests_properties(layer_includes layer_includes_self_test PROPERTIES LABELS unit)
 
 add_test(NAME cli_dxl COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/dxl_cli_test.sh $<TARGET_FILE:airec>)
 set_tests_properties(cli_dxl PROPERTIES LABELS cli)

@@ -1,8 +1,10 @@
 // The closed-loop image for the emulated board: the leader firmware's real Dynamixel path on real bytes.
 // UART0 (the Dynamixel bus) is a QEMU chardev connected to tests/firmware/tools/sim_servo_peer, which plays
-// nine simulated XM430-W350 servos (sim_hal) on the MuJoCo leader arm. The image
-//   1. brings the servos up over the bus with dxl::ServoConfigurator (ping + model check, torque off, Return
-//      Delay 0, current mode, Bus Watchdog, torque on), IDs 1..9: eight joints and the gripper trigger;
+// nine simulated XM430-W350 servos (sim_hal) on the MuJoCo leader arm. The image runs the leader's one boot
+// and run sequence, LeaderMain<Mps2LeaderBoard> (firmware/app/leader_main.hpp), the STM32G474's:
+//   1. boots from the image's calibration blob (leader_calibration_blob.hpp, the self-test's) and brings the
+//      servos up over the bus with dxl::ServoConfigurator (ping + model check, torque off, Return Delay 0,
+//      current mode, Bus Watchdog, torque on), IDs 1..9 from the blob: eight joints and the gripper trigger;
 //   2. runs LeaderApp over DxlJointBus<UartServoBus> with SHC on for kLoopTicks SysTick-paced ticks: one Sync
 //      Read of Present Current/Velocity/Position and one Sync Write of Goal Current per tick;
 //   2b. runs the host link after every tick (HostLink over UartCanPort: the CAN frames of docs/protocol.md in
@@ -21,15 +23,15 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <span>
 
 #include "airec/core/leader_core.hpp"
 #include "airec/dxl/servo_setup.hpp"
+#include "app/leader_main.hpp"
 #include "board.hpp"
 #include "checks.hpp"
-#include "dxl_joint_bus.hpp"
-#include "host_link.hpp"
-#include "leader_app.hpp"
 #include "leader_arm_table.hpp"
+#include "leader_calibration_blob.hpp"
 #include "semihosting.hpp"
 #include "uart_can_port.hpp"
 #include "uart_servo_bus.hpp"
@@ -43,13 +45,7 @@ namespace dxl = airec::dxl;
 namespace fw = airec::firmware;
 namespace link = airec::link;
 
-using JointBus = fw::DxlJointBus<mps2::UartServoBus, mps2::SysTickClock>;
-using App = fw::LeaderApp<mps2::SysTickClock, mps2::SoftwareWatchdog, JointBus>;
-
-constexpr std::size_t kServoCount = 9;  // joints 1..8, then the gripper trigger
-constexpr std::array<std::uint8_t, kServoCount> kServoIds = {1, 2, 3, 4, 5, 6, 7, 8, 9};
-static_assert(kServoIds[fw::kLeaderJointCount] == fw::kLeaderTrigger.servo_id,
-              "the trigger after the joints");
+constexpr std::size_t kServoCount = 9;  // joints 1..8 (the blob's IDs 1..8), then the gripper trigger (9)
 
 #ifndef AIREC_CLOSED_LOOP_TICKS
 #define AIREC_CLOSED_LOOP_TICKS 3000
@@ -81,13 +77,45 @@ constexpr float kHomedTolerance_rad = 0.06f;
 // Print the deviation from neutral every this many ticks (the homing curve, for docs/firmware.md).
 constexpr int kReportEveryTicks = 500;
 
-core::ArmModel<float> g_arm;
-core::LeaderCoreConfig<float> g_config;
 mps2::UartServoBus g_bus{mps2::board().dynamixel_uart, mps2::board().clock, mps2::kDynamixelBaud};
-JointBus g_joint_bus{g_bus, mps2::board().clock};
-App g_app{mps2::board().clock, mps2::board().watchdog, g_joint_bus};
-fw::HostLink<mps2::UartCanPort, App> g_host_link{mps2::host_link_port(), g_app,
-                                                 fw::HostLinkConfig{link::Arm::kLeft, false, 100}};
+
+// The emulated board as LeaderMain sees it (fw::LeaderBoard). Its own numbers: the reply timeouts above, one
+// setup round (a servo the peer does not bring up fails the run, below), SHC as built.
+struct Mps2LeaderBoard {
+  using Clock = mps2::SysTickClock;
+  using Watchdog = mps2::SoftwareWatchdog;
+  using ServoBus = mps2::UartServoBus;
+  using HostCan = mps2::UartCanPort;
+
+  Clock& clock() { return mps2::board().clock; }
+  Watchdog& watchdog() { return mps2::board().watchdog; }
+  ServoBus& servo_bus() { return g_bus; }
+  HostCan& host_can() { return mps2::host_link_port(); }
+  std::span<const std::uint8_t> calibration_blob() { return fw::kLeaderCalibrationBlob; }
+  link::Arm arm_side() { return link::Arm::kLeft; }
+  fw::LeaderBootSettings boot_settings() {
+    fw::LeaderBootSettings s;
+    s.setup_reply_timeout_ns = kReplyTimeout_ns;
+    s.torque_off_reply_timeout_ns = kReplyTimeout_ns;
+    s.read_reply_timeout_ns = kReplyTimeout_ns;
+    s.setup_rounds = 1;
+    s.bus_watchdog_20ms = kBusWatchdog_20ms;
+    s.shc_on_at_boot = kShcOn;
+    return s;
+  }
+  void start_watchdog() { mps2::board().watchdog.start(kWatchdogTimeoutTicks); }
+  void begin_loop() { mps2::host_link_port().start(); }
+  bool host_link_ready() { return true; }
+  void wait_for_next_tick() { mps2::board().clock.wait_for_next_tick(); }
+};
+static_assert(fw::LeaderBoard<Mps2LeaderBoard>);
+
+Mps2LeaderBoard g_board;
+fw::LeaderMain<Mps2LeaderBoard> g_leader{g_board};
+auto& g_app = g_leader.app();
+auto& g_joint_bus = g_leader.joint_bus();
+auto& g_host_link = g_leader.host_link();
+const core::LeaderCoreConfig<float>& g_config = g_leader.calibration().config;
 fw::test::Checks g_checks;
 
 void print_kv(const char* key, std::uint64_t value) {
@@ -104,58 +132,23 @@ float max_deviation_from_neutral_rad() {
   return worst;
 }
 
-// Brings every servo into the loop's state over the bus; each step is confirmed by the servo's reply.
-// noinline: the configurator (and its receiver) lives on the stack only during boot, not under the loop.
-__attribute__((noinline)) bool set_up_servos() {
-  dxl::ServoConfigurator<mps2::UartServoBus, mps2::SysTickClock> setup(g_bus, mps2::board().clock,
-                                                                       kReplyTimeout_ns);
-  bool all_ok = true;
-  for (std::size_t i = 0; i < kServoCount; ++i) {
-    dxl::ServoSetup s;
-    s.id = kServoIds[i];
-    s.expected_model = dxl::xm::kModelXm430W350;
-    s.return_delay_2us = 0;
-    s.mode = dxl::xm::OperatingMode::kCurrent;
-    s.bus_watchdog_20ms = kBusWatchdog_20ms;
-    const dxl::SetupResult r = setup.configure(s);
-    if (!r.ok) {
-      sh::write0("INFO servo ");
-      sh::write_uint(s.id);
-      sh::write0(" setup failed at ");
-      sh::write0(dxl::to_string(r.failed_step));
-      sh::write0(r.no_reply ? " (no reply)" : " (error reply ");
-      if (!r.no_reply) {
-        sh::write_hex(r.servo_error);
-        sh::write0(")");
-      }
-      sh::write0("\n");
-      all_ok = false;
+// The servos that did not come up, as the setup's one round left them.
+void report_setup_failures() {
+  const std::span<const std::uint8_t> ids = g_leader.servo_ids();
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if ((g_leader.boot_report().servos_not_set_up & (1u << i)) == 0) continue;
+    const dxl::SetupResult& r = g_leader.setup_result(i);
+    sh::write0("INFO servo ");
+    sh::write_uint(ids[i]);
+    sh::write0(" setup failed at ");
+    sh::write0(dxl::to_string(r.failed_step));
+    sh::write0(r.no_reply ? " (no reply)" : " (error reply ");
+    if (!r.no_reply) {
+      sh::write_hex(r.servo_error);
+      sh::write0(")");
     }
+    sh::write0("\n");
   }
-  return all_ok;
-}
-
-bool configure_loop() {
-  fw::fill_leader_arm_model(g_arm);
-  fw::fill_leader_core_config(g_config);
-  fw::DxlJointBusConfig jb;
-  jb.joint_count = fw::kLeaderJointCount;
-  jb.ids = kServoIds;
-  // The XM430/XM540 answer Fast Sync Read (firmware 45+): one combined reply, 134 bytes for nine servos
-  // instead of 189, one servo latency and ~700 fewer instructions a tick. The price: a corrupted reply
-  // loses all nine joints for that tick, not one (docs/dynamixel.md). kSyncRead stays selectable.
-  jb.read_mode = dxl::ReadMode::kFastSyncRead;
-  jb.reply_timeout_ns = kReplyTimeout_ns;
-  jb.return_delay_us = 0;
-  // The trigger, sent in the LeaderState's last slot; bounded as the app bounds a joint (default settings).
-  jb.has_trigger = true;
-  jb.angle_maps[fw::kLeaderJointCount] = fw::kLeaderTrigger.angle_map;
-  jb.trigger_bounds =
-      fw::leader_trigger_bounds(fw::AppSettings{}.reach_margin_rad, fw::AppSettings{}.velocity_bound_factor);
-  if (g_joint_bus.configure(jb) != dxl::Result::kOk) return false;
-  if (g_app.configure(g_arm, g_config) != core::Status::kOk) return false;
-  g_app.set_shc_enabled(kShcOn);
-  return true;
 }
 
 // What the loop did, tick by tick, beyond what LeaderApp and ArmBus count themselves.
@@ -215,17 +208,17 @@ struct RunRecord {
 
 RunRecord run_loop() {
   RunRecord rec;
-  mps2::host_link_port().start();
-  mps2::board().watchdog.start(kWatchdogTimeoutTicks);
-  g_app.restart_loop_accounting();
   rec.last_clock_ns = mps2::board().clock.now_ns();
   for (int t = 0; t < kLoopTicks; ++t) {
-    mps2::board().clock.wait_for_next_tick();
+    g_board.wait_for_next_tick();
     rec.watch_clock();  // right after the tick interrupt: where a misread SysTick count shows
-    g_app.tick();
-    g_host_link.after_tick(mps2::board().clock.now_ns());
+    const bool can_go_on = g_leader.run_period();
     rec.watch_clock();
     rec.after_tick(t);
+    if (!can_go_on) {
+      sh::write0("INFO the servos came back but the loop could not be configured again\n");
+      break;
+    }
     // A latched fault stop (the peer went away, or the bus kept failing) ends the run: it cannot pass any
     // more, and every tick would now wait out its reply timeout.
     if (g_app.state() == fw::AppState::kFaultStop) {
@@ -344,11 +337,16 @@ int main() {
     sh::write0("FAIL board_init\nAIREC CLOSED LOOP FAIL\n");
     return 1;
   }
-  const bool servos_ok = g_checks.check(set_up_servos(),
+  const bool started = g_leader.start();
+  report_setup_failures();
+  const bool servos_ok = g_checks.check(started && g_leader.servo_ids().size() == kServoCount &&
+                                            g_leader.boot_report().servos_not_set_up == 0,
                                         "setup: 9 servos configured over UART0 (ping, model, "
                                         "return delay 0, current mode, bus watchdog, torque on)");
   const bool loop_ok = g_checks.check(
-      configure_loop(), "setup: joint bus (Fast Sync Read, 9 servos) and leader app configured");
+      started && g_leader.boot_decision().running(),
+      "setup: booted from the image's calibration blob; joint bus (Fast Sync Read, 9 servos) and leader app "
+      "configured");
   if (!servos_ok || !loop_ok) {
     sh::write0("AIREC CLOSED LOOP FAIL\n");
     return 1;

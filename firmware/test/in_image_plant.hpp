@@ -17,7 +17,7 @@
 
 #include "airec/core/actuator.hpp"
 #include "airec/core/gravity_model.hpp"
-#include "joint_bus.hpp"
+#include "app/joint_bus.hpp"
 
 namespace airec::firmware::test {
 

@@ -29,11 +29,11 @@
 #include "airec/dxl/endian.hpp"
 #include "airec/dxl/packet.hpp"
 #include "airec/hal/can_frame.hpp"
-#include "bench_markers.hpp"
-#include "dxl_joint_bus.hpp"
-#include "host_link.hpp"
+#include "app/bench_markers.hpp"
+#include "app/dxl_joint_bus.hpp"
+#include "app/host_link.hpp"
 #include "in_image_plant.hpp"
-#include "leader_app.hpp"
+#include "app/leader_app.hpp"
 #include "leader_arm_table.hpp"
 
 namespace airec::firmware::test {

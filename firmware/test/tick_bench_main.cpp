@@ -9,7 +9,7 @@
 #include <cstdint>
 
 #include "board.hpp"
-#include "boot.hpp"
+#include "app/boot.hpp"
 #include "checks.hpp"
 #include "in_image_plant.hpp"
 #include "leader_arm_table.hpp"

@@ -38,11 +38,9 @@ set_tests_properties(cli_bridge_session PROPERTIES LABELS cli TIMEOUT 180)
 
 # The leader's firmware (LeaderApp, DxlJointBus, HostLink on sim_hal's servos and MuJoCo arm) joined to the
 # bridge's pipeline built from config/bridge.toml, over an in-memory CAN bus (label hil).
-add_executable(airec_leader_to_pipeline_test leader_to_pipeline_test.cpp
-                                             ${PROJECT_SOURCE_DIR}/firmware/app/bench_markers.cpp)
-target_include_directories(airec_leader_to_pipeline_test PRIVATE ${PROJECT_SOURCE_DIR}/firmware
-                                                                 ${PROJECT_SOURCE_DIR}/tests/support)
-target_link_libraries(airec_leader_to_pipeline_test PRIVATE airec_sim_hal airec_host GTest::gtest_main
-                                                            airec_warnings)
+add_executable(airec_leader_to_pipeline_test leader_to_pipeline_test.cpp)
+target_include_directories(airec_leader_to_pipeline_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_link_libraries(airec_leader_to_pipeline_test PRIVATE airec_sim_hal airec_host airec_leader_app
+                                                            GTest::gtest_main airec_warnings)
 target_compile_definitions(airec_leader_to_pipeline_test PRIVATE AIREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(airec_leader_to_pipeline_test PROPERTIES LABELS hil DISCOVERY_TIMEOUT 60)

@@ -21,26 +21,25 @@ target_link_libraries(airec_fw_stack_report PRIVATE airec_warnings)
 
 # The hand-copied arm table of the image against the URDF.
 add_executable(airec_fw_arm_table_test arm_table_test.cpp)
-target_include_directories(airec_fw_arm_table_test PRIVATE ${PROJECT_SOURCE_DIR}/firmware/app)
-target_link_libraries(airec_fw_arm_table_test PRIVATE airec_core airec_host GTest::gtest_main airec_warnings)
+target_link_libraries(airec_fw_arm_table_test PRIVATE airec_core airec_host airec_leader_test_tables GTest::gtest_main
+                                                      airec_warnings)
 target_compile_definitions(airec_fw_arm_table_test PRIVATE AIREC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
 gtest_discover_tests(airec_fw_arm_table_test TEST_PREFIX firmware_ PROPERTIES LABELS firmware DISCOVERY_TIMEOUT 60)
 
 # The boot decision (firmware/app/boot.hpp) with the real LeaderApp, and the committed calibration blob against
 # its generator and the table it replaced.
-add_executable(airec_fw_boot_test boot_test.cpp calibration_blob_image_test.cpp systick_time_test.cpp
-                                  ${PROJECT_SOURCE_DIR}/firmware/app/bench_markers.cpp)
-target_include_directories(airec_fw_boot_test PRIVATE ${PROJECT_SOURCE_DIR}/firmware/app)
-target_link_libraries(airec_fw_boot_test PRIVATE airec_core airec_host GTest::gtest_main airec_warnings)
+add_executable(airec_fw_boot_test boot_test.cpp calibration_blob_image_test.cpp systick_time_test.cpp)
+target_link_libraries(airec_fw_boot_test PRIVATE airec_core airec_host airec_leader_test_tables GTest::gtest_main
+                                                 airec_warnings)
 target_compile_definitions(airec_fw_boot_test PRIVATE AIREC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
                                                       AIREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(airec_fw_boot_test TEST_PREFIX firmware_ PROPERTIES LABELS firmware DISCOVERY_TIMEOUT 60)
 
 # A dead servo bus (the no-servos state), the boot report on the link, torque off in the safe state: LeaderApp,
 # HostLink and the torque-off helper on the host, the last against sim_hal's simulated servos.
-add_executable(airec_fw_dead_bus_test dead_bus_test.cpp ${PROJECT_SOURCE_DIR}/firmware/app/bench_markers.cpp)
-target_include_directories(airec_fw_dead_bus_test PRIVATE ${PROJECT_SOURCE_DIR}/firmware/app)
-target_link_libraries(airec_fw_dead_bus_test PRIVATE airec_core airec_sim_hal GTest::gtest_main airec_warnings)
+add_executable(airec_fw_dead_bus_test dead_bus_test.cpp)
+target_link_libraries(airec_fw_dead_bus_test PRIVATE airec_core airec_sim_hal airec_leader_test_tables
+                                                     GTest::gtest_main airec_warnings)
 gtest_discover_tests(airec_fw_dead_bus_test TEST_PREFIX firmware_ PROPERTIES LABELS firmware DISCOVERY_TIMEOUT 60)
 
 # The cross build first (a fixture), then the checks of its image. They share build/firmware-m4, so they do
@@ -66,8 +65,7 @@ set_tests_properties(firmware_build firmware_heap_guard firmware_no_heap_no_exce
 # The closed loop in QEMU: the closed-loop image drives its own UART0 and Dynamixel code against the simulated
 # servos and MuJoCo arm of sim_servo_peer, over QEMU's chardev socket (docs/firmware.md, "Closed loop in QEMU").
 add_executable(airec_fw_sim_servo_peer tools/sim_servo_peer.cpp)
-target_include_directories(airec_fw_sim_servo_peer PRIVATE ${PROJECT_SOURCE_DIR}/firmware/app)
-target_link_libraries(airec_fw_sim_servo_peer PRIVATE airec_sim_hal airec_warnings)
+target_link_libraries(airec_fw_sim_servo_peer PRIVATE airec_sim_hal airec_leader_test_tables airec_warnings)
 add_test(NAME firmware_qemu_closed_loop
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/closed_loop.sh $<TARGET_FILE:airec_fw_sim_servo_peer>
                  $<TARGET_FILE:airec_fw_stack_report>)

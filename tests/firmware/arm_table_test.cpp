@@ -1,6 +1,7 @@
-// The firmware's hand-copied leader arm table (firmware/app/leader_arm_table.hpp) against the URDF it was
-// copied from, read by the host's loader: same joints, same numbers (to float rounding), same gravity
-// torques; and the reference torques the image checks itself against are those of the URDF.
+// The firmware's hand-copied leader arm table (firmware/test/leader_arm_table.hpp, and the trigger's row in
+// firmware/app/leader_trigger.hpp) against the URDF it was copied from, read by the host's loader: same
+// joints, same numbers (to float rounding), same gravity torques; and the reference torques the image checks
+// itself against are those of the URDF.
 #include <gtest/gtest.h>
 
 #include <cmath>

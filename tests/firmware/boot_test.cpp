@@ -7,8 +7,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "boot.hpp"
-#include "leader_app.hpp"
+#include "app/boot.hpp"
+#include "app/leader_app.hpp"
 #include "leader_calibration_blob.hpp"
 
 namespace airec::firmware {

@@ -1,4 +1,4 @@
-// The calibration blob committed with the firmware (firmware/app/leader_calibration_blob.hpp) against what
+// The calibration blob committed with the firmware (firmware/test/leader_calibration_blob.hpp) against what
 // the generator makes from the URDF now: byte for byte, so neither a URDF change nor a codec change can leave
 // the image on a stale blob. And the blob against the hand-copied arm table it replaced in the self-test
 // image: the same arm and settings, so the image's scenarios test the same controller as before.
@@ -19,7 +19,7 @@ namespace {
 const std::string kCommand =
     "airec calib blob --urdf models/leader_arm.urdf --neutral 0,0,0,0,0,0,0,0 --feedforward --alpha 0 "
     "--servo-model 1020 --first-id 1 --serial 20261212 --format cpp --cpp-name kLeaderCalibrationBlob "
-    "--out firmware/app/leader_calibration_blob.hpp";
+    "--out firmware/test/leader_calibration_blob.hpp";
 
 core::CalibrationData generated() {
   host::CalibrationBlobOptions o;
@@ -47,7 +47,7 @@ TEST(LeaderCalibrationBlob, IsWhatTheGeneratorMakesFromTheUrdf) {
 }
 
 TEST(LeaderCalibrationBlob, HeaderNamesTheCommandThatMadeIt) {
-  std::ifstream in(std::string(AIREC_SOURCE_DIR) + "/firmware/app/leader_calibration_blob.hpp");
+  std::ifstream in(std::string(AIREC_SOURCE_DIR) + "/firmware/test/leader_calibration_blob.hpp");
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("//   " + kCommand + "\n"), std::string::npos);
 }

@@ -20,11 +20,11 @@
 #include "airec/sim/servo.hpp"
 #include "airec/sim/servo_bus.hpp"
 #include "airec/sim/world.hpp"
-#include "boot.hpp"
-#include "host_link.hpp"
-#include "leader_app.hpp"
+#include "app/boot.hpp"
+#include "app/host_link.hpp"
+#include "app/leader_app.hpp"
 #include "leader_calibration_blob.hpp"
-#include "servo_torque_off.hpp"
+#include "app/servo_torque_off.hpp"
 
 namespace airec::firmware {
 namespace {

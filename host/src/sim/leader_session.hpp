@@ -1,8 +1,10 @@
-// A simulated leader session (the HAL-in-the-loop rig): the leader application of firmware/app (LeaderApp
-// over DxlJointBus, i.e. the core and the Dynamixel codec) runs at 1 kHz of virtual time against sim_hal
-// through the HAL only: simulated XM430 servos answering real protocol bytes on a half-duplex bus with wire
-// time, moving the MuJoCo leader arm, held by a simulated operator. Deterministic: the same seeds give
-// bit-identical traces.
+// A simulated leader session (the HAL-in-the-loop rig): the leader firmware's own boot and run sequence
+// (firmware::LeaderMain of firmware/app/leader_main.hpp: boot() from a calibration blob, the servo setup,
+// LeaderApp over DxlJointBus, i.e. the core and the Dynamixel codec, and its HostLink) runs at 1 kHz of
+// virtual time on a simulated board (sim_leader_board.hpp) through the HAL only: simulated XM430 servos
+// answering real protocol bytes on a half-duplex bus with wire time, moving the MuJoCo leader arm, held by a
+// simulated operator. The blob is made from the URDF with the session's neutral posture, as `airec calib
+// blob` makes the boards'. Deterministic: the same seeds give bit-identical traces.
 #pragma once
 
 #include <array>
@@ -18,10 +20,10 @@
 #include "airec/sim/servo.hpp"
 #include "airec/sim/servo_bus.hpp"
 #include "airec/sim/world.hpp"
-#include "app/dxl_joint_bus.hpp"
-#include "app/leader_app.hpp"
-#include "app/leader_arm_table.hpp"
-#include "model/urdf_arm_loader.hpp"
+#include "app/leader_main.hpp"
+#include "app/leader_trigger.hpp"
+#include "calibration/calibration_blob_io.hpp"
+#include "sim/sim_leader_board.hpp"
 
 namespace airec::host {
 
@@ -29,11 +31,6 @@ namespace airec::host {
 // posture of these tests. Not gravity-neutral, so the core's gravity feed-forward or the operator carries
 // the arm's weight.
 inline const std::array<double, 8> kWorkPosture_rad = {-0.5, 0.15, 0.3, -1.2, 0.2, -0.4, 0.15, 0.1};
-
-struct CountingWatchdog {
-  std::uint64_t kicks = 0;
-  void kick() { ++kicks; }
-};
 
 struct LeaderSessionOptions {
   std::uint8_t return_delay_2us = 0;
@@ -58,12 +55,14 @@ class LeaderSession {
   static constexpr std::size_t kServos = 9;  // 8 joints + the gripper trigger, IDs 1..9
   static_assert(firmware::kLeaderTrigger.servo_id == kServos, "the trigger's servo is the last");
 
+  using Leader = firmware::LeaderMain<SimLeaderBoard>;
+
   explicit LeaderSession(const LeaderSessionOptions& options = {})
       : options_(options),
         world_(plant_),
         bus_(world_, bus_config(options)),
-        joint_bus_(bus_, world_.clock()),
-        app_(world_.clock(), watchdog_, joint_bus_) {
+        board_(world_, bus_, make_blob(options), boot_settings(options)),
+        leader_(board_) {
     std::vector<sim::JointAngle> start;
     for (int i = 0; i < kJoints; ++i)
       start.push_back({"joint" + std::to_string(i + 1), options.start_rad[static_cast<std::size_t>(i)]});
@@ -75,18 +74,15 @@ class LeaderSession {
       if (!world_.attach(*servos_[i], i)) throw std::runtime_error("cannot attach servo");
       bus_.attach(*servos_[i]);
     }
-    load_model();
-    setup_servos();
-    configure_app();
+    boot();
   }
 
   // The loop: each tick starts at its scheduled time (or late, if the last one overran) and runs to its end;
   // physics advances with the bus traffic in between.
   void run_ticks(int ticks) {
     for (int k = 0; k < ticks; ++k) {
-      next_tick_ns_ += 1'000'000;
-      world_.advance_to(next_tick_ns_);
-      app_.tick();
+      board_.wait_for_next_tick();
+      leader_.run_period();
       if (on_tick_) on_tick_();
     }
   }
@@ -111,19 +107,26 @@ class LeaderSession {
     return plant_
         .joint_positions_rad()[static_cast<std::size_t>(plant_.dof_of_joint(firmware::kLeaderTrigger.name))];
   }
-  float limit_Nm(int joint) const { return config_.shc.joints[static_cast<std::size_t>(joint)].limit_Nm; }
+  float limit_Nm(int joint) const { return core_config().shc.joints[static_cast<std::size_t>(joint)].limit_Nm; }
 
   sim::MujocoArmPlant& plant() { return plant_; }
   sim::World& world() { return world_; }
   sim::SimServoBus& bus() { return bus_; }
   sim::SimServo& servo(std::size_t i) { return *servos_[i]; }
   sim::SimulatedOperator* hand() { return operator_.get(); }
-  auto& app() { return app_; }
+  auto& app() { return leader_.app(); }
   const LeaderSessionOptions& options() const { return options_; }
-  auto& joint_bus() { return joint_bus_; }
-  const core::LeaderCoreConfig<float>& core_config() const { return config_; }
-  const core::ArmModel<float>& model() const { return model_; }
-  const CountingWatchdog& watchdog() const { return watchdog_; }
+  auto& joint_bus() { return leader_.joint_bus(); }
+  // What the leader booted from its blob.
+  const core::LeaderCoreConfig<float>& core_config() const { return leader_.calibration().config; }
+  const core::ArmModel<float>& model() const { return leader_.calibration().data.arm; }
+  const CountingWatchdog& watchdog() const { return board_.watchdog(); }
+  // The firmware's sequence itself, its host link (on leader_can()) and the board it runs on.
+  Leader& leader() { return leader_; }
+  auto& host_link() { return leader_.host_link(); }
+  // The in-memory CAN bus of the leader's own host link: add a port to talk to it as the host.
+  sim::CanBus& leader_can() { return board_.leader_can(); }
+  SimLeaderBoard& board() { return board_; }
 
  private:
   static sim::SimServoBusConfig bus_config(const LeaderSessionOptions& o) {
@@ -132,75 +135,61 @@ class LeaderSession {
     return c;
   }
 
-  void load_model() {
-    const auto r = host::load_urdf_arm_file(AIREC_MODELS_DIR "/leader_arm.urdf");
+  // The session's calibration blob: the leader URDF's arm and nominal gravity parameters, the paper's SHC
+  // defaults about the working posture, an XM430-W350 at IDs 1..8 (as `airec calib blob` makes it).
+  static std::vector<std::uint8_t> make_blob(const LeaderSessionOptions& o) {
+    CalibrationBlobOptions b;
+    b.neutral_rad.assign(kWorkPosture_rad.begin(), kWorkPosture_rad.end());
+    b.gravity_feedforward = o.gravity_feedforward;
+    b.servo_model_number = core::kXm430W350.model_number;
+    b.first_servo_id = 1;
+    const CalibrationBuildResult r = calibration_data_from_urdf(AIREC_MODELS_DIR "/leader_arm.urdf", b);
     if (!r.ok) throw std::runtime_error(r.error);
-    model_ = r.arm.model.cast<float>();
-    config_.actuators.fill(core::kXm430W350);
-    core::JointVec<float> neutral = core::JointVec<float>::Zero();
-    for (int i = 0; i < kJoints; ++i)
-      neutral[i] = static_cast<float>(kWorkPosture_rad[static_cast<std::size_t>(i)]);
-    config_.shc = core::default_shc_config<float>(kJoints, config_.actuators, neutral);
-    config_.shc.gravity_feedforward = options_.gravity_feedforward;
+    core::BlobStatus status = core::BlobStatus::kOk;
+    std::vector<std::uint8_t> bytes = encode_calibration_blob_bytes(r.data, status);
+    if (bytes.empty()) throw std::runtime_error("the session's calibration blob was refused");
+    return bytes;
   }
 
-  void setup_servos() {
-    dxl::ServoConfigurator<sim::SimServoBus, sim::VirtualClock> setup(bus_, world_.clock());
-    for (std::size_t i = 0; i < kServos; ++i) {
-      dxl::ServoSetup s;
-      s.id = static_cast<std::uint8_t>(i + 1);
-      s.expected_model = dxl::xm::kModelXm430W350;
-      s.return_delay_2us = options_.return_delay_2us;
-      s.mode = i < static_cast<std::size_t>(kJoints) ? options_.mode : dxl::xm::OperatingMode::kCurrent;
-      s.bus_watchdog_20ms = 0;  // the tests stop and start the loop; the watchdog has its own test
-      if (s.mode == dxl::xm::OperatingMode::kCurrentBasedPosition) {
-        const auto k = i;
-        const auto native =
-            core::native_shc_settings<float>(core::kXm430W350, core::ServoAngleMap{}, config_.shc.joints[k],
-                                             config_.shc.neutral_rad[static_cast<int>(k)], 0.0f, false);
-        s.position_p_gain = native.position_p_gain;
-        s.goal_current_lsb = native.goal_current_lsb;
-        s.goal_position_ticks = native.goal_position_ticks;
-      }
-      const dxl::SetupResult r = setup.configure(s);
-      if (!r.ok)
-        throw std::runtime_error("servo " + std::to_string(i + 1) + " setup failed at " +
-                                 dxl::to_string(r.failed_step));
-    }
-    next_tick_ns_ = world_.now_ns();
+  // What the session's options change in the boot: the servos' return delay and operating mode, the read, the
+  // trigger, SHC. One setup round: a servo that does not come up is a broken rig, reported at once. No Bus
+  // Watchdog (the tests stop and start the loop; it has its own test). The tests bring the servos back
+  // themselves after a dead bus (tests/hil/shc_hil_test.cpp), so the sequence does not.
+  static firmware::LeaderBootSettings boot_settings(const LeaderSessionOptions& o) {
+    firmware::LeaderBootSettings s;
+    s.setup_rounds = 1;
+    s.return_delay_2us = o.return_delay_2us;
+    s.bus_watchdog_20ms = 0;
+    s.joint_mode = o.mode;
+    s.read_mode = o.read_mode;
+    s.read_trigger = o.has_trigger;
+    s.trigger_bounds = o.trigger_bounds;
+    s.shc_on_at_boot = o.shc_enabled;
+    s.set_up_again_when_servos_return = false;
+    return s;
   }
 
-  void configure_app() {
-    firmware::DxlJointBusConfig jb;
-    jb.joint_count = kJoints;
-    for (std::size_t i = 0; i < kServos; ++i) ids_[i] = static_cast<std::uint8_t>(i + 1);
-    jb.ids = ids_;
-    jb.read_mode = options_.read_mode;
-    jb.return_delay_us = 2u * options_.return_delay_2us;
-    jb.has_trigger = options_.has_trigger;
-    jb.angle_maps[static_cast<std::size_t>(kJoints)] = firmware::kLeaderTrigger.angle_map;
-    jb.trigger_bounds = options_.trigger_bounds;
-    if (joint_bus_.configure(jb) != dxl::Result::kOk) throw std::runtime_error("joint bus configure");
-    if (app_.configure(model_, config_) != core::Status::kOk) throw std::runtime_error("app configure");
-    app_.set_shc_enabled(options_.shc_enabled);
+  void boot() {
+    if (!leader_.start()) throw std::runtime_error("joint bus configure");
+    if (!leader_.boot_decision().running())
+      throw std::runtime_error(std::string("the leader did not boot: ") +
+                               firmware::to_string(leader_.boot_decision().fault));
+    const std::uint16_t failed = leader_.boot_report().servos_not_set_up;
+    for (std::size_t i = 0; i < leader_.servo_ids().size(); ++i)
+      if ((failed >> i) & 1u)
+        throw std::runtime_error("servo " + std::to_string(leader_.servo_ids()[i]) + " setup failed at " +
+                                 dxl::to_string(leader_.setup_result(i).failed_step));
   }
-
-  using JointBus = firmware::DxlJointBus<sim::SimServoBus, sim::VirtualClock>;
 
   LeaderSessionOptions options_;
   sim::MujocoArmPlant plant_;
   sim::World world_;
   sim::SimServoBus bus_;
   std::array<std::unique_ptr<sim::SimServo>, kServos> servos_{};
-  std::array<std::uint8_t, kServos> ids_{};
-  core::ArmModel<float> model_{};
-  core::LeaderCoreConfig<float> config_{};
-  CountingWatchdog watchdog_;
-  JointBus joint_bus_;
-  firmware::LeaderApp<sim::VirtualClock, CountingWatchdog, JointBus> app_;
+  SimLeaderBoard board_;
+  Leader leader_;
   std::unique_ptr<sim::SimulatedOperator> operator_;
   std::function<void()> on_tick_;
-  std::uint64_t next_tick_ns_ = 0;
 };
 
 }  // namespace airec::host

@@ -1,5 +1,5 @@
 // GENERATED FILE, do not edit. A calibration blob (docs/calibration.md), 1676 bytes, made by:
-//   airec calib blob --urdf models/leader_arm.urdf --neutral 0,0,0,0,0,0,0,0 --feedforward --alpha 0 --servo-model 1020 --first-id 1 --serial 20261212 --format cpp --cpp-name kLeaderCalibrationBlob --out firmware/app/leader_calibration_blob.hpp
+//   airec calib blob --urdf models/leader_arm.urdf --neutral 0,0,0,0,0,0,0,0 --feedforward --alpha 0 --servo-model 1020 --first-id 1 --serial 20261212 --format cpp --cpp-name kLeaderCalibrationBlob --out firmware/test/leader_calibration_blob.hpp
 // Regenerate with that command when the URDF or the blob format changes; a host test compares the two.
 #pragma once
 

@@ -1,9 +1,10 @@
-// The leader arm as the firmware sees it until the calibration blob exists.
+// The leader arm as the test images see it (the self-test's in-image plant, the tick bench, the QEMU servo
+// peer), next to them: the real board boots from its calibration blob and needs none of this.
 //
 // THIS IS A HAND-COPIED TABLE of models/leader_arm.urdf, as `airec model info --urdf models/leader_arm.urdf`
 // printed it on 2026-12-12: 8 revolute joints, fixed links lumped in, the gripper trigger (at zero) lumped
-// into link8. A later issue replaces it with the calibration blob (identified gravity parameters, neutral
-// posture, versioned, CRC) that the firmware loads at boot. The model itself is an approximation
+// into link8. The images that boot take the calibration blob (leader_calibration_blob.hpp, from the same URDF)
+// instead; the table stays for the in-image plant, the servo peer and the checks. The model itself is an approximation
 // (docs/models.md). tests/firmware/arm_table_test.cpp checks this copy against the URDF on the host, so it
 // cannot drift silently.
 //
@@ -15,7 +16,7 @@
 #include "airec/core/actuator.hpp"
 #include "airec/core/arm_model.hpp"
 #include "airec/core/leader_core.hpp"
-#include "joint_bus.hpp"
+#include "app/leader_trigger.hpp"
 
 namespace airec::firmware {
 
@@ -49,30 +50,6 @@ inline constexpr std::array<ArmJointRow, kLeaderJointCount> kLeaderArmTable = {{
    {-0.000808917197f, 0.00448407643f, -0.0251464968f}},
 }};
 // clang-format on
-
-// The gripper trigger: a ninth servo on the leader bus, the URDF's joint "gripper_trigger" (0 released, 0.6
-// rad squeezed), not a joint of the loop and not in the calibration blob (format v1, docs/calibration.md).
-// Hand-copied like the joints; arm_table_test checks it against the URDF. Its servo: ID 9, after the joints,
-// an XM430-W350 at the factory angle map (2048 ticks = 0 rad, counter-clockwise positive), as the simulated
-// leader has it.
-struct TriggerRow {
-  const char* name;
-  float lower_rad;
-  float upper_rad;
-  float max_velocity_rad_s;
-  std::uint8_t servo_id;
-  std::uint16_t model_number;
-  core::ServoAngleMap angle_map;
-};
-inline constexpr TriggerRow kLeaderTrigger = {
-    "gripper_trigger", 0.0f, 0.6f, 4.817f, 9, core::kXm430W350.model_number, core::ServoAngleMap{}};
-
-// What a trigger reading may be: its travel widened by the joints' reach margin, its speed bounded by the
-// same factor of its no-load speed (AppSettings::reach_margin_rad, velocity_bound_factor).
-constexpr TriggerBounds leader_trigger_bounds(float reach_margin_rad, float velocity_bound_factor) {
-  return {kLeaderTrigger.lower_rad - reach_margin_rad, kLeaderTrigger.upper_rad + reach_margin_rad,
-          kLeaderTrigger.max_velocity_rad_s * velocity_bound_factor};
-}
 
 // A reference posture and tau_g there, computed on the host in double from the URDF (`airec model gravity
 // --urdf models/leader_arm.urdf --q 0.6,-0.4,0.3,-0.8,0.5,0.4,-0.3,0.2`, 2026-12-12). The image checks its
