@@ -14,9 +14,9 @@
 //            Then the board's begin_loop() (e.g. the host link's transport), and fresh loop accounting.
 //   run_period()  once per period: LeaderApp::tick() (sense, control, actuate; it kicks the watchdog only if
 //            every stage checked in), then the host link (the host's commands applied, the leader state
-//            published). When the servos answer again after a dead bus (LeaderApp's no-servos state) they lost
-//            their settings with their power: they are set up again and the loop configured again on what it
-//            ran before (LeaderApp::configure_again()).
+//            published). When the servos answer again after a dead bus (LeaderApp's no-servos state) they
+//            lost their settings with their power: they are set up again and the loop configured again on
+//            what it ran before (LeaderApp::configure_again()).
 //
 // Everything a board differs in is a number in LeaderBootSettings or one of the board's own calls; no step
 // is a board's. Storage: a LeaderMain holds the decoded calibration (~2.4 KiB) and the application, so a
@@ -221,12 +221,14 @@ class LeaderMain {
     jb.joint_count = running ? calibration_.data.arm.joint_count : kFactoryJointCount;
     jb.ids = servo_ids();
     for (int j = 0; running && j < jb.joint_count; ++j)
-      jb.angle_maps[static_cast<std::size_t>(j)] = calibration_.data.servos[static_cast<std::size_t>(j)].angle_map;
+      jb.angle_maps[static_cast<std::size_t>(j)] =
+          calibration_.data.servos[static_cast<std::size_t>(j)].angle_map;
     jb.read_mode = settings_.read_mode;
     jb.reply_timeout_ns = settings_.read_reply_timeout_ns;
     jb.return_delay_us = 2u * settings_.return_delay_2us;
     // The trigger only when booted: in the safe state no calibration says what the servos are.
-    if (running && trigger_on_bus_) jb.angle_maps[static_cast<std::size_t>(jb.joint_count)] = kLeaderTrigger.angle_map;
+    if (running && trigger_on_bus_)
+      jb.angle_maps[static_cast<std::size_t>(jb.joint_count)] = kLeaderTrigger.angle_map;
     jb.has_trigger = running && trigger_on_bus_ && settings_.read_trigger;
     if (jb.has_trigger) jb.trigger_bounds = settings_.trigger_bounds;
     return joint_bus_.configure(jb) == dxl::Result::kOk;
@@ -255,8 +257,8 @@ class LeaderMain {
         if (s.mode == dxl::xm::OperatingMode::kCurrentBasedPosition) {
           const core::NativeShcSettings native = core::native_shc_settings<float>(
               calibration_.config.actuators[i], calibration_.data.servos[i].angle_map,
-              calibration_.config.shc.joints[i], calibration_.config.shc.neutral_rad[static_cast<int>(i)], 0.0f,
-              false);
+              calibration_.config.shc.joints[i], calibration_.config.shc.neutral_rad[static_cast<int>(i)],
+              0.0f, false);
           s.position_p_gain = native.position_p_gain;
           s.goal_current_lsb = native.goal_current_lsb;
           s.goal_position_ticks = native.goal_position_ticks;

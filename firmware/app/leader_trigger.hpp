@@ -1,9 +1,9 @@
 // The leader's gripper trigger: a ninth servo on the leader bus, the URDF's joint "gripper_trigger" (0
 // released, 0.6 rad squeezed), not a joint of the loop and not in the calibration blob (format v1,
-// docs/calibration.md), so the real board needs it from here. Hand-copied from models/leader_arm.urdf like the
-// test images' arm table (firmware/test/leader_arm_table.hpp); tests/firmware/arm_table_test.cpp checks it
-// against the URDF. Its servo: ID 9, after the joints, an XM430-W350 at the factory angle map (2048 ticks = 0
-// rad, counter-clockwise positive), as the simulated leader has it.
+// docs/calibration.md), so the real board needs it from here. Hand-copied from models/leader_arm.urdf like
+// the test images' arm table (firmware/test/leader_arm_table.hpp); tests/firmware/arm_table_test.cpp checks
+// it against the URDF. Its servo: ID 9, after the joints, an XM430-W350 at the factory angle map (2048 ticks
+// = 0 rad, counter-clockwise positive), as the simulated leader has it.
 #pragma once
 
 #include <cstdint>

@@ -339,10 +339,10 @@ int main() {
   }
   const bool started = g_leader.start();
   report_setup_failures();
-  const bool servos_ok = g_checks.check(started && g_leader.servo_ids().size() == kServoCount &&
-                                            g_leader.boot_report().servos_not_set_up == 0,
-                                        "setup: 9 servos configured over UART0 (ping, model, "
-                                        "return delay 0, current mode, bus watchdog, torque on)");
+  const bool servos_ok = g_checks.check(
+      started && g_leader.servo_ids().size() == kServoCount && g_leader.boot_report().servos_not_set_up == 0,
+      "setup: 9 servos configured over UART0 (ping, model, "
+      "return delay 0, current mode, bus watchdog, torque on)");
   const bool loop_ok = g_checks.check(
       started && g_leader.boot_decision().running(),
       "setup: booted from the image's calibration blob; joint bus (Fast Sync Read, 9 servos) and leader app "

@@ -94,7 +94,9 @@ check_tree() {
     echo "FAIL: only $files files and $includes include lines found under $root: wrong root?"
     return 1
   fi
-  echo "$files files, $includes include lines checked: $([ $bad = 0 ] && echo 'every include allowed' || echo "$bad violation(s)")"
+  local verdict="every include allowed"
+  [ "$bad" = 0 ] || verdict="$bad violation(s)"
+  echo "$files files, $includes include lines checked: $verdict"
   [ "$bad" = 0 ]
 }
 
@@ -140,7 +142,11 @@ self_test() {
   done
   local reported
   reported=$(grep -c '^FAIL ' <<<"$out")
-  [ "$reported" -eq ${#want[@]} ] || { echo "SELF-TEST FAIL: $reported reports, expected ${#want[@]}:"; echo "$out"; status=1; }
+  if [ "$reported" -ne ${#want[@]} ]; then
+    echo "SELF-TEST FAIL: $reported reports, expected ${#want[@]}:"
+    echo "$out"
+    status=1
+  fi
   [ $status = 0 ] && echo "self-test: all ${#want[@]} planted violations reported, the allowed includes not"
   return $status
 }

@@ -107,7 +107,9 @@ class LeaderSession {
     return plant_
         .joint_positions_rad()[static_cast<std::size_t>(plant_.dof_of_joint(firmware::kLeaderTrigger.name))];
   }
-  float limit_Nm(int joint) const { return core_config().shc.joints[static_cast<std::size_t>(joint)].limit_Nm; }
+  float limit_Nm(int joint) const {
+    return core_config().shc.joints[static_cast<std::size_t>(joint)].limit_Nm;
+  }
 
   sim::MujocoArmPlant& plant() { return plant_; }
   sim::World& world() { return world_; }

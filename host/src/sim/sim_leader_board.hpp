@@ -1,9 +1,9 @@
 // The simulated leader controller board: sim_hal's parts as firmware::LeaderBoard asks for them, so the host
-// simulator runs the firmware's own boot and run sequence (firmware::LeaderMain, firmware/app/leader_main.hpp),
-// not a copy of it. The servo bus is the caller's (sim::SimServoBus on a sim::World, servos attached); the
-// board adds what a real board has besides: a watchdog that counts its kicks, the host link's CAN port on an
-// in-memory bus of its own (leader_can(): a test adds the host's port there), the calibration blob's bytes
-// and the settings, and the period's pacing in virtual time.
+// simulator runs the firmware's own boot and run sequence (firmware::LeaderMain,
+// firmware/app/leader_main.hpp), not a copy of it. The servo bus is the caller's (sim::SimServoBus on a
+// sim::World, servos attached); the board adds what a real board has besides: a watchdog that counts its
+// kicks, the host link's CAN port on an in-memory bus of its own (leader_can(): a test adds the host's port
+// there), the calibration blob's bytes and the settings, and the period's pacing in virtual time.
 #pragma once
 
 #include <cstdint>
