@@ -101,6 +101,10 @@ class ServoConfigurator {
       return fail(r, SetupStep::kModel, false, 0);
     if (!write(s.id, xm::kTorqueEnable, 0, SetupStep::kTorqueOff, r)) return r;
     if (!write(s.id, xm::kReturnDelayTime, s.return_delay_2us, SetupStep::kReturnDelay, r)) return r;
+    // 0 before any goal value: it clears a watchdog that expired before (a servo whose bus went quiet while it
+    // stayed powered), and only then does the servo accept goal values again; the Goal Current write below
+    // would fail with a range error. After the Return Delay, so that its reply is already the fast one.
+    if (!write(s.id, xm::kBusWatchdog, 0, SetupStep::kBusWatchdog, r)) return r;
     if (!write(s.id, xm::kOperatingMode, static_cast<std::uint32_t>(s.mode), SetupStep::kOperatingMode, r))
       return r;
     if (s.current_limit_lsb != 0 &&
@@ -115,8 +119,6 @@ class ServoConfigurator {
       if (!write(s.id, xm::kGoalCurrent, 0, SetupStep::kGoalCurrent, r))
         return r;  // start limp, not at the limit
     }
-    // 0 first: it clears a watchdog that expired before (the servo then accepts goal values again).
-    if (!write(s.id, xm::kBusWatchdog, 0, SetupStep::kBusWatchdog, r)) return r;
     if (s.torque_on && !write(s.id, xm::kTorqueEnable, 1, SetupStep::kTorqueOn, r)) return r;
     if (s.mode == xm::OperatingMode::kCurrentBasedPosition &&
         !write(s.id, xm::kGoalPosition, static_cast<std::uint32_t>(s.goal_position_ticks),
