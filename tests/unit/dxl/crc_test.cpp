@@ -103,6 +103,33 @@ TEST(DxlCrc, FourBytesAStepMatchesBitwiseDefinition) {
   }
 }
 
+// The eight-bytes-a-step path (kCrcTable5 .. kCrcTable8, 2026-12-17): each table against its definition (the
+// byte then four to seven zero bytes, bit by bit), and eight bytes from random states, at every alignment of
+// the buffer (the word load is unaligned on the M4), against eight single steps.
+TEST(DxlCrc, EightBytesAStepMatchesBitwiseDefinition) {
+  const std::array<const std::array<std::uint16_t, 256>*, 4> tables{&kCrcTable5, &kCrcTable6, &kCrcTable7,
+                                                                    &kCrcTable8};
+  for (unsigned a = 0; a < 256; ++a) {
+    for (std::size_t t = 0; t < tables.size(); ++t) {
+      std::array<std::uint8_t, 8> bytes{};
+      bytes[0] = static_cast<std::uint8_t>(a);
+      ASSERT_EQ((*tables[t])[a], reference_crc(std::span<const std::uint8_t>(bytes.data(), t + 5)))
+          << a << " table " << t + 5;
+    }
+  }
+  std::mt19937 rng(8);
+  std::array<std::uint8_t, 16> buffer{};
+  for (int trial = 0; trial < 200'000; ++trial) {
+    const auto crc = static_cast<std::uint16_t>(rng());
+    const std::size_t at = static_cast<std::size_t>(trial) % 8;
+    for (std::size_t i = 0; i < 8; ++i) buffer[at + i] = static_cast<std::uint8_t>(rng());
+    const std::span<const std::uint8_t> b(buffer.data() + at, 8);
+    std::uint16_t want = crc;
+    for (const std::uint8_t x : b) want = crc16_update(want, x);
+    ASSERT_EQ(crc16_update(crc, b), want) << trial;
+  }
+}
+
 TEST(DxlCrc, EmptyInputIsInitialValue) {
   EXPECT_EQ(crc16(std::span<const std::uint8_t>()), 0);
 }

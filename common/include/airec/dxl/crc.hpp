@@ -5,8 +5,10 @@
 #pragma once
 
 #include <array>
+#include <bit>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <span>
 
 namespace airec::dxl {
@@ -70,34 +72,66 @@ constexpr std::array<std::uint16_t, 256> one_more_zero_byte(const std::array<std
   return table;
 }
 }  // namespace detail
-// kCrcTable3[a], kCrcTable4[a]: a followed by two and by three zero bytes. Four bytes b0..b3 are then one
-// step (slicing-by-4): with x = crc ^ (b0 << 8 | b1), crc' = kCrcTable4[x >> 8] ^ kCrcTable3[x & 0xFF] ^
-// kCrcTable2[b2] ^ kCrcTable[b3]. Another 1 KiB of flash for ~5 instead of ~6.5 instructions a byte on the
-// M4, which the 124 CRC'd bytes of the leader's Fast Sync Read reply are worth: ~190 instructions a tick
-// (2026-12-12; tests/unit/dxl/crc_test.cpp checks crc16_update against the bit-by-bit definition).
+// kCrcTable3[a] .. kCrcTable8[a]: a followed by two .. seven zero bytes. Eight bytes b0..b7 are then one
+// step (slicing-by-8): with x = crc ^ (b0 << 8 | b1), crc' = kCrcTable8[x >> 8] ^ kCrcTable7[x & 0xFF] ^
+// kCrcTable6[b2] ^ ... ^ kCrcTable[b7]. The 124 CRC'd bytes of the leader's Fast Sync Read reply and the 27
+// of its Goal Current write are worth the 3 KiB of flash over one table: 2026-12-17, ~3.9 instructions a byte
+// on the M4 against 5.75 for slicing-by-4 inlined where it spilled its table addresses (tests/unit/dxl/
+// crc_test.cpp checks every table and the span path against the bit-by-bit definition).
 inline constexpr std::array<std::uint16_t, 256> kCrcTable3 = detail::one_more_zero_byte(kCrcTable2);
 inline constexpr std::array<std::uint16_t, 256> kCrcTable4 = detail::one_more_zero_byte(kCrcTable3);
+inline constexpr std::array<std::uint16_t, 256> kCrcTable5 = detail::one_more_zero_byte(kCrcTable4);
+inline constexpr std::array<std::uint16_t, 256> kCrcTable6 = detail::one_more_zero_byte(kCrcTable5);
+inline constexpr std::array<std::uint16_t, 256> kCrcTable7 = detail::one_more_zero_byte(kCrcTable6);
+inline constexpr std::array<std::uint16_t, 256> kCrcTable8 = detail::one_more_zero_byte(kCrcTable7);
 
-// Continues a CRC over more bytes; start from 0. Feeding a packet in pieces gives the same CRC as in one go,
-// which is how the receiver checks a packet byte by byte and how the Fast Sync Read reply's running CRCs are
-// formed.
-constexpr std::uint16_t crc16_update(std::uint16_t crc, std::span<const std::uint8_t> bytes) {
-  const std::uint8_t* p = bytes.data();
+namespace detail {
+// The first four bytes at p as a big-endian word (b0 in the top byte), in one load on a little-endian
+// machine (the M4 allows unaligned word loads).
+inline std::uint32_t load_u32_be(const std::uint8_t* p) {
+  std::uint32_t w = 0;
+  std::memcpy(&w, p, sizeof w);
+  if constexpr (std::endian::native == std::endian::little) w = __builtin_bswap32(w);
+  return w;
+}
+
+// The run-time path of crc16_update over a span. Out of line: inlined into the Dynamixel receive path, the
+// loop had too few registers left for its table addresses and reloaded them from the stack every step.
+[[gnu::noinline]] inline std::uint16_t crc16_update_sliced(std::uint16_t crc, const std::uint8_t* p,
+                                                           std::size_t size) {
   // 32 bits inside the loops: the tables' entries are 16-bit, so no truncation is needed per step.
   std::uint32_t c = crc;
-  for (std::size_t quads = bytes.size() / 4; quads != 0; --quads, p += 4) {
-    const std::uint32_t x = c ^ ((std::uint32_t{p[0]} << 8) | p[1]);
-    c = std::uint32_t{kCrcTable4[(x >> 8) & 0xFFu]} ^ kCrcTable3[x & 0xFFu] ^ kCrcTable2[p[2]] ^
-        kCrcTable[p[3]];
+  for (const std::uint8_t* end = p + (size & ~std::size_t{7}); p != end; p += 8) {
+    const std::uint32_t x = load_u32_be(p) ^ (c << 16);
+    c = std::uint32_t{kCrcTable8[x >> 24]} ^ kCrcTable7[(x >> 16) & 0xFFu] ^ kCrcTable6[(x >> 8) & 0xFFu] ^
+        kCrcTable5[x & 0xFFu] ^ kCrcTable4[p[4]] ^ kCrcTable3[p[5]] ^ kCrcTable2[p[6]] ^ kCrcTable[p[7]];
   }
-  if ((bytes.size() & 2u) != 0) {
+  if ((size & 4u) != 0) {
+    const std::uint32_t x = load_u32_be(p) ^ (c << 16);
+    c = std::uint32_t{kCrcTable4[x >> 24]} ^ kCrcTable3[(x >> 16) & 0xFFu] ^ kCrcTable2[(x >> 8) & 0xFFu] ^
+        kCrcTable[x & 0xFFu];
+    p += 4;
+  }
+  if ((size & 2u) != 0) {
     const std::uint32_t x = c ^ ((std::uint32_t{p[0]} << 8) | p[1]);
     c = std::uint32_t{kCrcTable2[(x >> 8) & 0xFFu]} ^ kCrcTable[x & 0xFFu];
     p += 2;
   }
   auto result = static_cast<std::uint16_t>(c);
-  if ((bytes.size() & 1u) != 0) result = crc16_update(result, *p);
+  if ((size & 1u) != 0) result = crc16_update(result, *p);
   return result;
+}
+}  // namespace detail
+
+// Continues a CRC over more bytes; start from 0. Feeding a packet in pieces gives the same CRC as in one go,
+// which is how the receiver checks a packet byte by byte and how the Fast Sync Read reply's running CRCs are
+// formed.
+constexpr std::uint16_t crc16_update(std::uint16_t crc, std::span<const std::uint8_t> bytes) {
+  if (std::is_constant_evaluated()) {
+    for (const std::uint8_t b : bytes) crc = crc16_update(crc, b);
+    return crc;
+  }
+  return detail::crc16_update_sliced(crc, bytes.data(), bytes.size());
 }
 
 constexpr std::uint16_t crc16(std::span<const std::uint8_t> bytes) {
