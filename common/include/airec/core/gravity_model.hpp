@@ -56,6 +56,7 @@ class GravityModel {
     if (s != Status::kOk) return s;
     model_ = checked;
     parameters_ = GravityParameters<Scalar>::from_model(model_);
+    sum_suffix_masses();
     return Status::kOk;
   }
 
@@ -66,6 +67,7 @@ class GravityModel {
       if (!std::isfinite(link.mass_kg) || !link.first_moment_kg_m.allFinite()) return Status::kNotFinite;
     }
     parameters_ = parameters;
+    sum_suffix_masses();
     return Status::kOk;
   }
 
@@ -73,10 +75,31 @@ class GravityModel {
   const GravityParameters<Scalar>& parameters() const { return parameters_; }
   int joint_count() const { return model_.joint_count; }
 
+  // The same sums as torques_from_pose_Nm(compute_chain_pose(q)), in the same order, without the chain pose:
+  // the forward pass keeps, per joint, its origin and axis and link j's term m_j o_j + R_j h_j (the rotation
+  // itself is not stored and read back), and the masses' running sums are the configuration's. 2026-12-17:
+  // ~230 instructions a tick less on the M4 (docs/firmware.md, "Instructions per tick").
   void torques_Nm(const JointVec<Scalar>& q_rad, JointVec<Scalar>& tau_Nm) const {
-    ChainPose<Scalar> pose;
-    compute_chain_pose(model_, q_rad, pose, /*with_com=*/false);
-    torques_from_pose_Nm(pose, tau_Nm);
+    std::array<Vec3<Scalar>, kMaxJoints> origin_m;
+    std::array<Vec3<Scalar>, kMaxJoints> axis;
+    std::array<Vec3<Scalar>, kMaxJoints> moment_kg_m;  // m_j o_j + R_j h_j, about the base origin
+    walk_chain(model_, q_rad,
+               [&](std::size_t k, const Vec3<Scalar>& o, const Vec3<Scalar>& z, const Mat3<Scalar>& r) {
+                 const LinkGravityParameters<Scalar>& link = parameters_.links[k];
+                 origin_m[k] = o;
+                 axis[k] = z;
+                 moment_kg_m[k] = link.mass_kg * o + r * link.first_moment_kg_m;
+               });
+    for (int i = model_.joint_count; i < kMaxJoints; ++i) tau_Nm[i] = Scalar(0);
+    // A copy, so that it stays in registers: tau_Nm's stores might otherwise alias the model's gravity.
+    const Vec3<Scalar> g = model_.gravity_m_s2;
+    Vec3<Scalar> moment_sum = Vec3<Scalar>::Zero();
+    for (int i = model_.joint_count - 1; i >= 0; --i) {
+      const auto k = static_cast<std::size_t>(i);
+      moment_sum += moment_kg_m[k];
+      const Vec3<Scalar> moment_about_joint = moment_sum - suffix_mass_kg_[i] * origin_m[k];
+      tau_Nm[i] = -axis[k].dot(moment_about_joint.cross(g));
+    }
   }
 
   void torques_from_pose_Nm(const ChainPose<Scalar>& pose, JointVec<Scalar>& tau_Nm) const {
@@ -135,8 +158,20 @@ class GravityModel {
   }
 
  private:
+  // suffix_mass_kg_[i]: the links' masses summed from the last down to link i, as torques_from_pose_Nm sums
+  // them (so torques_Nm gives the same bits).
+  void sum_suffix_masses() {
+    suffix_mass_kg_.setZero();
+    Scalar mass_sum = Scalar(0);
+    for (int i = model_.joint_count - 1; i >= 0; --i) {
+      mass_sum += parameters_.links[static_cast<std::size_t>(i)].mass_kg;
+      suffix_mass_kg_[i] = mass_sum;
+    }
+  }
+
   ArmModel<Scalar> model_{};
   GravityParameters<Scalar> parameters_{};
+  JointVec<Scalar> suffix_mass_kg_ = JointVec<Scalar>::Zero();
 };
 
 }  // namespace airec::core

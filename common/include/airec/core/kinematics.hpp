@@ -36,26 +36,64 @@ Mat3<Scalar> axis_angle_rotation(const Vec3<Scalar>& unit_axis, Scalar angle_rad
 }
 
 // Columns A and B of R (the two axes other than the rotation's, in cyclic order) mixed by the rotation.
+// Always inlined: called out of line (GCC's choice at -O2), R went through memory twice a joint, ~25
+// instructions a joint on the M4 (2026-12-17).
 template <int A, int B, typename Scalar>
-void rotate_columns(Mat3<Scalar>& r, Scalar s, Scalar c) {
+[[gnu::always_inline]] inline void rotate_columns(Mat3<Scalar>& r, Scalar s, Scalar c) {
   const Vec3<Scalar> col_a = r.col(A);
   const Vec3<Scalar> col_b = r.col(B);
   r.col(A) = c * col_a + s * col_b;
   r.col(B) = c * col_b - s * col_a;
 }
 
-// R * Rot(axis k, angle): a rotation about a frame axis only mixes two columns of R. One case per axis, so
-// the columns are fixed offsets: a table of the other two axes cost ~8 instructions a joint more on the M4
-// (2026-12-12). The same operations in the same order as before, so the double path is unchanged.
-template <typename Scalar>
-inline void rotate_about_principal_axis(Mat3<Scalar>& r, int axis, Scalar s, Scalar c) {
-  switch (axis) {
-    case 0:
-      return rotate_columns<1, 2>(r, s, c);
-    case 1:
-      return rotate_columns<2, 0>(r, s, c);
-    default:
-      return rotate_columns<0, 1>(r, s, c);
+// For a joint about frame axis K of R: its world axis, sign * R.col(K), then R * Rot(axis K, angle), which
+// only mixes the other two columns. One instantiation per axis, so that every column is a fixed offset and R
+// can stay in registers (a table of the other two axes cost ~8 instructions a joint more, a column picked at
+// run time ~10; 2026-12-12, 2026-12-17). The same operations in the same order as before, so the double
+// path is unchanged.
+template <int K, typename Scalar>
+[[gnu::always_inline]] inline void axis_then_rotate(Mat3<Scalar>& r, Scalar sign, Scalar s, Scalar c,
+                                                    Vec3<Scalar>& axis_world) {
+  axis_world = sign * r.col(K);
+  rotate_columns<(K + 1) % 3, (K + 2) % 3>(r, s, c);
+}
+
+// The forward pass every chain computation shares: for each joint i in order, visit(k, origin, axis,
+// rotation) with the joint's origin and unit axis and the rotation of the link it moves, all in the base
+// frame. Inlined with its visitor, so that a caller keeps what it needs (compute_chain_pose all of it,
+// GravityModel::torques_Nm three vectors a joint) and the rotation stays in registers.
+template <typename Scalar, typename Visit>
+[[gnu::always_inline]] inline void walk_chain(const ArmModel<Scalar>& model, const JointVec<Scalar>& q_rad,
+                                              Visit&& visit) {
+  Mat3<Scalar> rotation = Mat3<Scalar>::Identity();
+  Vec3<Scalar> position = Vec3<Scalar>::Zero();
+  for (int i = 0; i < model.joint_count; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const JointSpec<Scalar>& joint = model.joints[k];
+    position += rotation * joint.origin_xyz_m;
+    if (!joint.origin_rotation_is_identity) rotation = rotation * joint.origin_rotation;
+    Vec3<Scalar> axis;
+    if (joint.principal_axis >= 0) {
+      const Scalar sign = joint.principal_axis_sign;
+      const Scalar angle = sign * q_rad[i];
+      Scalar s, c;
+      sin_cos(angle, s, c);
+      switch (joint.principal_axis) {
+        case 0:
+          axis_then_rotate<0>(rotation, sign, s, c, axis);
+          break;
+        case 1:
+          axis_then_rotate<1>(rotation, sign, s, c, axis);
+          break;
+        default:
+          axis_then_rotate<2>(rotation, sign, s, c, axis);
+          break;
+      }
+    } else {
+      axis = rotation * joint.axis;
+      rotation = rotation * axis_angle_rotation(joint.axis, q_rad[i]);
+    }
+    visit(k, position, axis, rotation);
   }
 }
 
@@ -65,27 +103,14 @@ template <typename Scalar>
 void compute_chain_pose(const ArmModel<Scalar>& model, const JointVec<Scalar>& q_rad, ChainPose<Scalar>& pose,
                         bool with_com = true) {
   pose.joint_count = model.joint_count;
-  Mat3<Scalar> rotation = Mat3<Scalar>::Identity();
-  Vec3<Scalar> position = Vec3<Scalar>::Zero();
-  for (int i = 0; i < model.joint_count; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    const JointSpec<Scalar>& joint = model.joints[k];
-    position += rotation * joint.origin_xyz_m;
-    if (!joint.origin_rotation_is_identity) rotation = rotation * joint.origin_rotation;
-    pose.origin_world_m[k] = position;
-    if (joint.principal_axis >= 0) {
-      pose.axis_world[k] = joint.principal_axis_sign * rotation.col(joint.principal_axis);
-      const Scalar angle = joint.principal_axis_sign * q_rad[i];
-      Scalar s, c;
-      sin_cos(angle, s, c);
-      rotate_about_principal_axis(rotation, joint.principal_axis, s, c);
-    } else {
-      pose.axis_world[k] = rotation * joint.axis;
-      rotation = rotation * axis_angle_rotation(joint.axis, q_rad[i]);
-    }
-    pose.link_rotation[k] = rotation;
-    if (with_com) pose.com_world_m[k] = position + rotation * joint.link_com_m;
-  }
+  walk_chain(
+      model, q_rad,
+      [&](std::size_t k, const Vec3<Scalar>& origin, const Vec3<Scalar>& axis, const Mat3<Scalar>& rotation) {
+        pose.origin_world_m[k] = origin;
+        pose.axis_world[k] = axis;
+        pose.link_rotation[k] = rotation;
+        if (with_com) pose.com_world_m[k] = origin + rotation * model.joints[k].link_com_m;
+      });
 }
 
 }  // namespace airec::core

@@ -79,9 +79,7 @@ class LeaderCore {
   }
 
   void step(const JointVec<Scalar>& q_rad, const JointVec<Scalar>& dq_rad_s, LeaderCommand<Scalar>& out) {
-    ChainPose<Scalar> pose;
-    compute_chain_pose(gravity_.model(), q_rad, pose, /*with_com=*/false);
-    gravity_.torques_from_pose_Nm(pose, out.gravity_Nm);
+    gravity_.torques_Nm(q_rad, out.gravity_Nm);
     shc_.step(q_rad, dq_rad_s, out.gravity_Nm, out.shc);
     for (int i = 0; i < gravity_.joint_count(); ++i) {
       const auto k = static_cast<std::size_t>(i);

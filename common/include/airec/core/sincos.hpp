@@ -56,8 +56,11 @@ inline void sincos_poly_f(float x_rad, float& s, float& c) {
 
 }  // namespace detail
 
+// Always inlined: once a joint inside the chain's forward pass (kinematics.hpp), where GCC's size
+// heuristics at -O2 called it out of line, 14 instructions a joint more on the M4 with s and c through
+// memory (2026-12-17).
 template <typename Scalar>
-void sin_cos(Scalar x_rad, Scalar& s, Scalar& c) {
+[[gnu::always_inline]] inline void sin_cos(Scalar x_rad, Scalar& s, Scalar& c) {
   if constexpr (std::is_same_v<Scalar, float>) {
     if (std::fabs(x_rad) <= detail::kFastSinCosLimit_rad) {  // false for NaN
       detail::sincos_poly_f(x_rad, s, c);
