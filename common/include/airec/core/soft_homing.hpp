@@ -193,25 +193,32 @@ class SoftHomingController {
       out.homing_Nm[i] = Scalar(0);
     }
     gamma_ = approach(gamma_, feedforward_enabled_ ? Scalar(1) : Scalar(0), gamma_step_);
-    out.transitioning = gamma_ != Scalar(0) && gamma_ != Scalar(1);
+    // The flags and the ramp factor in locals, written once: through `out` and `this` the compiler must
+    // assume every store of a torque may change them, and reloads and stores them per joint (2026-12-17).
+    const Scalar gamma = gamma_;
+    bool transitioning = gamma != Scalar(0) && gamma != Scalar(1);
+    std::uint16_t saturated_mask = 0;
     for (int i = 0; i < config_.joint_count; ++i) {
       const ShcJointConfig<Scalar>& j = config_.joints[static_cast<std::size_t>(i)];
       const bool on = globally_enabled_ && j.enabled;
-      beta_[i] = approach(beta_[i], on ? Scalar(1) : Scalar(0), beta_step_);
-      out.transitioning = out.transitioning || (beta_[i] != Scalar(0) && beta_[i] != Scalar(1));
+      const Scalar beta = approach(beta_[i], on ? Scalar(1) : Scalar(0), beta_step_);
+      beta_[i] = beta;
+      transitioning = transitioning || (beta != Scalar(0) && beta != Scalar(1));
       Scalar u = j.kp_Nm_per_rad * (config_.neutral_rad[i] - q_rad[i]) - j.kd_Nm_s_per_rad * dq_rad_s[i];
       if (!std::isfinite(u)) u = Scalar(0);
       if (u >= u_max_[i]) {
         u = u_max_[i];
-        out.saturated_mask = static_cast<std::uint16_t>(out.saturated_mask | (1u << i));
+        saturated_mask = static_cast<std::uint16_t>(saturated_mask | (1u << i));
       } else if (u <= u_min_[i]) {
         u = u_min_[i];
-        out.saturated_mask = static_cast<std::uint16_t>(out.saturated_mask | (1u << i));
+        saturated_mask = static_cast<std::uint16_t>(saturated_mask | (1u << i));
       }
       out.homing_Nm[i] = u;
       const Scalar ff = std::isfinite(tau_g_q_Nm[i]) ? tau_g_q_Nm[i] : Scalar(0);
-      out.command_Nm[i] = beta_[i] * u + gamma_ * ff;
+      out.command_Nm[i] = beta * u + gamma * ff;
     }
+    out.transitioning = transitioning;
+    out.saturated_mask = saturated_mask;
   }
 
  private:
