@@ -62,6 +62,8 @@ class DxlJointBus {
     joint_count_ = config.joint_count;
     servo_count_ = config.ids.size();
     angle_maps_ = config.angle_maps;
+    for (std::size_t i = 0; i < angle_scales_.size(); ++i)
+      angle_scales_[i] = core::angle_scale<float>(angle_maps_[i]);
     has_trigger_ = config.has_trigger;
     trigger_bounds_ = t;
     const core::ServoAngleMap& m = config.angle_maps[trigger];  // joint_count <= 8 < kMaxArmServos
@@ -88,9 +90,9 @@ class DxlJointBus {
         continue;
       }
       ++answered;
-      readings.position_rad[i] = core::ticks_to_rad<float>(angle_maps_[k], s.position_ticks);
-      readings.velocity_rad_s[i] = static_cast<float>(angle_maps_[k].direction) *
-                                   static_cast<float>(s.velocity_lsb) * kRadPerSecondPerLsb;
+      const core::ServoAngleScale<float>& scale = angle_scales_[k];
+      readings.position_rad[i] = core::ticks_to_rad(scale, s.position_ticks);
+      readings.velocity_rad_s[i] = scale.direction * static_cast<float>(s.velocity_lsb) * kRadPerSecondPerLsb;
     }
     read_trigger(readings);
     // A hardware alert (overload, overheating) leaves the reading itself valid; it is reported through
@@ -159,6 +161,7 @@ class DxlJointBus {
   dxl::ArmBus<Bus, Clock> arm_;
   dxl::ArmFeedback feedback_{};
   std::array<core::ServoAngleMap, dxl::kMaxArmServos> angle_maps_{};
+  std::array<core::ServoAngleScale<float>, dxl::kMaxArmServos> angle_scales_{};  // angle_maps_, as floats
   int joint_count_ = 0;
   std::size_t servo_count_ = 0;
 };

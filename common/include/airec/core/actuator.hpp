@@ -98,6 +98,31 @@ Scalar ticks_to_rad(const ServoAngleMap& map, std::int32_t ticks) {
          static_cast<Scalar>(map.ticks_per_rev);
 }
 
+// A ServoAngleMap with its int-to-float conversions done once, for a caller that converts every joint every
+// tick (DxlJointBus on the M4): the same value as ticks_to_rad(map, ticks), the same operations in the same
+// order, and the difference of the two tick counts in 32 bits with an overflow test instead of 64
+// (2026-12-17: ~12 instructions a joint less on the M4).
+template <typename Scalar>
+struct ServoAngleScale {
+  std::int32_t zero_ticks = 2048;
+  Scalar direction = Scalar(1);
+  Scalar ticks_per_rev = Scalar(4096);
+};
+
+template <typename Scalar>
+constexpr ServoAngleScale<Scalar> angle_scale(const ServoAngleMap& map) {
+  return {map.zero_ticks, static_cast<Scalar>(map.direction), static_cast<Scalar>(map.ticks_per_rev)};
+}
+
+template <typename Scalar>
+Scalar ticks_to_rad(const ServoAngleScale<Scalar>& scale, std::int32_t ticks) {
+  std::int32_t delta_ticks = 0;
+  const Scalar delta = __builtin_sub_overflow(ticks, scale.zero_ticks, &delta_ticks)
+                           ? static_cast<Scalar>(static_cast<std::int64_t>(ticks) - scale.zero_ticks)
+                           : static_cast<Scalar>(delta_ticks);
+  return scale.direction * delta * (Scalar(2) * std::numbers::pi_v<Scalar>) / scale.ticks_per_rev;
+}
+
 // Nearest tick for an angle; non-finite angles give the zero position (callers validate before this).
 template <typename Scalar>
 std::int32_t rad_to_ticks(const ServoAngleMap& map, Scalar angle_rad) {
