@@ -3,9 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <string>
 
-#include "test_arms.hpp"
 #include "model/urdf_arm_loader.hpp"
+#include "test_arms.hpp"
 
 namespace airec::core {
 namespace {
@@ -112,6 +113,50 @@ TEST(GravityModel, IdentifiedParametersReplaceTheNominalOnes) {
   EXPECT_EQ(g.set_parameters(p), Status::kNotFinite);
   p.link_count = 3;
   EXPECT_EQ(g.set_parameters(p), Status::kBadJointCount);
+}
+
+// torques_Nm walks the chain once without building a ChainPose (the leader's tick, 2026-12-17); it must give
+// the bits of the pose path, torques_from_pose_Nm(compute_chain_pose(q)), in double and in float, for
+// random arms (general axes and rotated origins) and for the leader's own (principal axes), with nominal and
+// with identified parameters.
+template <typename Scalar>
+void expect_same_bits_as_pose_path(const GravityModel<Scalar>& g, const JointVec<Scalar>& q) {
+  ChainPose<Scalar> pose;
+  compute_chain_pose(g.model(), q, pose, /*with_com=*/false);
+  JointVec<Scalar> via_pose, direct;
+  g.torques_from_pose_Nm(pose, via_pose);
+  g.torques_Nm(q, direct);
+  for (int i = 0; i < kMaxJoints; ++i) EXPECT_EQ(direct[i], via_pose[i]) << i;
+}
+
+TEST(GravityModel, TorquesWithoutThePoseAreThePosePathsBits) {
+  std::mt19937_64 rng(21);
+  for (int joints = 1; joints <= kMaxJoints; ++joints) {
+    const ArmModel<double> m = random_model(rng, joints);
+    GravityModel<double> gd;
+    GravityModel<float> gf;
+    ASSERT_EQ(gd.configure(m), Status::kOk);
+    ASSERT_EQ(gf.configure(m.cast<float>()), Status::kOk);
+    for (int k = 0; k < 50; ++k) {
+      const JointVec<double> q = test::random_posture(rng, m);
+      expect_same_bits_as_pose_path(gd, q);
+      expect_same_bits_as_pose_path(gf, JointVec<float>(q.cast<float>()));
+    }
+    GravityParameters<double> p = gd.parameters();
+    for (auto& link : p.links) {
+      link.mass_kg *= 1.25;
+      link.first_moment_kg_m *= 0.75;
+    }
+    ASSERT_EQ(gd.set_parameters(p), Status::kOk);
+    expect_same_bits_as_pose_path(gd, test::random_posture(rng, m));
+  }
+  const auto loaded = host::load_urdf_arm_file(std::string(AIREC_MODELS_DIR) + "/leader_arm.urdf");
+  ASSERT_TRUE(loaded.ok) << loaded.error;
+  const ArmModel<double>& leader = loaded.arm.model;
+  GravityModel<float> gf;
+  ASSERT_EQ(gf.configure(leader.cast<float>()), Status::kOk);
+  for (int k = 0; k < 200; ++k)
+    expect_same_bits_as_pose_path(gf, JointVec<float>(test::random_posture(rng, leader).cast<float>()));
 }
 
 TEST(GravityModel, TorqueBoundHoldsEverywhere) {
