@@ -91,7 +91,10 @@ class LeaderApp {
       reach_upper_rad_[i] = used ? model.joints[k].upper_rad + settings_.reach_margin_rad : 0.0f;
       velocity_bound_rad_s_[i] =
           used ? model.joints[k].max_velocity_rad_s * settings_.velocity_bound_factor : 0.0f;
-      current_limit_lsb_[k] = used ? config.actuators[k].current_limit_lsb : std::int16_t{0};
+      // Never negative (a negative limit would have no currents within it): control()'s one-comparison check
+      // relies on it.
+      current_limit_lsb_[k] =
+          used ? std::max(config.actuators[k].current_limit_lsb, std::int16_t{0}) : std::int16_t{0};
       consecutive_bad_[k] = 0;
     }
     q_rad_.setZero();
@@ -242,7 +245,9 @@ class LeaderApp {
         if (!std::isfinite(command_.shc.command_Nm[i])) ++faults_.nonfinite_commands;
         std::int16_t current = command_.goal_current_lsb[k];
         const std::int16_t limit = current_limit_lsb_[k];
-        if (current > limit || current < -limit) {
+        // current outside [-limit, limit] (limit >= 0, see configure()) in one unsigned comparison: two
+        // instructions a joint instead of four in the check every tick pays for.
+        if (static_cast<std::uint32_t>(current + limit) > static_cast<std::uint32_t>(2 * limit)) {
           ++faults_.out_of_range_currents;
           current = std::clamp(current, static_cast<std::int16_t>(-limit), limit);
         }
