@@ -245,8 +245,8 @@ class LeaderApp {
         if (!std::isfinite(command_.shc.command_Nm[i])) ++faults_.nonfinite_commands;
         std::int16_t current = command_.goal_current_lsb[k];
         const std::int16_t limit = current_limit_lsb_[k];
-        // current outside [-limit, limit] (limit >= 0, see configure()) in one unsigned comparison: two
-        // instructions a joint instead of four in the check every tick pays for.
+        // current outside [-limit, limit] (limit >= 0, see configure()) in one unsigned comparison instead
+        // of two, in the check every tick pays for.
         if (static_cast<std::uint32_t>(current + limit) > static_cast<std::uint32_t>(2 * limit)) {
           ++faults_.out_of_range_currents;
           current = std::clamp(current, static_cast<std::int16_t>(-limit), limit);

@@ -77,8 +77,9 @@ class GravityModel {
 
   // The same sums as torques_from_pose_Nm(compute_chain_pose(q)), in the same order, without the chain pose:
   // the forward pass keeps, per joint, its origin and axis and link j's term m_j o_j + R_j h_j (the rotation
-  // itself is not stored and read back), and the masses' running sums are the configuration's. 2026-12-17:
-  // ~230 instructions a tick less on the M4 (docs/firmware.md, "Instructions per tick").
+  // itself is not stored and read back), and the masses' running sums are the configuration's. 2026-12-17,
+  // with walk_chain's inlining: the leader's core step 2653 -> 2344 instructions on the M4 (docs/firmware.md,
+  // "Instructions per tick", item 20).
   void torques_Nm(const JointVec<Scalar>& q_rad, JointVec<Scalar>& tau_Nm) const {
     std::array<Vec3<Scalar>, kMaxJoints> origin_m;
     std::array<Vec3<Scalar>, kMaxJoints> axis;

@@ -198,7 +198,7 @@ class ArmBus {
     out.vanished_mask = 0;
     if (answered == count_) [[likely]] {
       // Every servo gave a reading (store() counts each servo once): nothing is invalid, missed or
-      // vanished, so the pass only clears the miss counts and collects the alerts. 2026-12-17: ~40
+      // vanished, so the pass only clears the miss counts and collects the alerts. 2026-12-17: ~70
       // instructions a tick less on the M4 than the general pass below.
       std::uint32_t alerts = 0;
       for (std::size_t i = 0; i < count_; ++i) {
