@@ -49,18 +49,26 @@ inline std::int32_t round_half_away_from_zero_to_int_below_2p23(float x) {
 // Goal Current for a torque, rounded to the nearest LSB and clamped to the Current Limit.
 template <typename Scalar>
 std::int16_t torque_to_goal_current_lsb(const ActuatorSpec& spec, Scalar torque_Nm) {
-  if (!std::isfinite(torque_Nm)) return 0;
-  const Scalar current_mA = torque_Nm / static_cast<Scalar>(spec.torque_constant_Nm_per_A) * Scalar(1000);
-  const Scalar unrounded = current_mA / static_cast<Scalar>(spec.current_lsb_mA);
   if constexpr (std::is_same_v<Scalar, float>) {
     // In integers on the M4F (the leader's instruction budget): a value at or beyond +-2^15 LSB is past every
     // int16 Current Limit, so it clamps as +-2^15 would; below that the rounding is exact and branch-free.
-    const std::int32_t lsb = std::fabs(unrounded) < 32768.0f
-                                 ? detail::round_half_away_from_zero_to_int_below_2p23(unrounded)
-                                 : (unrounded > 0.0f ? 32768 : -32768);
+    // A NaN or infinite torque gives a NaN or infinite value, which fails the first test, so the finiteness
+    // test (0 for it, as below) is paid only off the common path (2026-12-17).
+    const float current_mA = torque_Nm / static_cast<float>(spec.torque_constant_Nm_per_A) * 1000.0f;
+    const float unrounded = current_mA / spec.current_lsb_mA;
+    std::int32_t lsb = 0;
+    if (std::fabs(unrounded) < 32768.0f) {
+      lsb = detail::round_half_away_from_zero_to_int_below_2p23(unrounded);
+    } else {
+      if (!std::isfinite(torque_Nm)) return 0;
+      lsb = unrounded > 0.0f ? 32768 : -32768;
+    }
     const std::int32_t limit = spec.current_limit_lsb;
     return static_cast<std::int16_t>(lsb > limit ? limit : (lsb < -limit ? -limit : lsb));
   }
+  if (!std::isfinite(torque_Nm)) return 0;
+  const Scalar current_mA = torque_Nm / static_cast<Scalar>(spec.torque_constant_Nm_per_A) * Scalar(1000);
+  const Scalar unrounded = current_mA / static_cast<Scalar>(spec.current_lsb_mA);
   Scalar lsb = std::round(unrounded);
   const auto limit = static_cast<Scalar>(spec.current_limit_lsb);
   lsb = lsb > limit ? limit : (lsb < -limit ? -limit : lsb);
