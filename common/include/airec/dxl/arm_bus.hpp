@@ -23,8 +23,10 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <span>
 
 #include "airec/dxl/control_table.hpp"
@@ -240,11 +242,18 @@ class ArmBus {
       // encode_sync_write() would give (tests/unit/dxl/arm_bus_test.cpp checks it on random currents), at a
       // sixth of its instructions (2026-12-12). No current can need stuffing: FF FF FD would need two data
       // bytes of FF followed by an FD, and what follows a current is a servo ID (0-252) or the CRC.
+      // The count in a local (the byte stores may alias the member, which was reloaded per servo) and each
+      // current stored whole on a little-endian machine (one unaligned strh on the M4, not two strb).
       std::uint8_t* p = write_buffer_.data() + kFirstGoalCurrentIndex;
-      for (std::size_t i = 0; i < count_; ++i, p += kGoalCurrentStride) {
+      const std::size_t count = count_;
+      for (std::size_t i = 0; i < count; ++i, p += kGoalCurrentStride) {
         const auto c = static_cast<std::uint16_t>(currents_lsb[i]);
-        p[0] = static_cast<std::uint8_t>(c);
-        p[1] = static_cast<std::uint8_t>(c >> 8);
+        if constexpr (std::endian::native == std::endian::little) {
+          std::memcpy(p, &c, sizeof c);
+        } else {
+          p[0] = static_cast<std::uint8_t>(c);
+          p[1] = static_cast<std::uint8_t>(c >> 8);
+        }
       }
       const std::uint16_t crc = crc16_update(
           write_crc_prefix_, std::span<const std::uint8_t>(write_buffer_.data() + kFirstGoalCurrentIndex,
