@@ -228,9 +228,9 @@ count_between() {
 #    resume= markers). Met since 2026-12-12 (max 4888), so held to the issue's 5000 like the core step;
 #  - the whole tick in the tick-bench image: the above plus validation, stage watchdog, loop accounting,
 #    clock reads and the LeaderState encode, against the same 5000 target (issue 10, item 8). Not met
-#    (2026-12-17: max 5623 after the CRC, gravity, SHC and codec changes of docs/firmware.md items 19-24;
+#    (2026-12-17: max 5556 after the CRC, gravity, SHC and codec changes of docs/firmware.md items 19-26;
 #    6259 before, 7041 before the encode lost its roundf calls and memsets), so also held to a regression
-#    ceiling, 6,100 (was 6,800): that max plus ~8 %, room for the issue's other changes to this tick (the
+#    ceiling, 6,100 (was 6,800): that max plus ~10 %, room for the issue's other changes to this tick (the
 #    CAN receive calls in HostLink::after_tick, the boot path) without a bench failure on merge. Counts
 #    are exact under -icount (two runs give the same figures), so the margin is for code, not for noise;
 #  - the rest of the whole tick, the part outside codec + core (validation, current checks, stage watchdog,
