@@ -12,4 +12,4 @@ target_link_libraries(airec_dxl_bench PRIVATE airec_core benchmark::benchmark ai
 
 add_executable(airec_bridge_bench bridge_bench.cpp)
 target_include_directories(airec_bridge_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
-target_link_libraries(airec_bridge_bench PRIVATE airec_host benchmark::benchmark airec_warnings)
+target_link_libraries(airec_bridge_bench PRIVATE airec_host airec_sim_hal benchmark::benchmark airec_warnings)

@@ -16,7 +16,7 @@
 
 #include "bridge/bridge_loop.hpp"
 #include "bridge/bridge_pipeline.hpp"
-#include "bridge/memory_can_channel.hpp"
+#include "can_bus_pair.hpp"
 #include "bridge/sim_follower.hpp"
 #include "bridge_test_config.hpp"
 #include "summary_reporter.hpp"
@@ -101,7 +101,7 @@ RelayResult run_relay(double seconds, bool paced, bool busy_poll) {
   config.follower = FollowerKind::kSim;
   config.engage_on_start = true;
   BridgePipeline pipeline(config);
-  MemoryCanLink link("can0", "leader");
+  testing::CanBusPair link("can0", "leader");
   SimFollowerConfig sim;
   sim.arm_enabled = {true, true};
   sim.channel_count = {9, 9};
@@ -110,7 +110,7 @@ RelayResult run_relay(double seconds, bool paced, bool busy_poll) {
     pose[8] = 0.4;
   }
   SimFollowerChannel follower(sim, monotonic_now_ns);
-  CanChannel* followers[] = {&follower};
+  AnyCanPort followers[] = {follower};
   BridgeLoop loop(pipeline, link.a(), followers, nullptr, config.period_s, busy_poll);
   std::atomic<bool> stop{false};
   RelayResult result;
@@ -134,8 +134,8 @@ RelayResult run_relay(double seconds, bool paced, bool busy_poll) {
       s.position_rad.fill(0.1f);
       s.position_rad[8] = 0.5f;
       link::encode(arm, s, frames[static_cast<int>(arm)]);
-      while (!link.b().send(frames[static_cast<int>(arm)]))
-        std::this_thread::yield();  // full: wait, lose none
+      // full: wait, lose none
+      testing::CanBusPair::send_without_loss(link.b(), link.a(), frames[static_cast<int>(arm)]);
       ++result.sent;
     }
   }

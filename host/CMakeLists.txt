@@ -14,7 +14,6 @@ add_library(airec_host STATIC
   src/bridge/leader_validator.cpp
   src/bridge/can_channel.cpp
   src/bridge/bridge_pipeline.cpp
-  src/bridge/memory_can_channel.cpp
   src/bridge/sim_follower.cpp
   src/bridge/bridge_loop.cpp
   src/bridge/bridge_replay.cpp

@@ -57,8 +57,8 @@ class HostLink {
 
   // Call once per control tick, after app.tick(), with the same clock reading domain (ns).
   void after_tick(std::uint64_t now_ns) {
-    hal::CanFrame frame;
-    while (port_.receive(frame)) handle(frame, now_ns);
+    hal::ReceivedCanFrame rx;
+    while (port_.receive(rx)) handle(rx.frame, now_ns);
     publish(now_ns);
   }
 

@@ -79,7 +79,7 @@ struct DiscardingCanPort {
     ++frames;
     return true;
   }
-  bool receive(hal::CanFrame&) { return false; }
+  bool receive(hal::ReceivedCanFrame&) { return false; }
   std::uint32_t frames = 0;
 };
 

@@ -12,7 +12,7 @@ set_tests_properties(cli_candump_interop PROPERTIES LABELS cli)
 # The no-allocation proof of the real-time I/O calls (replaces the allocator: not with the sanitizers).
 if(NOT AIREC_SANITIZE)
   add_executable(bridge_io_alloc_test bridge_io_alloc_test.cpp)
-  target_link_libraries(bridge_io_alloc_test PRIVATE airec_host airec_warnings util)
+  target_link_libraries(bridge_io_alloc_test PRIVATE airec_host airec_sim_hal airec_warnings util)
   target_include_directories(bridge_io_alloc_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   add_test(NAME bridge_io_allocates_nothing COMMAND bridge_io_alloc_test)
   set_tests_properties(bridge_io_allocates_nothing PROPERTIES LABELS alloc)
@@ -21,7 +21,8 @@ endif()
 # `airec bridge` from the command line: usage errors, no CAN, and a session recorded through the real loop
 # (simulated leaders and follower) replayed identically; python-can reads the replay's log.
 add_executable(record_bridge_session record_bridge_session.cpp)
-target_link_libraries(record_bridge_session PRIVATE airec_host airec_warnings)
+target_link_libraries(record_bridge_session PRIVATE airec_host airec_sim_hal airec_warnings)
+target_include_directories(record_bridge_session PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 add_test(NAME cli_bridge
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bridge_replay_cli_test.sh $<TARGET_FILE:airec>
                  $<TARGET_FILE:record_bridge_session> ${AIREC_SYSTEM_PYTHON3} ${PROJECT_SOURCE_DIR})

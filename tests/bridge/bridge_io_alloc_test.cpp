@@ -17,7 +17,7 @@
 #include "allocation_counter.hpp"
 #include "bridge/bridge_pipeline.hpp"
 #include "bridge/candump_log.hpp"
-#include "bridge/memory_can_channel.hpp"
+#include "can_bus_pair.hpp"
 #include "bridge/sim_follower.hpp"
 #include "bridge/slcan_channel.hpp"
 #include "bridge_test_config.hpp"
@@ -139,7 +139,7 @@ int main() {
     BridgeConfig config = testing::test_bridge_config();
     config.engage_on_start = true;
     BridgePipeline pipeline(config);
-    MemoryCanLink link("can0", "leader");
+    testing::CanBusPair link("can0", "leader");
     std::uint64_t now = 1'000'000'000;
     SimFollowerChannel follower(sim_follower_config_for(config), [&now] { return now; });
     hal::CanFrame state_frame;

@@ -151,8 +151,9 @@ struct JoinedRig {
   void exchange() {
     const std::uint64_t t_ns = session.world().now_ns();
     link.after_tick(t_ns);
-    hal::CanFrame f;
-    while (bridge_port.receive(f)) {
+    hal::ReceivedCanFrame rx;
+    while (bridge_port.receive(rx)) {
+      const hal::CanFrame& f = rx.frame;
       link::LeaderState s;
       if (link::decode(kArm, f, s) == link::LinkStatus::kOk) states.push_back(s);
       to_pipeline(Bus::kLeader, f, t_ns);

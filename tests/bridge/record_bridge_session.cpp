@@ -19,7 +19,7 @@
 #include "bridge/bridge_loop.hpp"
 #include "bridge/bridge_replay.hpp"
 #include "bridge/candump_log.hpp"
-#include "bridge/memory_can_channel.hpp"
+#include "can_bus_pair.hpp"
 #include "bridge/sim_follower.hpp"
 
 using namespace airec;
@@ -39,20 +39,20 @@ int main(int argc, char** argv) {
     const double seconds = std::atof(argv[3]);
     const auto names = log_interface_names(config);
     BridgePipeline pipeline(config);
-    MemoryCanLink link(names[0], "leaders");
+    testing::CanBusPair link(names[0], "leaders");
     SimFollowerChannel follower(sim_follower_config_for(config), monotonic_now_ns, names[1]);
     CandumpLogWriter writer(argv[2], {names[0], names[1], names[2]});
     std::ifstream file(argv[1], std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
     // The session record, as `airec bridge --log` writes it.
     CandumpRecorder recorder(writer, SessionRecord{config.engage_on_start, config_identity(bytes)});
-    CanChannel* followers[] = {&follower};
+    AnyCanPort followers[] = {follower};
     BridgeLoop loop(pipeline, link.a(), followers, &recorder, config.period_s);
     std::atomic<bool> stop{false};
     std::thread bridge([&] { loop.run(stop); });
 
     auto send = [&](const hal::CanFrame& f) {
-      while (!link.b().send(f)) std::this_thread::yield();
+      testing::CanBusPair::send_without_loss(link.b(), link.a(), f);
     };
     const int ticks = static_cast<int>(seconds / config.period_s);
     const auto start = std::chrono::steady_clock::now();

@@ -59,7 +59,7 @@ struct RecordingPort {
     sent.push_back(f);
     return true;
   }
-  bool receive(hal::CanFrame&) { return false; }
+  bool receive(hal::ReceivedCanFrame&) { return false; }
 };
 
 using App = LeaderApp<StepClock, CountingWatchdog, SwitchableBus>;

@@ -33,8 +33,9 @@ struct LinkRig {
   void listen() {
     session.set_on_tick([this] {
       link.after_tick(session.world().now_ns());
-      hal::CanFrame f;
-      while (host_port.receive(f)) {
+      hal::ReceivedCanFrame rx;
+      while (host_port.receive(rx)) {
+        const hal::CanFrame& f = rx.frame;
         link::LeaderState s;
         link::FaultReport r;
         link::TimeSyncReply t;

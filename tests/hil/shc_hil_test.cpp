@@ -243,8 +243,8 @@ struct ShcLinkRig {
   explicit ShcLinkRig(const HilOptions& o = {}) : session(o) {
     session.set_on_tick([this] {
       link.after_tick(session.world().now_ns());
-      hal::CanFrame f;
-      while (host_port.receive(f)) {
+      hal::ReceivedCanFrame rx;
+      while (host_port.receive(rx)) {
       }
       std::array<std::int32_t, 8> g{};
       for (std::size_t i = 0; i < 8; ++i) g[i] = session.servo(i).register_signed(dxl::xm::kGoalCurrent);

@@ -26,7 +26,7 @@
 #include "airec/sim/world.hpp"
 #include "bridge/bridge_loop.hpp"
 #include "bridge/dynamixel_follower.hpp"
-#include "bridge/memory_can_channel.hpp"
+#include "can_bus_pair.hpp"
 #include "bridge_test_config.hpp"
 #include "inertia_plant.hpp"
 #include "dxl/serial_port.hpp"
@@ -165,8 +165,8 @@ TEST(DynamixelLiveLoop, EngagesFollowsEstopHoldsStopsPromptlyAndTheWatchdogStops
   EXPECT_NEAR(goal_at_bring_up, ticks(0.3), 3);  // Goal := Present at bring-up
   EXPECT_EQ(peer.torques_on.load(), 4);
 
-  MemoryCanLink leader_link("can0", "leader-sim");
-  CanChannel* followers[] = {&follower};
+  testing::CanBusPair leader_link("can0", "leader-sim");
+  AnyCanPort followers[] = {follower};
   BridgeLoop loop(pipeline, leader_link.a(), followers, nullptr, config.period_s);
   std::atomic<bool> stop{false};
   std::thread bridge([&] { loop.run(stop); });

@@ -1,5 +1,7 @@
 #include "uart_can_port.hpp"
 
+#include "board.hpp"
+
 #include <atomic>
 
 #include "memory_map.hpp"
@@ -74,7 +76,7 @@ void UartCanPort::start_transmitter() {
   nvic_set_enabled(tx_irq_, true);
 }
 
-bool UartCanPort::receive(hal::CanFrame& frame) {
+bool UartCanPort::receive(hal::ReceivedCanFrame& out) {
   stats_.rx_ring_drops = isr_rx_ring_drops_;
   stats_.rx_overruns = isr_rx_overruns_;
   stats_.bytes_received = isr_bytes_received_;
@@ -85,7 +87,8 @@ bool UartCanPort::receive(hal::CanFrame& frame) {
   bool got = false;
   for (std::size_t n = 0; tail != head && n < kRxRingBytes && !got; ++n, ++tail) {
     if (carrier_.push_byte(rx_ring_[tail & (kRxRingBytes - 1)]) == link::CarrierEvent::kFrame) {
-      frame = carrier_.frame();
+      out.frame = carrier_.frame();
+      out.rx_time_ns = board().clock.now_ns();
       ++stats_.frames_received;
       got = true;
     }

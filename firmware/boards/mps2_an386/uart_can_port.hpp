@@ -24,6 +24,7 @@
 #include <cstdint>
 
 #include "airec/hal/can_frame.hpp"
+#include "airec/hal/can_port.hpp"
 #include "airec/link/uart_carrier.hpp"
 #include "cmsdk_uart.hpp"
 
@@ -51,9 +52,10 @@ class UartCanPort {
   // After the UART's init(): enables its RX and TX interrupts and their NVIC lines at the lowest priority.
   void start();
 
-  // hal::CanPort. Never blocks.
+  // hal::CanPort. Never blocks. A received frame is stamped with the board's SysTick clock (board().clock)
+  // when its last carrier byte is decoded, in thread mode.
   bool send(const hal::CanFrame& frame);
-  bool receive(hal::CanFrame& frame);
+  bool receive(hal::ReceivedCanFrame& out);
 
   // ISR context: the UART's RX and TX interrupt handlers.
   void ISR_rx();
@@ -83,6 +85,8 @@ class UartCanPort {
   link::CarrierReceiver carrier_{};
   UartCanPortStats stats_{};
 };
+
+static_assert(hal::CanPort<UartCanPort>);
 
 // The board's host link port on UART1 (static storage; its interrupt handlers are in uart_can_port.cpp).
 UartCanPort& host_link_port();

@@ -50,7 +50,7 @@ struct Board {
   SysTickClock clock;
   Iwdg watchdog;
   Usart1HalfDuplex dynamixel{clock};
-  Fdcan1 host_can;
+  Fdcan1 host_can{clock};
 };
 
 // The one board instance (static storage, constant-initialised, no heap).

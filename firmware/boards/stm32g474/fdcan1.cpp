@@ -179,7 +179,8 @@ CanSendStatus Fdcan1::try_send(const hal::CanFrame& frame) {
   return CanSendStatus::kOk;
 }
 
-bool Fdcan1::receive(hal::CanFrame& frame) {
+bool Fdcan1::receive(hal::ReceivedCanFrame& out) {
+  hal::CanFrame& frame = out.frame;
   const std::uint32_t status = reg32(kRxf0s);
   if ((status & kRxf0sLost) != 0u) {
     ++stats_.rx_fifo_lost;
@@ -203,6 +204,7 @@ bool Fdcan1::receive(hal::CanFrame& frame) {
       frame.data[i + b] = static_cast<std::uint8_t>(word >> (8 * b));
   }
   reg32(kRxf0a) = get;
+  out.rx_time_ns = clock_.now_ns();
   ++stats_.frames_received;
   return true;
 }

@@ -21,6 +21,7 @@
 
 #include "airec/hal/can_frame.hpp"
 #include "airec/hal/can_port.hpp"
+#include "systick_clock.hpp"
 
 namespace airec::board::stm32g474 {
 
@@ -46,6 +47,11 @@ class Fdcan1 {
   static constexpr std::uint32_t kNominalBitRate = 1'000'000;
   static constexpr std::uint32_t kDataBitRate = 5'000'000;
 
+  // clock: stamps received frames (the board's SysTick clock, the application's time base).
+  constexpr explicit Fdcan1(const SysTickClock& clock) : clock_(clock) {}
+  Fdcan1(const Fdcan1&) = delete;
+  Fdcan1& operator=(const Fdcan1&) = delete;
+
   // Configures FDCAN1 (kernel clock and pins are the board's: board_init), clears its message RAM and joins
   // the bus. Returns false if the controller did not enter or leave its initialisation mode.
   bool init();
@@ -54,8 +60,10 @@ class Fdcan1 {
   CanSendStatus try_send(const hal::CanFrame& frame);
   // hal::CanPort: false if the frame was not queued (try_send's reason is in the statistics).
   bool send(const hal::CanFrame& frame) { return try_send(frame) == CanSendStatus::kOk; }
-  // hal::CanPort: the oldest frame of RX FIFO 0, if any (false: the FIFO is empty). Never waits.
-  bool receive(hal::CanFrame& frame);
+  // hal::CanPort: the oldest frame of RX FIFO 0, if any (false: the FIFO is empty), stamped with the SysTick
+  // clock when it is taken from the FIFO (the controller's own timestamp counter is not used: it would be a
+  // second time base). Never waits.
+  bool receive(hal::ReceivedCanFrame& out);
 
   bool bus_off() const;
   // After bus-off the controller sits in initialisation mode; this clears INIT so that it rejoins after it
@@ -65,6 +73,7 @@ class Fdcan1 {
   const Fdcan1Stats& stats() const { return stats_; }
 
  private:
+  const SysTickClock& clock_;
   Fdcan1Stats stats_{};
 };
 

@@ -15,7 +15,6 @@
 
 #include "airec/link/follower_link.hpp"
 #include "bridge/can_poller.hpp"
-#include "bridge/memory_can_channel.hpp"
 
 namespace airec::host::bridge {
 namespace {
@@ -63,7 +62,7 @@ double IntervalStats::stddev_us() const {
   return n > 1 ? std::sqrt(m2 / static_cast<double>(n - 1)) : 0.0;
 }
 
-BridgeLoop::BridgeLoop(BridgePipeline& pipeline, CanChannel& leader, std::span<CanChannel* const> follower,
+BridgeLoop::BridgeLoop(BridgePipeline& pipeline, AnyCanPort leader, std::span<const AnyCanPort> follower,
                        FrameRecorder* recorder, double period_s, bool busy_poll, LoopClocks clocks)
     : pipeline_(pipeline),
       leader_(leader),

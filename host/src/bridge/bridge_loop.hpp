@@ -22,12 +22,13 @@
 #include <atomic>
 #include <cstdint>
 #include <mutex>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "bridge/bridge_pipeline.hpp"
-#include "bridge/can_channel.hpp"
+#include "bridge/any_can_port.hpp"
 
 namespace airec::host::bridge {
 
@@ -104,7 +105,7 @@ class BridgeLoop {
  public:
   // follower: one channel (a CAN bus, the simulated follower) or one per arm (Dynamixel buses).
   // busy_poll: look at the channels continuously instead of sleeping (RealtimeConfig::busy_poll).
-  BridgeLoop(BridgePipeline& pipeline, CanChannel& leader, std::span<CanChannel* const> follower,
+  BridgeLoop(BridgePipeline& pipeline, AnyCanPort leader, std::span<const AnyCanPort> follower,
              FrameRecorder* recorder, double period_s, bool busy_poll = false, LoopClocks clocks = {});
 
   // The session clock (ns): what the pipeline is fed and the log shows. The leader's time sync is answered
@@ -139,8 +140,8 @@ class BridgeLoop {
   void publish_report(std::uint64_t now_ns);
 
   BridgePipeline& pipeline_;
-  CanChannel& leader_;
-  std::array<CanChannel*, 2> follower_{};
+  AnyCanPort leader_;
+  std::array<std::optional<AnyCanPort>, 2> follower_{};
   int follower_count_ = 0;
   FrameRecorder* recorder_;
   std::uint64_t period_ns_;

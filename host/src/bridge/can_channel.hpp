@@ -1,14 +1,14 @@
-// One CAN (FD) interface as the bridge sees it: SocketCAN (socketcan_channel), an slcan serial adapter
-// (slcan_channel), the in-memory bus of sim_hal, or a log being replayed. Every backend gives the same thing:
-// non-blocking send and receive, a receive timestamp per frame, the controller's error state, counters.
-// The bridge's real-time loop calls send()/receive() only; everything that may allocate or block (opening,
-// configuring) happens before the loop starts.
+// What the bridge knows of a CAN (FD) interface besides hal::CanPort's send/receive: the controller's error
+// state, its counters, and the bridge's clocks. The interfaces themselves (SocketCAN, slcan, the UART
+// carrier, sim_hal's in-memory bus, the simulated and Dynamixel followers) are hal::CanPort backends, seen
+// through AnyCanPort (any_can_port.hpp).
 #pragma once
 
 #include <cstdint>
 #include <string>
 
 #include "airec/hal/can_frame.hpp"
+#include "airec/hal/can_port.hpp"
 
 namespace airec::host::bridge {
 
@@ -39,11 +39,8 @@ std::uint64_t wall_now_ns();
 std::uint64_t realtime_stamp_to_monotonic(std::uint64_t stamp_realtime_ns, std::uint64_t wall_at_receive_ns,
                                           std::uint64_t monotonic_at_receive_ns, std::uint64_t max_age_ns);
 
-struct ReceivedCanFrame {
-  hal::CanFrame frame{};
-  std::uint64_t rx_time_ns =
-      0;  // receive time on monotonic_now_ns()'s clock (kernel stamp converted, or read at receive)
-};
+// The bridge names the hal's received frame as before.
+using ReceivedCanFrame = hal::ReceivedCanFrame;
 
 struct CanChannelCounters {
   std::uint64_t rx_frames = 0;
@@ -54,26 +51,6 @@ struct CanChannelCounters {
   std::uint64_t bus_off_events = 0;
   std::uint64_t restarts = 0;   // controller restarts after bus-off
   std::uint64_t malformed = 0;  // received bytes that were not a frame (slcan lines, truncated reads)
-};
-
-class CanChannel {
- public:
-  CanChannel() = default;
-  CanChannel(const CanChannel&) = delete;
-  CanChannel& operator=(const CanChannel&) = delete;
-  virtual ~CanChannel() = default;
-
-  virtual const std::string& name() const = 0;  // the interface name as logs show it ("can0", "slcan0")
-  // False when the frame was not queued (counted in tx_dropped). Never blocks.
-  virtual bool send(const hal::CanFrame& frame) = 0;
-  // False when nothing is waiting. Never blocks. Error frames are consumed here (they update bus_state()
-  // and the counters) and are not returned.
-  virtual bool receive(ReceivedCanFrame& out) = 0;
-  // A file descriptor that becomes readable when receive() may return a frame (epoll), or -1 if the
-  // backend has none (in-memory bus, replay): the loop then polls.
-  virtual int readable_fd() const { return -1; }
-  virtual CanBusState bus_state() const = 0;
-  virtual const CanChannelCounters& counters() const = 0;
 };
 
 }  // namespace airec::host::bridge

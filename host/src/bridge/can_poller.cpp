@@ -29,7 +29,7 @@ CanPoller::~CanPoller() {
   ::close(epoll_fd_);
 }
 
-void CanPoller::add(CanChannel& channel) {
+void CanPoller::add(AnyCanPort channel) {
   const int fd = channel.readable_fd();
   if (fd < 0) {
     throw std::invalid_argument("CanPoller: channel " + channel.name() +
@@ -44,7 +44,7 @@ void CanPoller::add(CanChannel& channel) {
   if (::epoll_ctl(epoll_fd_, EPOLL_CTL_ADD, fd, &event) != 0) {
     throw std::runtime_error("CanPoller: cannot wait on " + channel.name() + ": " + std::strerror(errno));
   }
-  channels_[count_++] = &channel;
+  channels_[count_++] = channel;
 }
 
 int CanPoller::wait(std::int64_t timeout_ns) {

@@ -8,8 +8,9 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 
-#include "bridge/can_channel.hpp"
+#include "bridge/any_can_port.hpp"
 
 namespace airec::host::bridge {
 
@@ -24,21 +25,21 @@ class CanPoller {
 
   // Throws std::invalid_argument for a channel without a readable_fd() (those are polled, not waited on) or
   // when kMaxChannels are already added, std::runtime_error if epoll refuses the descriptor.
-  void add(CanChannel& channel);
+  void add(AnyCanPort channel);
 
   // Returns how many channels are readable (0: `timeout_ns` passed without a frame; a timeout <= 0 only
   // looks). A signal (EINTR) does not cut the wait short: it resumes with what is left of the timeout. Throws
   // std::runtime_error on any other epoll failure (a programming error, not a runtime condition).
   int wait(std::int64_t timeout_ns);
   // The i-th readable channel of the last wait(), i < its return value.
-  CanChannel& ready(int i) const { return *channels_[events_[static_cast<std::size_t>(i)].data.u32]; }
+  AnyCanPort ready(int i) const { return *channels_[events_[static_cast<std::size_t>(i)].data.u32]; }
 
   std::size_t size() const { return count_; }
 
  private:
   int epoll_fd_ = -1;
   std::size_t count_ = 0;
-  std::array<CanChannel*, kMaxChannels> channels_{};
+  std::array<std::optional<AnyCanPort>, kMaxChannels> channels_{};
   std::array<epoll_event, kMaxChannels> events_{};
 };
 

@@ -1,5 +1,5 @@
 // The all-Dynamixel follower (`[follower] kind = "dynamixel"`): the bridge's follower bus is a Dynamixel
-// Protocol 2.0 serial bus. Seen by the pipeline as a CanChannel, so the same pipeline drives it: each
+// Protocol 2.0 serial bus. A hal::CanPort (seen through AnyCanPort), so the same pipeline drives it: each
 // FollowerCommand becomes one Sync Write of Goal Position to every actuator of the arm (tandem actuators
 // included: actuator angle = sign * joint angle + offset, docs/bridge.md), and the servos' Present Position
 // comes back as FollowerState frames (read at open, then every pose_read_every commands), which the bumpless
@@ -39,6 +39,7 @@
 #include "airec/dxl/packet.hpp"
 #include "airec/dxl/receiver.hpp"
 #include "airec/dxl/servo_setup.hpp"
+#include "airec/hal/can_port.hpp"
 #include "airec/hal/clock.hpp"
 #include "airec/hal/servo_bus.hpp"
 #include "airec/link/follower_link.hpp"
@@ -61,8 +62,10 @@ struct DynamixelFollowerCounters {
 };
 
 template <hal::ServoBus Bus, hal::MonotonicClock Clock>
-class DynamixelFollower final : public CanChannel {
+class DynamixelFollower {
  public:
+  DynamixelFollower(const DynamixelFollower&) = delete;
+  DynamixelFollower& operator=(const DynamixelFollower&) = delete;
   // Replies at 4 Mbit/s take tens of microseconds; 5 ms also covers a servo still at the factory Return
   // Delay (500 us) on a 57.6 kbit/s bus for a short read.
   static constexpr std::uint64_t kDefaultReplyTimeout_ns = 5'000'000;
@@ -76,6 +79,7 @@ class DynamixelFollower final : public CanChannel {
         name_(std::move(name)),
         pose_read_every_(pose_read_every),
         reply_timeout_ns_(reply_timeout_ns) {
+    static_assert(hal::CanPort<DynamixelFollower>);  // the bridge sees it as its follower bus
     actuators_ = config.mapping.actuator_count;
     if (actuators_ < 1 || actuators_ != config.dynamixel.actuator_count)
       throw std::runtime_error(name_ + ": every actuator of the mapping needs a Dynamixel id");
@@ -118,15 +122,15 @@ class DynamixelFollower final : public CanChannel {
     pose_pending_ = true;
   }
 
-  const std::string& name() const override { return name_; }
-  int readable_fd() const override { return -1; }
-  CanBusState bus_state() const override { return CanBusState::kErrorActive; }
-  const CanChannelCounters& counters() const override { return counters_; }
+  const std::string& name() const { return name_; }
+  int readable_fd() const { return -1; }
+  CanBusState bus_state() const { return CanBusState::kErrorActive; }
+  const CanChannelCounters& counters() const { return counters_; }
   const DynamixelFollowerCounters& dxl_counters() const { return dxl_counters_; }
 
   // FollowerCommand of our arm: one Sync Write of every actuator's Goal Position. An e-stop frame: the servos
   // keep their last goal (they hold). Anything else is not for this bus and is accepted silently.
-  bool send(const hal::CanFrame& frame) override {
+  bool send(const hal::CanFrame& frame) {
     link::FollowerCommand c;
     if (link::decode(arm_, frame, c) != link::LinkStatus::kOk) return true;
     if (c.channel_count != channels_) {
@@ -165,7 +169,7 @@ class DynamixelFollower final : public CanChannel {
   }
 
   // The last pose read, once, as a FollowerState frame.
-  bool receive(ReceivedCanFrame& out) override {
+  bool receive(ReceivedCanFrame& out) {
     if (!pose_pending_) return false;
     pose_pending_ = false;
     link::FollowerState s;

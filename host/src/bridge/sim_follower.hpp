@@ -34,16 +34,18 @@ struct SimFollowerConfig {
 // middle of each channel's range (away from the leader's pose, so a session shows the bumpless engage).
 SimFollowerConfig sim_follower_config_for(const BridgeConfig& config);
 
-class SimFollowerChannel final : public CanChannel {
+class SimFollowerChannel {
  public:
+  SimFollowerChannel(const SimFollowerChannel&) = delete;
+  SimFollowerChannel& operator=(const SimFollowerChannel&) = delete;
   SimFollowerChannel(const SimFollowerConfig& config, std::function<std::uint64_t()> now_ns,
                      std::string name = "sim-follower");
 
-  const std::string& name() const override { return name_; }
-  bool send(const hal::CanFrame& frame) override;
-  bool receive(ReceivedCanFrame& out) override;
-  CanBusState bus_state() const override { return CanBusState::kErrorActive; }
-  const CanChannelCounters& counters() const override { return counters_; }
+  const std::string& name() const { return name_; }
+  bool send(const hal::CanFrame& frame);
+  bool receive(ReceivedCanFrame& out);
+  CanBusState bus_state() const { return CanBusState::kErrorActive; }
+  const CanChannelCounters& counters() const { return counters_; }
 
   const std::array<double, link::kFollowerChannels>& pose(link::Arm arm) const {
     return arms_[static_cast<std::size_t>(arm)].pose_rad;
@@ -75,5 +77,7 @@ class SimFollowerChannel final : public CanChannel {
   int next_arm_ = 0;
   CanChannelCounters counters_{};
 };
+
+static_assert(hal::CanPort<SimFollowerChannel>);
 
 }  // namespace airec::host::bridge

@@ -1,4 +1,4 @@
-// A CanChannel over an slcan serial adapter (see slcan_codec.hpp for the dialects): CANable / CANable 2.0,
+// A hal::CanPort over an slcan serial adapter (see slcan_codec.hpp for the dialects): CANable / CANable 2.0,
 // candleLight boards with slcan firmware, USBtin, Lawicel CANUSB. The bridge uses it where SocketCAN is not
 // available or wanted (no slcand/kernel module needed); it talks to the tty directly.
 //
@@ -31,12 +31,14 @@ struct SlcanOptions {
 int slcan_bitrate_code(std::uint32_t bitrate_kbit);
 int slcan_data_bitrate_code(std::uint32_t data_bitrate_kbit);
 
-class SlcanChannel final : public CanChannel {
+class SlcanChannel {
  public:
+  SlcanChannel(const SlcanChannel&) = delete;
+  SlcanChannel& operator=(const SlcanChannel&) = delete;
   SlcanChannel() = default;
   // open() in one step.
   SlcanChannel(const std::string& device, const SlcanOptions& options) { open(device, options); }
-  ~SlcanChannel() override { close(); }
+  ~SlcanChannel() { close(); }
 
   // Sends C (close, in case the adapter was left open), the bit rate (S, and Y with fd), then O (open), each
   // answered by ACK within reply_timeout_ms. Throws std::runtime_error naming the device and what went wrong:
@@ -46,12 +48,12 @@ class SlcanChannel final : public CanChannel {
   void close();
   bool is_open() const { return fd_ >= 0; }
 
-  const std::string& name() const override { return name_; }
-  bool send(const hal::CanFrame& frame) override;
-  bool receive(ReceivedCanFrame& out) override;
-  int readable_fd() const override { return fd_; }
-  CanBusState bus_state() const override { return fd_ >= 0 ? state_ : CanBusState::kStopped; }
-  const CanChannelCounters& counters() const override { return counters_; }
+  const std::string& name() const { return name_; }
+  bool send(const hal::CanFrame& frame);
+  bool receive(ReceivedCanFrame& out);
+  int readable_fd() const { return fd_; }
+  CanBusState bus_state() const { return fd_ >= 0 ? state_ : CanBusState::kStopped; }
+  const CanChannelCounters& counters() const { return counters_; }
 
   // Asks for the status flags (F); the reply updates bus_state() in a later receive(). Non-blocking; false
   // if it could not be written. Lawicel adapters answer it; CANable 1.0 firmware does not (state stays
@@ -90,5 +92,7 @@ class SlcanChannel final : public CanChannel {
   std::array<char, kSlcanMaxLineBytes> tx_pending_{};
   std::size_t tx_pending_length_ = 0;
 };
+
+static_assert(hal::CanPort<SlcanChannel>);
 
 }  // namespace airec::host::bridge

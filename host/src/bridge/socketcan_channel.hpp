@@ -1,4 +1,4 @@
-// The SocketCAN backend of CanChannel: a CAN_RAW socket on one Linux CAN interface (can0, vcan0, ...).
+// The SocketCAN backend of hal::CanPort: a CAN_RAW socket on one Linux CAN interface (can0, vcan0, ...).
 // Every Linux CAN header and system call of the project lives in this adapter (socketcan_channel.cpp); the
 // pure parts (frame conversion, filter conversion, error-frame decoding) are free functions here so that they
 // are tested on machines whose kernel has no CAN. Real sockets are exercised in the VM tests
@@ -65,20 +65,22 @@ can_filter to_can_filter(const CanReceiveFilter& filter);
 // a controller report of error-active; a controller RX overflow counts one frame in rx_dropped.
 void apply_error_frame(const can_frame& error_frame, CanBusState& state, CanChannelCounters& counters);
 
-class SocketCanChannel final : public CanChannel {
+class SocketCanChannel {
  public:
+  SocketCanChannel(const SocketCanChannel&) = delete;
+  SocketCanChannel& operator=(const SocketCanChannel&) = delete;
   // Opens and configures a CAN_RAW socket bound to `ifname`. Throws std::runtime_error naming the interface,
   // the system error and what to do about it (no CAN in the kernel, no such interface, interface down, not a
   // CAN interface, FD requested on a classic interface).
   static std::unique_ptr<SocketCanChannel> open(const std::string& ifname, const SocketCanOptions& options);
-  ~SocketCanChannel() override;
+  ~SocketCanChannel();
 
-  const std::string& name() const override { return name_; }
-  bool send(const hal::CanFrame& frame) override;
-  bool receive(ReceivedCanFrame& out) override;
-  int readable_fd() const override { return socket_fd_; }
-  CanBusState bus_state() const override { return bus_state_; }
-  const CanChannelCounters& counters() const override { return counters_; }
+  const std::string& name() const { return name_; }
+  bool send(const hal::CanFrame& frame);
+  bool receive(ReceivedCanFrame& out);
+  int readable_fd() const { return socket_fd_; }
+  CanBusState bus_state() const { return bus_state_; }
+  const CanChannelCounters& counters() const { return counters_; }
 
  private:
   SocketCanChannel(std::string name, int socket_fd, bool fd_enabled, bool kernel_timestamps);
@@ -105,5 +107,7 @@ class SocketCanChannel final : public CanChannel {
   alignas(
       cmsghdr) unsigned char rx_control_[CMSG_SPACE(sizeof(timespec)) + CMSG_SPACE(sizeof(std::uint32_t))]{};
 };
+
+static_assert(hal::CanPort<SocketCanChannel>);
 
 }  // namespace airec::host::bridge

@@ -22,7 +22,7 @@
 #include "bridge/bridge_replay.hpp"
 #include "bridge/candump_log.hpp"
 #include "bridge/dynamixel_follower.hpp"
-#include "bridge/memory_can_channel.hpp"
+#include "bridge/any_can_port.hpp"
 #include "bridge/sim_follower.hpp"
 #include "bridge/slcan_channel.hpp"
 #include "bridge/socketcan_channel.hpp"
@@ -67,8 +67,15 @@ std::vector<CanReceiveFilter> follower_bus_filters(const BridgeConfig& c) {
   return f;
 }
 
-std::unique_ptr<CanChannel> open_can(const CanBusConfig& b, const std::string& log_name,
-                                     std::vector<CanReceiveFilter> filters) {
+// One opened CAN bus of either backend; the loop sees it through AnyCanPort.
+struct OpenedCanBus {
+  std::unique_ptr<SocketCanChannel> socketcan;
+  std::unique_ptr<SlcanChannel> slcan;
+  AnyCanPort port() const { return socketcan ? AnyCanPort(*socketcan) : AnyCanPort(*slcan); }
+};
+
+OpenedCanBus open_can(const CanBusConfig& b, const std::string& log_name, std::vector<CanReceiveFilter> filters) {
+  OpenedCanBus opened;
   if (b.backend == CanBackend::kSocketCan) {
     SocketCanOptions o;
     o.fd = b.fd;
@@ -76,14 +83,16 @@ std::unique_ptr<CanChannel> open_can(const CanBusConfig& b, const std::string& l
     // Room for ~100 ms of both arms' states at full rate should the thread ever stall, instead of the
     // kernel's default (a few dozen FD frames).
     o.receive_buffer_bytes = 1 << 20;
-    return SocketCanChannel::open(b.interface, o);
+    opened.socketcan = SocketCanChannel::open(b.interface, o);
+    return opened;
   }
   SlcanOptions o;
   o.name = log_name;
   o.serial_baud = static_cast<std::uint32_t>(b.slcan_serial_baud);
   o.bitrate_kbit = static_cast<std::uint32_t>(b.slcan_bitrate_kbit);
   o.fd = b.fd;
-  return std::make_unique<SlcanChannel>(b.interface, o);
+  opened.slcan = std::make_unique<SlcanChannel>(b.interface, o);
+  return opened;
 }
 
 // Keys on a terminal, without Enter: the operator's e-stop and engage. Restores the terminal on exit.
@@ -184,24 +193,24 @@ int run_live(const LoadedConfig& loaded, const BridgeOptions& o) {
   if (o.engage) config.engage_on_start = true;
   BridgePipeline pipeline(config);  // the config was checked; a BridgeConfigError here is still exit 2
   const auto names = log_interface_names(config);
-  std::unique_ptr<CanChannel> leader;
-  std::unique_ptr<CanChannel> follower_can;
+  OpenedCanBus leader;
+  OpenedCanBus follower_can;
   std::unique_ptr<SimFollowerChannel> follower_sim;
   std::vector<std::unique_ptr<SerialPort>> serial_ports;
   HostClock clock;
   std::vector<std::unique_ptr<DynamixelFollower<SerialPort, HostClock>>> follower_dxl;
-  std::vector<CanChannel*> followers;
+  std::vector<AnyCanPort> followers;
   try {
     leader = open_can(config.leader_bus, names[0], leader_bus_filters(config));
     switch (config.follower) {
       case FollowerKind::kCan:
         follower_can = open_can(config.follower_bus, names[1], follower_bus_filters(config));
-        followers.push_back(follower_can.get());
+        followers.push_back(follower_can.port());
         break;
       case FollowerKind::kSim:
         follower_sim =
             std::make_unique<SimFollowerChannel>(sim_follower_config_for(config), monotonic_now_ns, names[1]);
-        followers.push_back(follower_sim.get());
+        followers.push_back(*follower_sim);
         break;
       case FollowerKind::kDynamixel:
         for (std::size_t k = 0; k < 2; ++k) {
@@ -213,7 +222,7 @@ int run_live(const LoadedConfig& loaded, const BridgeOptions& o) {
           auto dxl = std::make_unique<DynamixelFollower<SerialPort, HostClock>>(*port, clock, arm.arm, arm,
                                                                                 names[1]);
           dxl->open();
-          followers.push_back(dxl.get());
+          followers.push_back(*dxl);
           serial_ports.push_back(std::move(port));
           follower_dxl.push_back(std::move(dxl));
         }
@@ -249,7 +258,7 @@ int run_live(const LoadedConfig& loaded, const BridgeOptions& o) {
   for (int s : {SIGINT, SIGTERM, SIGUSR1, SIGUSR2}) sigaddset(&signals, s);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
-  BridgeLoop loop(pipeline, *leader, followers, recorder.get(), config.period_s, config.realtime.busy_poll);
+  BridgeLoop loop(pipeline, leader.port(), followers, recorder.get(), config.period_s, config.realtime.busy_poll);
   // Two flags: `quit` is the operator's (q, SIGINT, SIGTERM, --duration), `stop` the loop's. The loop runs on
   // until the exit report has been taken from it: a loop already stopped answers no report.
   std::atomic<bool> quit{false};

@@ -12,7 +12,7 @@
 #include <thread>
 
 #include "bridge/bridge_replay.hpp"
-#include "bridge/memory_can_channel.hpp"
+#include "can_bus_pair.hpp"
 #include "bridge/sim_follower.hpp"
 #include "bridge_test_config.hpp"
 
@@ -26,7 +26,7 @@ TEST(BridgeLoop, RelaysALiveSessionAndItsRecordingReplaysIdentically) {
   config.follower = FollowerKind::kSim;
   config.engage_on_start = true;
   BridgePipeline pipeline(config);
-  MemoryCanLink leader_link("can0", "leader-sim");
+  testing::CanBusPair leader_link("can0", "leader-sim");
   SimFollowerConfig sim;
   sim.arm_enabled = {true, true};
   sim.channel_count = {9, 9};
@@ -36,7 +36,7 @@ TEST(BridgeLoop, RelaysALiveSessionAndItsRecordingReplaysIdentically) {
   }
   SimFollowerChannel follower(sim, monotonic_now_ns);
   MemoryRecorder recorder(200'000);
-  CanChannel* followers[] = {&follower};
+  AnyCanPort followers[] = {follower};
   BridgeLoop loop(pipeline, leader_link.a(), followers, &recorder, config.period_s);
 
   std::atomic<bool> stop{false};

@@ -22,7 +22,7 @@
 
 #include "bridge/bridge_loop.hpp"
 #include "bridge/bridge_replay.hpp"
-#include "bridge/memory_can_channel.hpp"
+#include "can_bus_pair.hpp"
 #include "bridge/sim_follower.hpp"
 #include "bridge_test_config.hpp"
 
@@ -38,45 +38,45 @@ struct SentCommand {
 };
 
 // Forwards to a channel and notes, for the left arm's FollowerCommands, when each was sent and what it said.
-class SendTimingChannel final : public CanChannel {
+class SendTimingChannel {
  public:
-  explicit SendTimingChannel(CanChannel& inner) : inner_(inner) { sent.reserve(100'000); }
-  const std::string& name() const override { return inner_.name(); }
-  bool send(const hal::CanFrame& frame) override {
+  explicit SendTimingChannel(AnyCanPort inner) : inner_(inner) { sent.reserve(100'000); }
+  const std::string& name() const { return inner_.name(); }
+  bool send(const hal::CanFrame& frame) {
     link::FollowerCommand c;
     if (link::decode(Arm::kLeft, frame, c) == link::LinkStatus::kOk)
       sent.push_back(SentCommand{monotonic_now_ns(), c.state, c.target_rad[0]});
     return inner_.send(frame);
   }
-  bool receive(ReceivedCanFrame& out) override { return inner_.receive(out); }
-  int readable_fd() const override { return inner_.readable_fd(); }
-  CanBusState bus_state() const override { return inner_.bus_state(); }
-  const CanChannelCounters& counters() const override { return inner_.counters(); }
+  bool receive(ReceivedCanFrame& out) { return inner_.receive(out); }
+  int readable_fd() const { return inner_.readable_fd(); }
+  CanBusState bus_state() const { return inner_.bus_state(); }
+  CanChannelCounters counters() const { return inner_.counters(); }
   std::vector<SentCommand> sent;  // read after the loop thread has stopped
 
  private:
-  CanChannel& inner_;
+  AnyCanPort inner_;
 };
 
 // The leader bus as the loop sees it, with a receive() that blocks once for stall_next_ms when asked: the
 // loop thread is held while the leaders' frames queue, as a preempted or page-faulting thread would be.
-class StallingChannel final : public CanChannel {
+class StallingChannel {
  public:
-  explicit StallingChannel(CanChannel& inner) : inner_(inner) {}
-  const std::string& name() const override { return inner_.name(); }
-  bool send(const hal::CanFrame& frame) override { return inner_.send(frame); }
-  bool receive(ReceivedCanFrame& out) override {
+  explicit StallingChannel(AnyCanPort inner) : inner_(inner) {}
+  const std::string& name() const { return inner_.name(); }
+  bool send(const hal::CanFrame& frame) { return inner_.send(frame); }
+  bool receive(ReceivedCanFrame& out) {
     if (const int ms = stall_next_ms.exchange(0); ms > 0)
       std::this_thread::sleep_for(std::chrono::milliseconds(ms));
     return inner_.receive(out);
   }
-  int readable_fd() const override { return inner_.readable_fd(); }
-  CanBusState bus_state() const override { return inner_.bus_state(); }
-  const CanChannelCounters& counters() const override { return inner_.counters(); }
+  int readable_fd() const { return inner_.readable_fd(); }
+  CanBusState bus_state() const { return inner_.bus_state(); }
+  CanChannelCounters counters() const { return inner_.counters(); }
   std::atomic<int> stall_next_ms{0};
 
  private:
-  CanChannel& inner_;
+  AnyCanPort inner_;
 };
 
 SimFollowerConfig follower_at(double pose_rad) {
@@ -92,7 +92,7 @@ SimFollowerConfig follower_at(double pose_rad) {
 
 // Both leaders at 1 kHz for `ticks` ticks, joint 0 at position(tick), answering time sync against the loop's
 // clock; on_tick(tick) runs before each tick's frames. Returns the monotonic time of the last state sent.
-std::uint64_t play_leaders(BridgeLoop& loop, CanChannel& leaders, int ticks,
+std::uint64_t play_leaders(BridgeLoop& loop, AnyCanPort leaders, int ticks,
                            const std::function<double(int)>& position,
                            const std::function<void(int)>& on_tick) {
   const auto start = std::chrono::steady_clock::now();
@@ -132,12 +132,12 @@ TEST(BridgeLoopTiming, AfterAStallTheCommandMovesWithinTheVelocityLimitPerSendTi
   config.follower = FollowerKind::kSim;
   config.engage_on_start = true;
   BridgePipeline pipeline(config);
-  MemoryCanLink leader_link("can0", "leader-sim");
+  testing::CanBusPair leader_link("can0", "leader-sim");
   StallingChannel leader(leader_link.a());
   SimFollowerChannel sim_follower(follower_at(0.15), monotonic_now_ns);
   SendTimingChannel follower(sim_follower);
   MemoryRecorder recorder(200'000);
-  CanChannel* followers[] = {&follower};
+  AnyCanPort followers[] = {follower};
   BridgeLoop loop(pipeline, leader, followers, &recorder, config.period_s);
   std::atomic<bool> stop{false};
   std::thread bridge([&] { loop.run(stop); });
@@ -240,11 +240,11 @@ TEST(BridgeLoopTiming, WallClockStepsBothWaysChangeNothing) {
   g_wall_step_ns = 0;
   // The leader channel stamps with the stepping wall clock: the stamps of a SocketCAN channel whose kernel
   // stamp conversion was fooled. The loop must not take its control time from them.
-  MemoryCanLink leader_link("can0", "leader-sim", stepped_wall_ns);
+  testing::CanBusPair leader_link("can0", "leader-sim", stepped_wall_ns);
   SimFollowerChannel sim_follower(follower_at(0.15), monotonic_now_ns);
   SendTimingChannel follower(sim_follower);
   MemoryRecorder recorder(200'000);
-  CanChannel* followers[] = {&follower};
+  AnyCanPort followers[] = {follower};
   LoopClocks clocks;
   clocks.wall_ns = stepped_wall_ns;
   const std::uint64_t wall_at_start_ns = wall_now_ns();

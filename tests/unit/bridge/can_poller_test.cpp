@@ -13,23 +13,23 @@
 namespace airec::host::bridge {
 namespace {
 
-class EventChannel final : public CanChannel {
+class EventChannel {
  public:
   explicit EventChannel(std::string name, bool with_fd = true)
       : name_(std::move(name)), fd_(with_fd ? ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC) : -1) {}
-  ~EventChannel() override {
+  ~EventChannel() {
     if (fd_ >= 0) ::close(fd_);
   }
   void signal() const {
     const std::uint64_t one = 1;
     ASSERT_EQ(::write(fd_, &one, sizeof(one)), static_cast<ssize_t>(sizeof(one)));
   }
-  const std::string& name() const override { return name_; }
-  bool send(const hal::CanFrame&) override { return false; }
-  bool receive(ReceivedCanFrame&) override { return false; }
-  int readable_fd() const override { return fd_; }
-  CanBusState bus_state() const override { return CanBusState::kErrorActive; }
-  const CanChannelCounters& counters() const override { return counters_; }
+  const std::string& name() const { return name_; }
+  bool send(const hal::CanFrame&) { return false; }
+  bool receive(ReceivedCanFrame&) { return false; }
+  int readable_fd() const { return fd_; }
+  CanBusState bus_state() const { return CanBusState::kErrorActive; }
+  CanChannelCounters counters() const { return counters_; }
 
  private:
   std::string name_;
@@ -80,7 +80,7 @@ TEST(CanPoller, ReturnsTheChannelThatBecameReadable) {
   const std::int64_t start = now_ns();
   ASSERT_EQ(poller.wait(1'000'000'000), 1);
   EXPECT_LT(now_ns() - start, 100'000'000);
-  EXPECT_EQ(&poller.ready(0), &b);
+  EXPECT_EQ(poller.ready(0).address(), static_cast<const void*>(&b));
   a.signal();
   EXPECT_EQ(poller.wait(0), 2);
 }

@@ -19,6 +19,13 @@ struct CanFrame {
   std::array<std::uint8_t, kCanFdMaxBytes> data{};
 };
 
+// A frame as a port's receive() hands it over: the frame and when the port took it, in nanoseconds on the
+// backend's monotonic clock (the host's CLOCK_MONOTONIC, an MCU's SysTick clock, a simulated bus's clock).
+struct ReceivedCanFrame {
+  CanFrame frame{};
+  std::uint64_t rx_time_ns = 0;
+};
+
 // CAN FD carries 0..8, 12, 16, 20, 24, 32, 48 or 64 bytes; classic CAN 0..8.
 constexpr bool is_valid_length(bool fd, std::uint8_t length_bytes) {
   if (length_bytes <= 8) return true;
@@ -35,6 +42,17 @@ constexpr bool is_valid_length(bool fd, std::uint8_t length_bytes) {
     default:
       return false;
   }
+}
+
+inline constexpr std::uint32_t kCanStandardIdMax = 0x7FF;
+inline constexpr std::uint32_t kCanExtendedIdMax = 0x1FFF'FFFF;
+
+// What every port refuses to send: an identifier its format cannot carry, a length CAN (FD) cannot carry,
+// or bit-rate switching on a classic frame.
+constexpr bool is_valid_frame(const CanFrame& f) {
+  if (f.id > (f.extended ? kCanExtendedIdMax : kCanStandardIdMax)) return false;
+  if (f.bit_rate_switch && !f.fd) return false;
+  return is_valid_length(f.fd, f.length_bytes);
 }
 
 }  // namespace airec::hal
