@@ -20,6 +20,7 @@ add_library(airec_host STATIC
   src/bridge/candump_log.cpp
   src/bridge/slcan_codec.cpp
   src/bridge/slcan_channel.cpp
+  src/bridge/uart_carrier_port.cpp
   src/bridge/socketcan_channel.cpp
   src/bridge/can_poller.cpp
   src/bridge/bridge_config.cpp
