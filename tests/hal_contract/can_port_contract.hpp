@@ -13,9 +13,9 @@
 //   bool peer_receive(hal::CanFrame&);          a frame port() sent, if one has arrived (never waits)
 //   std::uint64_t now_ns();                     port()'s clock
 //   void idle();                                let a little time pass while waiting (sleep or advance)
-//   void overfill();                            make the receive side overflow as kTraits.overflow says
+//   std::size_t overfill();                     make the receive side overflow as kTraits.overflow says;
+//                                               returns the frames it put on the bus toward port()
 //   std::uint64_t overflow_count();             where that overflow is counted
-//   std::size_t overfill_kept();                frames the overfilled receive side still delivers in order
 //   void close();                               close or stop port()
 #pragma once
 
@@ -210,15 +210,15 @@ TYPED_TEST_P(CanPortContract, ReceiveWithNothingWaitingReturnsFalseWithoutBlocki
 
 TYPED_TEST_P(CanPortContract, AFullReceiveSideLosesFramesVisiblyAndKeepsWorking) {
   const std::uint64_t counted_before = this->rig.overflow_count();
-  this->rig.overfill();
-  // Take what the receive side kept (it delivers it in order, whole), until it is quiet.
+  const std::size_t sent = this->rig.overfill();
+  // Take what the receive side kept (whole, in order), until it is quiet.
   std::size_t kept = 0;
   std::uint32_t last_id = 0;
   hal::ReceivedCanFrame rx;
   for (int quiet = 0; quiet < 20;) {
     if (this->rig.port().receive(rx)) {
-      if (kept > 0 && TypeParam::kTraits.overflow == ReceiveOverflow::kDropsNewestAndCounts) {
-        EXPECT_EQ(rx.frame.id, last_id + 1) << "frames kept in order";
+      if (kept > 0) {
+        EXPECT_GT(rx.frame.id, last_id) << "frames kept in order";
       }
       last_id = rx.frame.id;
       ++kept;
@@ -228,8 +228,20 @@ TYPED_TEST_P(CanPortContract, AFullReceiveSideLosesFramesVisiblyAndKeepsWorking)
       ++quiet;
     }
   }
-  EXPECT_GT(this->rig.overflow_count(), counted_before) << "the loss is counted";
-  EXPECT_EQ(kept, this->rig.overfill_kept());
+  const std::uint64_t counted = this->rig.overflow_count() - counted_before;
+  EXPECT_GT(counted, 0u) << "the loss is counted";
+  switch (TypeParam::kTraits.overflow) {
+    case ReceiveOverflow::kDropsNewestAndCounts:
+    case ReceiveOverflow::kKernelCountsDrops:
+      // Every frame is either received or counted as lost: none vanishes unseen.
+      EXPECT_EQ(kept + counted, sent);
+      break;
+    case ReceiveOverflow::kAdapterReportsOverrun:
+    case ReceiveOverflow::kStreamCorruptionCounted:
+      // What was lost never reached the port: nothing of it is delivered.
+      EXPECT_EQ(kept, 0u);
+      break;
+  }
   // And the port receives again.
   const hal::CanFrame after = contract_frame(0x456, 4);
   ASSERT_TRUE(this->rig.peer_send(after));

@@ -45,12 +45,13 @@ class MemoryBusRigBase {
     return true;
   }
   std::uint64_t now_ns() { return bus_.now_ns(); }
-  void overfill() {
+  std::size_t overfill() {
+    std::size_t sent = 0;
     for (std::size_t i = 0; i < kRingFrames + kOverfillExtra; ++i)
-      ASSERT_TRUE(peer_.send(contract_frame(0x10u + static_cast<std::uint32_t>(i), 1)));
+      sent += peer_.send(contract_frame(0x10u + static_cast<std::uint32_t>(i), 1)) ? 1 : 0;
+    return sent;
   }
   std::uint64_t overflow_count() { return port_.counters().rx_dropped; }
-  std::size_t overfill_kept() { return kRingFrames; }
   void close() { port_.close(); }
 
  protected:
@@ -123,12 +124,12 @@ class SlcanPtyRig {
   void idle() { std::this_thread::sleep_for(std::chrono::microseconds(500)); }
   // The adapter's receive FIFO overflowed: it says so in its status flags (data overrun), as a Lawicel
   // adapter answers F; the frames it lost are gone, none is delivered.
-  void overfill() {
+  std::size_t overfill() {
     const char status[] = "F08\r";
-    ASSERT_EQ(::write(master_, status, 4), 4);
+    EXPECT_EQ(::write(master_, status, 4), 4);
+    return 0;
   }
   std::uint64_t overflow_count() { return channel_.counters().rx_dropped; }
-  std::size_t overfill_kept() { return 0; }
   void close() { channel_.close(); }
 
  private:
@@ -218,18 +219,18 @@ class UartCarrierPtyRig {
   void idle() { std::this_thread::sleep_for(std::chrono::microseconds(500)); }
   // Bytes lost on the line (a receive buffer that overflowed): one record with a byte missing from its
   // middle. Its CRC (or COBS) fails: counted as malformed, and the decoder resynchronises at its delimiter.
-  void overfill() {
+  std::size_t overfill() {
     std::array<std::uint8_t, link::kCarrierFrameMaxBytes> bytes{};
     const std::size_t n = link::encode_carrier_frame(contract_frame(0x77, 8), bytes);
-    ASSERT_GT(n, 8u);
+    EXPECT_GT(n, 8u);
     std::array<std::uint8_t, link::kCarrierFrameMaxBytes> cut{};
     std::size_t m = 0;
     for (std::size_t i = 0; i < n; ++i)
       if (i != 6) cut[m++] = bytes[i];
-    ASSERT_EQ(::write(master_, cut.data(), m), static_cast<ssize_t>(m));
+    EXPECT_EQ(::write(master_, cut.data(), m), static_cast<ssize_t>(m));
+    return 0;
   }
   std::uint64_t overflow_count() { return port_->counters().malformed; }
-  std::size_t overfill_kept() { return 0; }
   void close() { port_->close(); }
 
  private:

@@ -24,11 +24,13 @@ set(vm_run bash ${CMAKE_CURRENT_SOURCE_DIR}/run_in_vm.sh --kernel-dir ${vm_kerne
 add_test(NAME vm_fetch_kernel COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/fetch_kernel.sh ${vm_kernel_dir})
 set_tests_properties(vm_fetch_kernel PROPERTIES LABELS vm FIXTURES_SETUP vm_kernel TIMEOUT 300)
 
-# One boot: SocketCanChannel against can-utils, then the kernel gateway (cangw) as the reference relay.
+# One boot: SocketCanChannel against can-utils, the CanPort contract suite (tests/hal_contract) on vcan0, then
+# the kernel gateway (cangw) as the reference relay.
 add_test(NAME vm_socketcan
          COMMAND ${vm_run} --work-dir ${CMAKE_CURRENT_BINARY_DIR}/socketcan
                  --script ${CMAKE_CURRENT_SOURCE_DIR}/scripts/socketcan.sh
-                 --binary $<TARGET_FILE:airec_socketcan_vm_test> --timeout 150)
+                 --binary $<TARGET_FILE:airec_socketcan_vm_test>
+                 --binary $<TARGET_FILE:airec_hal_contract_vm_tests> --timeout 150)
 # One boot: latency and loss through relays, measured by can_relay_probe (add a relay in scripts/relay_probe.sh).
 add_test(NAME vm_relay_probe
          COMMAND ${vm_run} --work-dir ${CMAKE_CURRENT_BINARY_DIR}/relay_probe

@@ -263,14 +263,21 @@ SocketCanChannel::SocketCanChannel(std::string name, int socket_fd, bool fd_enab
       kernel_timestamps_(kernel_timestamps) {}
 
 SocketCanChannel::~SocketCanChannel() {
-  if (socket_fd_ >= 0) ::close(socket_fd_);
+  close();
+}
+
+void SocketCanChannel::close() {
+  if (socket_fd_ < 0) return;
+  ::close(socket_fd_);
+  socket_fd_ = -1;
+  bus_state_ = CanBusState::kStopped;
 }
 
 bool SocketCanChannel::send(const hal::CanFrame& frame) {
   const std::size_t size_bytes = encode_socketcan_frame(frame, tx_frame_);
   // An FD frame on a classic socket would be refused by the kernel (EINVAL); refuse it here, counted the
   // same.
-  if (size_bytes == 0 || (size_bytes == CANFD_MTU && !fd_enabled_)) {
+  if (size_bytes == 0 || (size_bytes == CANFD_MTU && !fd_enabled_) || socket_fd_ < 0) {
     ++counters_.tx_dropped;
     return false;
   }
@@ -292,6 +299,7 @@ bool SocketCanChannel::send(const hal::CanFrame& frame) {
 }
 
 bool SocketCanChannel::receive(ReceivedCanFrame& out) {
+  if (socket_fd_ < 0) return false;
   for (;;) {
     iovec io{&rx_frame_, sizeof(rx_frame_)};
     msghdr message{};

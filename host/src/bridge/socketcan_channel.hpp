@@ -74,6 +74,9 @@ class SocketCanChannel {
   // CAN interface, FD requested on a classic interface).
   static std::unique_ptr<SocketCanChannel> open(const std::string& ifname, const SocketCanOptions& options);
   ~SocketCanChannel();
+  // Closes the socket: afterwards send() refuses, receive() returns false, bus_state() is kStopped.
+  // Idempotent.
+  void close();
 
   const std::string& name() const { return name_; }
   bool send(const hal::CanFrame& frame);

@@ -2,6 +2,7 @@
 . /vm_lib.sh
 
 check "SocketCanChannel on real SocketCAN" airec_socketcan_vm_test --gtest_brief=1
+check "the CanPort contract on SocketCAN (tests/hal_contract)" airec_hal_contract_vm_tests --gtest_brief=1
 
 # The kernel's own gateway as the reference relay: every frame cangen puts on vcan0 must come out on vcan1,
 # classic frames through a classic rule and FD frames through an FD rule (-X), counts equal.
