@@ -85,14 +85,11 @@ CanBusPortCounters CanBusPort::counters() const {
 }
 
 std::size_t CanBusPort::pending() const {
-  const std::lock_guard<std::mutex> lock(mutex_);
-  return count_;
+  return head_.load(std::memory_order_acquire) - tail_.load(std::memory_order_acquire);
 }
 
 void CanBusPort::close() {
   open_.store(false, std::memory_order_release);
-  const std::lock_guard<std::mutex> lock(mutex_);
-  count_ = 0;
 }
 
 bool CanBusPort::send(const hal::CanFrame& frame) {
@@ -106,17 +103,15 @@ bool CanBusPort::send(const hal::CanFrame& frame) {
 
 void CanBusPort::enqueue(const hal::CanFrame& frame, std::uint64_t ready_ns) {
   if (!is_open()) return;
-  {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    if (count_ == ring_.size()) {
-      rx_dropped_.fetch_add(1, std::memory_order_relaxed);
-      return;
-    }
-    hal::ReceivedCanFrame& slot = ring_[(head_ + count_) % ring_.size()];
-    slot.frame = frame;
-    slot.rx_time_ns = ready_ns;
-    ++count_;
+  const std::size_t head = head_.load(std::memory_order_relaxed);
+  if (head - tail_.load(std::memory_order_acquire) == ring_.size()) {
+    rx_dropped_.fetch_add(1, std::memory_order_relaxed);
+    return;
   }
+  hal::ReceivedCanFrame& slot = ring_[head % ring_.size()];
+  slot.frame = frame;
+  slot.rx_time_ns = ready_ns;
+  head_.store(head + 1, std::memory_order_release);
   const std::uint64_t one = 1;
   // A failed write only means the counter is saturated (readable already): nothing to do.
   [[maybe_unused]] const ssize_t n = ::write(event_fd_, &one, sizeof one);
@@ -124,20 +119,18 @@ void CanBusPort::enqueue(const hal::CanFrame& frame, std::uint64_t ready_ns) {
 
 bool CanBusPort::receive(hal::ReceivedCanFrame& out) {
   if (!is_open()) return false;
-  const bool wire_time = bus_.wire_.nominal_bit_rate != 0;
-  const std::uint64_t now = wire_time ? bus_.clock_() : 0;
-  const std::lock_guard<std::mutex> lock(mutex_);
-  if (count_ == 0) {
-    // Drained under the ring's lock: a sender that queues next writes the eventfd after it takes the lock.
+  const std::size_t tail = tail_.load(std::memory_order_relaxed);
+  if (tail == head_.load(std::memory_order_acquire)) {
     std::uint64_t drained = 0;
     [[maybe_unused]] const ssize_t n = ::read(event_fd_, &drained, sizeof drained);
-    return false;
+    // A frame may have landed between the check and the read: look again so none waits for the next wake.
+    if (tail == head_.load(std::memory_order_acquire)) return false;
   }
-  const hal::ReceivedCanFrame& oldest = ring_[head_];
-  if (wire_time && oldest.rx_time_ns > now) return false;  // still on the wire; the eventfd stays readable
+  const hal::ReceivedCanFrame& oldest = ring_[tail % ring_.size()];
+  // With wire time, a frame still on the wire stays queued (the eventfd stays readable).
+  if (bus_.wire_.nominal_bit_rate != 0 && oldest.rx_time_ns > bus_.clock_()) return false;
   out = oldest;
-  head_ = (head_ + 1) % ring_.size();
-  --count_;
+  tail_.store(tail + 1, std::memory_order_release);
   rx_frames_.fetch_add(1, std::memory_order_relaxed);
   return true;
 }

@@ -8,7 +8,9 @@
 //   - Full: a receiving port whose ring has no room drops the frame and counts it (rx_dropped), as a
 //     controller's full RX FIFO does; the sender and the other ports are not affected (send() is true).
 //   - Threads: one thread may send and one receive on each port at a time (the bench's sender and the bridge
-//     loop). The bus's order is kept by one lock over send(), each ring by its own lock.
+//     loop). The bus's order is kept by one lock over send(); a ring is filled only under that lock and
+//     emptied only by its port's receiver, so it is a single-producer single-consumer ring (atomic indices,
+//     no lock on the receive path).
 //   - readable_fd(): an eventfd, readable while frames wait in the ring (the bridge's loop sleeps on it).
 //   - Stamps: from the clock given at construction (monotonic_now_ns for the bench, a virtual clock in the
 //     simulator), so non-decreasing per port when that clock is monotonic. Without wire time a frame is
@@ -99,10 +101,9 @@ class CanBusPort {
   std::string name_;
   int event_fd_ = -1;
   std::atomic<bool> open_{true};
-  mutable std::mutex mutex_;  // the ring
   std::vector<hal::ReceivedCanFrame> ring_;
-  std::size_t head_ = 0;  // oldest
-  std::size_t count_ = 0;
+  std::atomic<std::size_t> head_{0};  // frames ever queued: written under the bus's send lock
+  std::atomic<std::size_t> tail_{0};  // frames ever taken: written by the receiver
   std::atomic<std::uint64_t> tx_frames_{0}, tx_dropped_{0}, rx_frames_{0}, rx_dropped_{0};
 };
 
