@@ -16,9 +16,9 @@
 
 #include "bridge/bridge_loop.hpp"
 #include "bridge/bridge_pipeline.hpp"
-#include "can_bus_pair.hpp"
 #include "bridge/sim_follower.hpp"
 #include "bridge_test_config.hpp"
+#include "can_bus_pair.hpp"
 #include "summary_reporter.hpp"
 
 namespace {

@@ -36,15 +36,16 @@ CanFrameBits can_frame_bits(const hal::CanFrame& f) {
   constexpr std::uint32_t kTail = 1 + 1 + 1 + 7 + 3;
   CanFrameBits bits;
   if (!f.fd) {
-    // SOF 1 + id 11 + RTR 1 + IDE 1 + r0 1 + DLC 4 = 19 (extended: SOF, 11, SRR, IDE, 18, RTR, r1, r0, DLC = 39),
-    // then data and CRC 15: all of it stuffed.
+    // SOF 1 + id 11 + RTR 1 + IDE 1 + r0 1 + DLC 4 = 19 (extended: SOF, 11, SRR, IDE, 18, RTR, r1, r0, DLC =
+    // 39), then data and CRC 15: all of it stuffed.
     const std::uint32_t stuffed = (f.extended ? 39u : 19u) + data_bits + 15u;
     bits.nominal = stuffed + worst_case_stuff_bits(stuffed) + kTail;
     return bits;
   }
   // Arbitration at the nominal rate: SOF, id (11 or 11 + SRR + IDE + 18), RRS, IDE (standard only), FDF,
   // res, BRS.
-  const std::uint32_t arbitration = f.extended ? (1u + 11u + 1u + 1u + 18u + 1u + 1u + 1u + 1u) : (1u + 11u + 1u + 1u + 1u + 1u + 1u);
+  const std::uint32_t arbitration =
+      f.extended ? (1u + 11u + 1u + 1u + 18u + 1u + 1u + 1u + 1u) : (1u + 11u + 1u + 1u + 1u + 1u + 1u);
   // ESI, DLC 4, data: dynamically stuffed together with the arbitration field.
   const std::uint32_t control_and_data = 1u + 4u + data_bits;
   const std::uint32_t crc_bits = f.length_bytes <= 16 ? 17u : 21u;
@@ -66,7 +67,8 @@ std::uint64_t can_frame_duration_ns(const hal::CanFrame& frame, const CanWireTim
   if (timing.nominal_bit_rate == 0) return 0;
   const CanFrameBits bits = can_frame_bits(frame);
   const std::uint32_t data_rate = timing.data_bit_rate != 0 ? timing.data_bit_rate : timing.nominal_bit_rate;
-  return bits_to_ns(bits.nominal, timing.nominal_bit_rate) + (bits.data ? bits_to_ns(bits.data, data_rate) : 0);
+  return bits_to_ns(bits.nominal, timing.nominal_bit_rate) +
+         (bits.data ? bits_to_ns(bits.data, data_rate) : 0);
 }
 
 CanBusPort::CanBusPort(CanBus& bus, std::size_t queue_capacity, std::string name)

@@ -17,10 +17,10 @@
 #include "allocation_counter.hpp"
 #include "bridge/bridge_pipeline.hpp"
 #include "bridge/candump_log.hpp"
-#include "can_bus_pair.hpp"
 #include "bridge/sim_follower.hpp"
 #include "bridge/slcan_channel.hpp"
 #include "bridge_test_config.hpp"
+#include "can_bus_pair.hpp"
 
 namespace {
 

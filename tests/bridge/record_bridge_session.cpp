@@ -19,8 +19,8 @@
 #include "bridge/bridge_loop.hpp"
 #include "bridge/bridge_replay.hpp"
 #include "bridge/candump_log.hpp"
-#include "can_bus_pair.hpp"
 #include "bridge/sim_follower.hpp"
+#include "can_bus_pair.hpp"
 
 using namespace airec;
 using namespace airec::host::bridge;

@@ -31,24 +31,24 @@
 namespace airec::hal_contract {
 
 enum class ReceiveOverflow {
-  kDropsNewestAndCounts,      // the port's own ring is full: newest frames dropped, counted (in-memory bus)
-  kAdapterReportsOverrun,     // the adapter's FIFO overflows; the port counts what the adapter reports (slcan)
-  kStreamCorruptionCounted,   // lost bytes cut a record: counted as malformed, the next frame arrives (UART)
-  kKernelCountsDrops,         // the socket buffer overflows; the kernel's drop count is counted (SocketCAN)
+  kDropsNewestAndCounts,     // the port's own ring is full: newest frames dropped, counted (in-memory bus)
+  kAdapterReportsOverrun,    // the adapter's FIFO overflows; the port counts what the adapter reports (slcan)
+  kStreamCorruptionCounted,  // lost bytes cut a record: counted as malformed, the next frame arrives (UART)
+  kKernelCountsDrops,        // the socket buffer overflows; the kernel's drop count is counted (SocketCAN)
 };
 
 struct CanPortTraits {
   const char* name = "";
-  bool fd_frames = true;      // carries CAN FD frames (up to 64 bytes, bit-rate switch)
-  bool extended_ids = true;   // carries 29-bit identifiers
+  bool fd_frames = true;     // carries CAN FD frames (up to 64 bytes, bit-rate switch)
+  bool extended_ids = true;  // carries 29-bit identifiers
   ReceiveOverflow overflow = ReceiveOverflow::kDropsNewestAndCounts;
   // What the stamp is: when the bus delivered the frame (kernel, bus model) or when the port read the bytes
   // that completed it (slcan, UART: no stamp of their own). Either way inside the send/receive window.
   bool stamped_at_delivery = true;
 };
 
-inline hal::CanFrame contract_frame(std::uint32_t id, std::uint8_t length, bool extended = false, bool fd = false,
-                                    bool brs = false, std::uint8_t seed = 0) {
+inline hal::CanFrame contract_frame(std::uint32_t id, std::uint8_t length, bool extended = false,
+                                    bool fd = false, bool brs = false, std::uint8_t seed = 0) {
   hal::CanFrame f;
   f.id = id;
   f.extended = extended;
@@ -65,7 +65,8 @@ inline hal::CanFrame contract_frame(std::uint32_t id, std::uint8_t length, bool 
 inline std::vector<hal::CanFrame> contract_frames(const CanPortTraits& t) {
   std::vector<hal::CanFrame> frames;
   std::uint8_t seed = 0;
-  for (std::uint8_t n = 0; n <= 8; ++n) frames.push_back(contract_frame(0x100u + n, n, false, false, false, ++seed));
+  for (std::uint8_t n = 0; n <= 8; ++n)
+    frames.push_back(contract_frame(0x100u + n, n, false, false, false, ++seed));
   frames.push_back(contract_frame(0x000, 8, false, false, false, ++seed));
   frames.push_back(contract_frame(0x7FF, 8, false, false, false, ++seed));
   if (t.extended_ids) {
@@ -85,16 +86,17 @@ inline std::vector<hal::CanFrame> contract_frames(const CanPortTraits& t) {
 // What no backend may send: an identifier its format cannot carry, a length CAN (FD) cannot carry, bit-rate
 // switching on a classic frame.
 inline std::vector<hal::CanFrame> invalid_frames() {
-  return {contract_frame(0x800, 1),                          // 12 bits in a standard id
-          contract_frame(0x2000'0000, 1, true),              // 30 bits in an extended id
-          contract_frame(0x123, 9),                          // classic CAN carries at most 8 bytes
-          contract_frame(0x123, 13, false, true),            // not a CAN FD length
-          contract_frame(0x123, 65, false, true),            // beyond CAN FD's 64
-          contract_frame(0x123, 8, false, false, true)};     // BRS on a classic frame
+  return {contract_frame(0x800, 1),                       // 12 bits in a standard id
+          contract_frame(0x2000'0000, 1, true),           // 30 bits in an extended id
+          contract_frame(0x123, 9),                       // classic CAN carries at most 8 bytes
+          contract_frame(0x123, 13, false, true),         // not a CAN FD length
+          contract_frame(0x123, 65, false, true),         // beyond CAN FD's 64
+          contract_frame(0x123, 8, false, false, true)};  // BRS on a classic frame
 }
 
 inline bool same_frame(const hal::CanFrame& a, const hal::CanFrame& b) {
-  if (a.id != b.id || a.extended != b.extended || a.fd != b.fd || a.length_bytes != b.length_bytes) return false;
+  if (a.id != b.id || a.extended != b.extended || a.fd != b.fd || a.length_bytes != b.length_bytes)
+    return false;
   if (a.fd && a.bit_rate_switch != b.bit_rate_switch) return false;
   for (std::uint8_t i = 0; i < a.length_bytes; ++i)
     if (a.data[i] != b.data[i]) return false;
@@ -175,7 +177,8 @@ TYPED_TEST_P(CanPortContract, StampsAreNonDecreasingAndInsideTheSendToReceiveWin
   std::uint64_t previous_ns = 0;
   for (int i = 0; i < 20; ++i) {
     const std::uint64_t before_send_ns = this->rig.now_ns();
-    ASSERT_TRUE(this->rig.peer_send(contract_frame(0x123, 8, false, false, false, static_cast<std::uint8_t>(i))));
+    ASSERT_TRUE(
+        this->rig.peer_send(contract_frame(0x123, 8, false, false, false, static_cast<std::uint8_t>(i))));
     hal::ReceivedCanFrame rx;
     ASSERT_TRUE(this->receive_within(rx));
     const std::uint64_t after_receive_ns = this->rig.now_ns();

@@ -21,7 +21,8 @@ constexpr std::size_t kOverfillFrames = 2000;
 
 class SocketCanRig {
  public:
-  static constexpr CanPortTraits kTraits{"SocketCAN vcan0", true, true, ReceiveOverflow::kKernelCountsDrops, true};
+  static constexpr CanPortTraits kTraits{"SocketCAN vcan0", true, true, ReceiveOverflow::kKernelCountsDrops,
+                                         true};
   SocketCanRig() {
     SocketCanOptions o;
     o.receive_buffer_bytes = kSmallReceiveBufferBytes;
@@ -41,7 +42,8 @@ class SocketCanRig {
   std::size_t overfill() {
     std::size_t sent = 0;
     for (std::size_t i = 0; i < kOverfillFrames; ++i)
-      sent += peer_->send(contract_frame(0x10u + static_cast<std::uint32_t>(i), 8, false, true, true)) ? 1 : 0;
+      sent +=
+          peer_->send(contract_frame(0x10u + static_cast<std::uint32_t>(i), 8, false, true, true)) ? 1 : 0;
     return sent;
   }
   std::uint64_t overflow_count() { return port_->counters().rx_dropped; }

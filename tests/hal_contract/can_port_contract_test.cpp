@@ -34,7 +34,8 @@ constexpr std::size_t kOverfillExtra = 5;
 class MemoryBusRigBase {
  public:
   explicit MemoryBusRigBase(sim::CanBus::Clock clock, sim::CanWireTiming wire)
-      : bus_(std::move(clock), wire), port_(bus_.add_port(kRingFrames, "under-test")),
+      : bus_(std::move(clock), wire),
+        port_(bus_.add_port(kRingFrames, "under-test")),
         peer_(bus_.add_port(4096, "peer")) {}
   sim::CanBusPort& port() { return port_; }
   bool peer_send(const hal::CanFrame& f) { return peer_.send(f); }
@@ -62,7 +63,8 @@ class MemoryBusRigBase {
 
 class MemoryBusRig : public MemoryBusRigBase {
  public:
-  static constexpr CanPortTraits kTraits{"sim::CanBus", true, true, ReceiveOverflow::kDropsNewestAndCounts, true};
+  static constexpr CanPortTraits kTraits{"sim::CanBus", true, true, ReceiveOverflow::kDropsNewestAndCounts,
+                                         true};
   MemoryBusRig() : MemoryBusRigBase({}, {}) {}
   void idle() { std::this_thread::yield(); }
 };
@@ -74,7 +76,8 @@ class WireTimeBusRig : public MemoryBusRigBase {
   static constexpr CanPortTraits kTraits{"sim::CanBus with wire time", true, true,
                                          ReceiveOverflow::kDropsNewestAndCounts, true};
   WireTimeBusRig()
-      : MemoryBusRigBase([this] { return virtual_now_ns_.load(); }, sim::CanWireTiming{1'000'000, 5'000'000}) {}
+      : MemoryBusRigBase([this] { return virtual_now_ns_.load(); },
+                         sim::CanWireTiming{1'000'000, 5'000'000}) {}
   void idle() { virtual_now_ns_ += 20'000; }  // 20 us: a few frames' time
 
  private:
@@ -157,7 +160,8 @@ class SlcanPtyRig {
         if (decoder.push('\r', e) && e.kind == host::bridge::SlcanEventKind::kFrame) {
           const std::lock_guard lock(mutex_);
           heard_.push_back(e.frame);
-        } else if (first != 't' && first != 'T' && first != 'd' && first != 'D' && first != 'b' && first != 'B') {
+        } else if (first != 't' && first != 'T' && first != 'd' && first != 'D' && first != 'b' &&
+                   first != 'B') {
           ack();  // C, S, Y, O: a command of the start sequence
         }
       }
@@ -183,8 +187,8 @@ class SlcanPtyRig {
 // the master, with the carrier's own encoder and decoder.
 class UartCarrierPtyRig {
  public:
-  static constexpr CanPortTraits kTraits{"UART carrier (pty)", true, true, ReceiveOverflow::kStreamCorruptionCounted,
-                                         false};
+  static constexpr CanPortTraits kTraits{"UART carrier (pty)", true, true,
+                                         ReceiveOverflow::kStreamCorruptionCounted, false};
   UartCarrierPtyRig() {
     char name[128];
     if (openpty(&master_, &slave_, name, nullptr, nullptr) != 0) ADD_FAILURE() << "openpty";

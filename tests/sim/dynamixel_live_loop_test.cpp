@@ -26,10 +26,10 @@
 #include "airec/sim/world.hpp"
 #include "bridge/bridge_loop.hpp"
 #include "bridge/dynamixel_follower.hpp"
-#include "can_bus_pair.hpp"
 #include "bridge_test_config.hpp"
-#include "inertia_plant.hpp"
+#include "can_bus_pair.hpp"
 #include "dxl/serial_port.hpp"
+#include "inertia_plant.hpp"
 
 namespace airec::host::bridge {
 namespace {

@@ -1,6 +1,7 @@
-// Two ports of one sim::CanBus, as the bridge's loop tests and the in-process bench join a simulated leader to
-// the loop: a() is the bridge's side, b() the leaders'. Each port holds 4096 frames (ten seconds of a stalled
-// loop's leader states would not fit, four seconds of one arm do), stamps on the given clock at send().
+// Two ports of one sim::CanBus, as the bridge's loop tests and the in-process bench join a simulated leader
+// to the loop: a() is the bridge's side, b() the leaders'. Each port holds 4096 frames (ten seconds of a
+// stalled loop's leader states would not fit, four seconds of one arm do), stamps on the given clock at
+// send().
 #pragma once
 
 #include <cstdint>
@@ -17,7 +18,8 @@ class CanBusPair {
   static constexpr std::size_t kPortFrames = 4096;
   explicit CanBusPair(std::string name_a = "mem0", std::string name_b = "mem1",
                       std::uint64_t (*stamp_clock)() = host::bridge::monotonic_now_ns)
-      : bus_(stamp_clock), a_(bus_.add_port(kPortFrames, std::move(name_a))),
+      : bus_(stamp_clock),
+        a_(bus_.add_port(kPortFrames, std::move(name_a))),
         b_(bus_.add_port(kPortFrames, std::move(name_b))) {}
   sim::CanBusPort& a() { return a_; }
   sim::CanBusPort& b() { return b_; }

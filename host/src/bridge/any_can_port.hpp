@@ -5,13 +5,16 @@
 //   name()        -> "can"                    (the interface name as logs show it)
 //   readable_fd() -> -1                       (a descriptor readable while frames wait; -1: poll it)
 //   bus_state()   -> CanBusState::kErrorActive
-//   counters()    -> zeros; a backend's own counter struct with the fields tx_frames, rx_frames, tx_dropped and
-//                    rx_dropped is copied field by field (sim_hal's ports), a CanChannelCounters as it is.
+//   counters()    -> zeros; a backend's own counter struct with the fields tx_frames, rx_frames,
+//                    tx_dropped and rx_dropped is copied field by field (sim_hal's ports), a
+//                    CanChannelCounters as it is.
 // The referenced port must outlive every AnyCanPort made from it. Copying one copies the reference.
 #pragma once
 
+#include <concepts>
 #include <memory>
 #include <string>
+#include <type_traits>
 
 #include "airec/hal/can_port.hpp"
 #include "bridge/can_channel.hpp"
@@ -51,8 +54,8 @@ inline const std::string& default_port_name() {
 class AnyCanPort {
  public:
   template <hal::CanPort T>
-    requires(!std::same_as<std::remove_cvref_t<T>, AnyCanPort>)
-  AnyCanPort(T& port)  // NOLINT(google-explicit-constructor): a reference, made wherever a port is passed
+  requires(!std::same_as<std::remove_cvref_t<T>, AnyCanPort>)
+      AnyCanPort(T& port)  // NOLINT(google-explicit-constructor): a reference, made wherever a port is passed
       : port_(std::addressof(port)), ops_(&kOps<T>) {}
 
   bool send(const hal::CanFrame& frame) const { return ops_->send(port_, frame); }

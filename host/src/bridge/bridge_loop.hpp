@@ -27,8 +27,8 @@
 #include <string>
 #include <vector>
 
-#include "bridge/bridge_pipeline.hpp"
 #include "bridge/any_can_port.hpp"
+#include "bridge/bridge_pipeline.hpp"
 
 namespace airec::host::bridge {
 

@@ -39,7 +39,8 @@ bool UartCarrierPort::flush_pending_tx() {
       if (n < 0 && errno != EAGAIN && errno != EINTR) state_ = CanBusState::kStopped;  // hung up
       return false;
     }
-    std::memmove(tx_pending_.data(), tx_pending_.data() + n, tx_pending_length_ - static_cast<std::size_t>(n));
+    std::memmove(tx_pending_.data(), tx_pending_.data() + n,
+                 tx_pending_length_ - static_cast<std::size_t>(n));
     tx_pending_length_ -= static_cast<std::size_t>(n);
   }
   return true;

@@ -16,13 +16,13 @@
 #include <thread>
 #include <vector>
 
+#include "bridge/any_can_port.hpp"
 #include "bridge/bridge_config.hpp"
 #include "bridge/bridge_loop.hpp"
 #include "bridge/bridge_pipeline.hpp"
 #include "bridge/bridge_replay.hpp"
 #include "bridge/candump_log.hpp"
 #include "bridge/dynamixel_follower.hpp"
-#include "bridge/any_can_port.hpp"
 #include "bridge/sim_follower.hpp"
 #include "bridge/slcan_channel.hpp"
 #include "bridge/socketcan_channel.hpp"
@@ -74,7 +74,8 @@ struct OpenedCanBus {
   AnyCanPort port() const { return socketcan ? AnyCanPort(*socketcan) : AnyCanPort(*slcan); }
 };
 
-OpenedCanBus open_can(const CanBusConfig& b, const std::string& log_name, std::vector<CanReceiveFilter> filters) {
+OpenedCanBus open_can(const CanBusConfig& b, const std::string& log_name,
+                      std::vector<CanReceiveFilter> filters) {
   OpenedCanBus opened;
   if (b.backend == CanBackend::kSocketCan) {
     SocketCanOptions o;
@@ -258,7 +259,8 @@ int run_live(const LoadedConfig& loaded, const BridgeOptions& o) {
   for (int s : {SIGINT, SIGTERM, SIGUSR1, SIGUSR2}) sigaddset(&signals, s);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
-  BridgeLoop loop(pipeline, leader.port(), followers, recorder.get(), config.period_s, config.realtime.busy_poll);
+  BridgeLoop loop(pipeline, leader.port(), followers, recorder.get(), config.period_s,
+                  config.realtime.busy_poll);
   // Two flags: `quit` is the operator's (q, SIGINT, SIGTERM, --duration), `stop` the loop's. The loop runs on
   // until the exit report has been taken from it: a loop already stopped answers no report.
   std::atomic<bool> quit{false};

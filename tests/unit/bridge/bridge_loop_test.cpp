@@ -12,9 +12,9 @@
 #include <thread>
 
 #include "bridge/bridge_replay.hpp"
-#include "can_bus_pair.hpp"
 #include "bridge/sim_follower.hpp"
 #include "bridge_test_config.hpp"
+#include "can_bus_pair.hpp"
 
 namespace airec::host::bridge {
 namespace {

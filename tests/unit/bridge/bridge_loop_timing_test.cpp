@@ -22,9 +22,9 @@
 
 #include "bridge/bridge_loop.hpp"
 #include "bridge/bridge_replay.hpp"
-#include "can_bus_pair.hpp"
 #include "bridge/sim_follower.hpp"
 #include "bridge_test_config.hpp"
+#include "can_bus_pair.hpp"
 
 namespace airec::host::bridge {
 namespace {

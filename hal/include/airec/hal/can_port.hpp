@@ -1,13 +1,14 @@
 // A CAN (FD) port: send a frame, take a received one with its receive time, never waiting. The one CAN seam
 // of the project: the STM32G474's FDCAN1, the emulated board's UART carrier (and its host side), SocketCAN
 // and slcan on the host, and sim_hal's in-memory bus satisfy it, each with a static_assert next to its
-// definition; the bridge's run-time polymorphism is a thin adapter over it (host/src/bridge/any_can_port.hpp).
+// definition; the bridge's run-time polymorphism is a thin adapter over it
+// (host/src/bridge/any_can_port.hpp).
 //
 // What every backend promises (tests/hal_contract/can_port_contract.hpp checks each one against this list;
 // where a backend cannot keep a promise the suite says so with an explicit trait):
 //   - send(frame) never blocks. true: the frame is queued to go on the bus whole. false: it was not
-//     (an invalid frame, see hal::is_valid_frame; the transmit side full; the port closed, stopped or bus-off);
-//     a refusal is counted by the backend, never silent.
+//     (an invalid frame, see hal::is_valid_frame; the transmit side full; the port closed, stopped or
+//     bus-off); a refusal is counted by the backend, never silent.
 //   - receive(out) never blocks. true: `out` holds one complete frame as it was sent. false: nothing is
 //     waiting (or the port is closed).
 //   - Order: frames from one sender are received in the order it sent them.

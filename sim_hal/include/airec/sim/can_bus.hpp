@@ -15,10 +15,10 @@
 //   - Stamps: from the clock given at construction (monotonic_now_ns for the bench, a virtual clock in the
 //     simulator), so non-decreasing per port when that clock is monotonic. Without wire time a frame is
 //     stamped when it is sent and can be received at once.
-//   - Wire time (optional, CanWireTiming): frames serialise on the bus; a frame starts when it is sent or when
-//     the previous frame ended, whichever is later, lasts can_frame_duration_ns(), and is stamped with and
-//     visible to receive() only from the time it ended. Until then it waits in the ring (counted as pending,
-//     the eventfd readable).
+//   - Wire time (optional, CanWireTiming): frames serialise on the bus; a frame starts when it is sent or
+//     when the previous frame ended, whichever is later, lasts can_frame_duration_ns(), and is stamped
+//     with and visible to receive() only from the time it ended. Until then it waits in the ring (counted
+//     as pending, the eventfd readable).
 //   - close(): the port refuses send() and receive() returns false; frames for it are no longer queued.
 #pragma once
 
