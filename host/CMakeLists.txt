@@ -14,13 +14,13 @@ add_library(airec_host STATIC
   src/bridge/leader_validator.cpp
   src/bridge/can_channel.cpp
   src/bridge/bridge_pipeline.cpp
-  src/bridge/memory_can_channel.cpp
   src/bridge/sim_follower.cpp
   src/bridge/bridge_loop.cpp
   src/bridge/bridge_replay.cpp
   src/bridge/candump_log.cpp
   src/bridge/slcan_codec.cpp
   src/bridge/slcan_channel.cpp
+  src/bridge/uart_carrier_port.cpp
   src/bridge/socketcan_channel.cpp
   src/bridge/can_poller.cpp
   src/bridge/bridge_config.cpp
