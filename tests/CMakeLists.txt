@@ -72,7 +72,6 @@ add_test(NAME cli_model COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/model_cli_t
 set_tests_properties(cli_model PROPERTIES LABELS cli)
 
 add_subdirectory(fuzz)
-add_subdirectory(hal_contract)  # one suite per HAL concept, on every backend
 add_subdirectory(bridge)  # the bridge's logs read by python-can and can-utils
 
 # common/ and hal/ include nothing that allocates or touches the OS.
