@@ -109,8 +109,8 @@ RelayResult run_relay(double seconds, bool paced, bool busy_poll) {
     pose.fill(0.1);
     pose[8] = 0.4;
   }
-  SimFollowerChannel follower(sim, monotonic_now_ns);
-  CanChannel* followers[] = {&follower};
+  SimFollowerSink follower(sim, monotonic_now_ns);
+  FollowerSink* followers[] = {&follower};
   BridgeLoop loop(pipeline, link.a(), followers, nullptr, config.period_s, busy_poll);
   std::atomic<bool> stop{false};
   RelayResult result;

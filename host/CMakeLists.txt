@@ -16,6 +16,13 @@ add_library(airec_host STATIC
   src/bridge/bridge_pipeline.cpp
   src/bridge/memory_can_channel.cpp
   src/bridge/sim_follower.cpp
+  src/bridge/follower_registry.cpp
+  src/bridge/can_follower.cpp
+  src/bridge/can_bus_open.cpp
+  src/bridge/dynamixel_follower.cpp
+  src/bridge/operator_input.cpp
+  src/bridge/loop_thread.cpp
+  src/bridge/session_report.cpp
   src/bridge/bridge_loop.cpp
   src/bridge/bridge_replay.cpp
   src/bridge/candump_log.cpp
@@ -29,6 +36,8 @@ add_library(airec_host STATIC
 target_include_directories(airec_host PUBLIC src)
 target_link_libraries(airec_host PUBLIC airec_core ${urdfdom_LIBRARIES} PUBLIC tomlplusplus::tomlplusplus PRIVATE
                                                                                 airec_warnings)
+# The simulated follower (`[follower] kind = "sim"`) is sim_hal's; host/src/bridge holds only its glue.
+target_link_libraries(airec_host PUBLIC airec_sim_hal)
 target_include_directories(airec_host SYSTEM PUBLIC ${urdfdom_INCLUDE_DIRS})
 
 # host/src/cli/: one file per subcommand; main.cpp only wires them into CLI11.

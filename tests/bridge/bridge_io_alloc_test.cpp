@@ -141,12 +141,12 @@ int main() {
     BridgePipeline pipeline(config);
     MemoryCanLink link("can0", "leader");
     std::uint64_t now = 1'000'000'000;
-    SimFollowerChannel follower(sim_follower_config_for(config), [&now] { return now; });
+    SimFollowerSink follower(sim_follower_config_for(config), [&now] { return now; });
     hal::CanFrame state_frame;
     link::LeaderState s;
     s.app_state = link::LeaderAppState::kRunning;
     long commands = 0;
-    auto sink = [&](const OutputFrame& o, std::uint64_t) { commands += follower.send(o.frame) ? 1 : 0; };
+    auto sink = [&](const OutputFrame& o, std::uint64_t) { commands += follower.send(o.follower, o.frame) ? 1 : 0; };
     const long in_pipeline = count([&] {
       ReceivedCanFrame rx;
       for (int i = 0; i < 100'000; ++i) {

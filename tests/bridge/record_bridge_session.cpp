@@ -40,13 +40,13 @@ int main(int argc, char** argv) {
     const auto names = log_interface_names(config);
     BridgePipeline pipeline(config);
     MemoryCanLink link(names[0], "leaders");
-    SimFollowerChannel follower(sim_follower_config_for(config), monotonic_now_ns, names[1]);
+    SimFollowerSink follower(sim_follower_config_for(config), monotonic_now_ns, names[1]);
     CandumpLogWriter writer(argv[2], {names[0], names[1], names[2]});
     std::ifstream file(argv[1], std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
     // The session record, as `airec bridge --log` writes it.
     CandumpRecorder recorder(writer, SessionRecord{config.engage_on_start, config_identity(bytes)});
-    CanChannel* followers[] = {&follower};
+    FollowerSink* followers[] = {&follower};
     BridgeLoop loop(pipeline, link.a(), followers, &recorder, config.period_s);
     std::atomic<bool> stop{false};
     std::thread bridge([&] { loop.run(stop); });

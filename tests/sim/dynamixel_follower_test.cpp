@@ -8,10 +8,13 @@
 #include <memory>
 #include <vector>
 
+#include "airec/core/joint_map.hpp"
 #include "airec/sim/servo.hpp"
 #include "airec/sim/servo_bus.hpp"
 #include "airec/sim/world.hpp"
+#include "bridge/bridge_pipeline.hpp"
 #include "bridge_test_config.hpp"
+#include "bridge_test_frames.hpp"
 #include "inertia_plant.hpp"
 
 namespace airec::host::bridge {
@@ -35,15 +38,25 @@ struct Rig {
   }
 };
 
-hal::CanFrame command(double j0, double j1, double gripper) {
-  link::FollowerCommand c;
-  c.state = link::FollowerCommandState::kEngaged;
-  c.channel_count = 3;
-  c.target_rad = {j0, j1, gripper};
-  hal::CanFrame f;
-  EXPECT_EQ(link::encode(link::Arm::kLeft, c, f), link::LinkStatus::kOk);
-  return f;
+// A command as the pipeline hands it over: typed, with its actuator targets through the arm's mapping.
+FollowerOutput command(double j0, double j1, double gripper, link::Arm arm = link::Arm::kLeft) {
+  FollowerOutput out;
+  out.kind = FollowerOutputKind::kCommand;
+  out.arm = arm;
+  out.command.state = link::FollowerCommandState::kEngaged;
+  out.command.channel_count = 3;
+  out.command.target_rad = {j0, j1, gripper};
+  core::JointMap<double> map;
+  EXPECT_EQ(map.configure(testing::dynamixel_follower_arm_config().mapping), core::Status::kOk);
+  map.actuator_targets(std::span<const double>(out.command.target_rad.data(), 2), gripper,
+                       out.actuator_target_rad);
+  out.actuator_count = map.config().actuator_count;
+  return out;
 }
+
+// The frame a sink is given next to the typed output. The Dynamixel follower never reads it: the tests hand
+// it an empty one.
+const hal::CanFrame kNoFrame{};
 
 TEST(DynamixelFollower, BringUpEnablesTorqueWithoutMovingAndReportsThePose) {
   Rig rig;
@@ -65,7 +78,7 @@ TEST(DynamixelFollower, BringUpEnablesTorqueWithoutMovingAndReportsThePose) {
   EXPECT_FALSE(follower.receive(rx));  // once per read
   // Keep the watchdog fed with "stay where you are" and check nothing moved.
   for (int i = 0; i < 200; ++i) {
-    ASSERT_TRUE(follower.send(command(0.3, 0.4, 0.2)));
+    ASSERT_TRUE(follower.send(command(0.3, 0.4, 0.2), kNoFrame));
     rig.world.advance_by(1'000'000);
   }
   EXPECT_NEAR(rig.plant.motors()[0].position_rad, 0.3, 5e-3);
@@ -78,7 +91,7 @@ TEST(DynamixelFollower, CommandsReachEveryActuatorThroughTheMappingAndTheWatchdo
       rig.bus, rig.world, link::Arm::kLeft, testing::dynamixel_follower_arm_config(), "dxl-test");
   follower.open();
   for (int i = 0; i < 800; ++i) {
-    ASSERT_TRUE(follower.send(command(0.5, 0.6, 0.1)));
+    ASSERT_TRUE(follower.send(command(0.5, 0.6, 0.1), kNoFrame));
     rig.world.advance_by(1'000'000);
   }
   EXPECT_NEAR(rig.plant.motors()[0].position_rad, 0.5, 0.01);
@@ -89,12 +102,10 @@ TEST(DynamixelFollower, CommandsReachEveryActuatorThroughTheMappingAndTheWatchdo
   EXPECT_GE(follower.dxl_counters().pose_reads, 800u / 50u);
   EXPECT_EQ(follower.dxl_counters().incomplete_pose_reads, 0u);
   // A command for another arm or with the wrong channel count never reaches the servos.
-  hal::CanFrame other;
-  link::FollowerCommand c;
-  c.channel_count = 3;
-  ASSERT_EQ(link::encode(link::Arm::kRight, c, other), link::LinkStatus::kOk);
+  FollowerOutput other = command(0.0, 0.0, 0.0, link::Arm::kRight);
+  other.command.state = link::FollowerCommandState::kDisengaged;
   const auto writes = follower.dxl_counters().sync_writes;
-  EXPECT_TRUE(follower.send(other));
+  EXPECT_TRUE(follower.send(other, kNoFrame));
   EXPECT_EQ(follower.dxl_counters().sync_writes, writes);
   // The bridge goes quiet: within the 100 ms watchdog every servo stops on its own.
   rig.world.advance_by(300'000'000);
@@ -123,13 +134,10 @@ TEST(DynamixelFollower, ADisengagedCommandWritesNoGoalPosition) {
       rig.bus, rig.world, link::Arm::kLeft, testing::dynamixel_follower_arm_config(), "dxl-test");
   follower.open();
   const std::uint32_t goal = rig.servos[0]->register_value(dxl::xm::kGoalPosition);
-  hal::CanFrame f = command(1.0, 1.0, 0.5);
-  link::FollowerCommand c;
-  ASSERT_EQ(link::decode(link::Arm::kLeft, f, c), link::LinkStatus::kOk);
-  c.state = link::FollowerCommandState::kDisengaged;
-  ASSERT_EQ(link::encode(link::Arm::kLeft, c, f), link::LinkStatus::kOk);
+  FollowerOutput f = command(1.0, 1.0, 0.5);
+  f.command.state = link::FollowerCommandState::kDisengaged;
   for (int i = 0; i < 120; ++i) {
-    ASSERT_TRUE(follower.send(f));
+    ASSERT_TRUE(follower.send(f, kNoFrame));
     rig.world.advance_by(1'000'000);
   }
   EXPECT_EQ(follower.dxl_counters().sync_writes, 0u);
@@ -151,7 +159,7 @@ TEST(DynamixelFollower, FollowerStateReportsTorqueAndFaultTruthfully) {
   follower.open();
   auto next_state = [&]() {
     for (int i = 0; i < 10; ++i) {
-      EXPECT_TRUE(follower.send(command(0.3, 0.4, 0.2)));
+      EXPECT_TRUE(follower.send(command(0.3, 0.4, 0.2), kNoFrame));
       rig.world.advance_by(1'000'000);
     }
     ReceivedCanFrame rx;
@@ -183,6 +191,81 @@ TEST(DynamixelFollower, FollowerStateReportsTorqueAndFaultTruthfully) {
   const link::FollowerState stopped = next_state();
   EXPECT_TRUE(stopped.fault);
   EXPECT_GT(follower.dxl_counters().health_faults, 0u);
+}
+
+// Issue 10 ask 3: the sink writes exactly the actuator targets the pipeline mapped (the tandem pair's
+// mirrored sign, joint 1's 0.1 rad offset, the gripper), and never reads the frame it is handed: each
+// command comes with a decoy frame (another command, every target at -1 rad) which, were it decoded, would
+// drive the servos elsewhere.
+TEST(DynamixelFollower, WritesExactlyTheActuatorTargetsThePipelineMappedAndNeverDecodesTheFrame) {
+  Rig rig;
+  BridgeConfig config = testing::test_bridge_config();
+  config.follower = FollowerKind::kDynamixel;
+  config.arms[0] = testing::dynamixel_follower_arm_config();
+  config.arms[1].enabled = false;
+  config.engage_on_start = true;
+  const auto& actuators = config.arms[0].mapping.actuators;
+  BridgePipeline pipeline(config);
+  DynamixelFollower<sim::SimServoBus, sim::World> follower(rig.bus, rig.world, link::Arm::kLeft, config.arms[0],
+                                                           "dxl-test", 10);
+  follower.open();
+
+  hal::CanFrame decoy;
+  link::FollowerCommand elsewhere;
+  elsewhere.state = link::FollowerCommandState::kEngaged;
+  elsewhere.channel_count = 3;
+  elsewhere.target_rad = {-1.0, -1.0, -1.0};
+  ASSERT_EQ(link::encode(link::Arm::kLeft, elsewhere, decoy), link::LinkStatus::kOk);
+
+  FollowerOutput last{};
+  int commands = 0;
+  auto sink = [&](const OutputFrame& o, std::uint64_t) {
+    if (o.follower.kind != FollowerOutputKind::kCommand) return;
+    const FollowerOutput& out = o.follower;
+    // The typed command is the frame's, value for value (the wire's resolution)...
+    link::FollowerCommand wire;
+    ASSERT_EQ(link::decode(link::Arm::kLeft, o.frame, wire), link::LinkStatus::kOk);
+    for (int j = 0; j < 3; ++j)
+      EXPECT_EQ(out.command.target_rad[static_cast<std::size_t>(j)], wire.target_rad[static_cast<std::size_t>(j)]);
+    // ...and its actuator targets are the mapping's: sign * joint (or gripper) + offset.
+    ASSERT_EQ(out.actuator_count, 4);
+    for (int a = 0; a < 4; ++a) {
+      const auto& m = actuators[static_cast<std::size_t>(a)];
+      const int channel = m.joint == core::kGripperJoint ? 2 : m.joint;
+      EXPECT_EQ(out.actuator_target_rad[static_cast<std::size_t>(a)],
+                m.sign * out.command.target_rad[static_cast<std::size_t>(channel)] + m.offset_rad);
+    }
+    EXPECT_TRUE(follower.send(out, decoy));
+    last = out;
+    ++commands;
+  };
+  std::uint16_t seq = 0;
+  for (int ms = 0; ms < 1500; ++ms) {
+    rig.world.advance_by(1'000'000);
+    const std::uint64_t t = rig.world.now_ns();
+    ReceivedCanFrame rx;
+    while (follower.receive(rx)) pipeline.on_frame(Bus::kFollower, rx.frame, rx.rx_time_ns);
+    pipeline.advance_to(t, sink);
+    pipeline.on_frame(Bus::kLeader, testing::leader_frame(link::Arm::kLeft, ++seq, 0.35), t);
+    for (const OutputFrame& o : pipeline.outputs()) sink(o, t);
+    pipeline.clear_outputs();
+  }
+  ASSERT_GT(commands, 1400);
+  ASSERT_EQ(last.command.state, link::FollowerCommandState::kEngaged);
+  // Engaged at the leader's pose: joints 0.35, the gripper at the trigger's half way (0.4).
+  EXPECT_NEAR(last.command.target_rad[0], 0.35, 1e-4);
+  EXPECT_NEAR(last.command.target_rad[2], 0.4, 1e-4);
+  for (int a = 0; a < 4; ++a) {
+    const double target = last.actuator_target_rad[static_cast<std::size_t>(a)];
+    EXPECT_EQ(rig.servos[static_cast<std::size_t>(a)]->register_value(dxl::xm::kGoalPosition),
+              static_cast<std::uint32_t>(core::rad_to_ticks(kFollowerServoAngles, target)))
+        << "actuator " << a;
+  }
+  // The tandem partner mirrors joint 0; joint 1's servo carries its offset; the servos got there.
+  EXPECT_NEAR(rig.plant.motors()[0].position_rad, 0.35, 0.01);
+  EXPECT_NEAR(rig.plant.motors()[1].position_rad, -0.35, 0.01);
+  EXPECT_NEAR(rig.plant.motors()[2].position_rad, 0.45, 0.01);
+  EXPECT_NEAR(rig.plant.motors()[3].position_rad, 0.4, 0.01);
 }
 
 }  // namespace

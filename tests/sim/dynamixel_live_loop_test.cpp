@@ -166,7 +166,7 @@ TEST(DynamixelLiveLoop, EngagesFollowsEstopHoldsStopsPromptlyAndTheWatchdogStops
   EXPECT_EQ(peer.torques_on.load(), 4);
 
   MemoryCanLink leader_link("can0", "leader-sim");
-  CanChannel* followers[] = {&follower};
+  FollowerSink* followers[] = {&follower};
   BridgeLoop loop(pipeline, leader_link.a(), followers, nullptr, config.period_s);
   std::atomic<bool> stop{false};
   std::thread bridge([&] { loop.run(stop); });

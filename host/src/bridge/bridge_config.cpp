@@ -14,6 +14,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "bridge/follower_registry.hpp"
 #include "bridge/toml_section.hpp"
 
 namespace airec::host::bridge {
@@ -224,10 +225,8 @@ CanBusConfig read_bus(const Section& s, CanBusConfig bus) {
 
 FollowerKind read_follower_kind(const Section& s) {
   const std::string kind = s.text("kind", "sim");
-  if (kind == "can") return FollowerKind::kCan;
-  if (kind == "dynamixel") return FollowerKind::kDynamixel;
-  if (kind == "sim") return FollowerKind::kSim;
-  s.fail("kind", "\"" + kind + "\" is not a follower kind; use \"can\", \"dynamixel\" or \"sim\"");
+  if (const FollowerBackend* b = find_follower_backend(kind)) return b->id;
+  s.fail("kind", "\"" + kind + "\" is not a follower kind; use " + follower_kinds_list());
 }
 
 RealtimeConfig read_realtime(const Section& s) {
@@ -598,11 +597,7 @@ bool within_follower_wire_range(double position_rad) {
 }
 
 int first_channel_slower_than_engage(const ArmBridgeConfig& arm) {
-  const int channels = std::clamp(arm.safety.joint_count, 0, kMaxBridgeJoints);
-  for (int j = 0; j < channels; ++j)
-    if (!(arm.safety.engage_speed_rad_s <= arm.safety.joints[static_cast<std::size_t>(j)].max_velocity_rad_s))
-      return j;
-  return -1;
+  return first_channel_slower_than_engage(arm.safety);  // the rule is the safety stage's (safety_filter.hpp)
 }
 
 void validate(const BridgeConfig& config) {

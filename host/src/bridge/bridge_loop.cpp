@@ -63,7 +63,7 @@ double IntervalStats::stddev_us() const {
   return n > 1 ? std::sqrt(m2 / static_cast<double>(n - 1)) : 0.0;
 }
 
-BridgeLoop::BridgeLoop(BridgePipeline& pipeline, CanChannel& leader, std::span<CanChannel* const> follower,
+BridgeLoop::BridgeLoop(BridgePipeline& pipeline, CanChannel& leader, std::span<FollowerSink* const> follower,
                        FrameRecorder* recorder, double period_s, bool busy_poll, LoopClocks clocks)
     : pipeline_(pipeline),
       leader_(leader),
@@ -136,18 +136,17 @@ void BridgeLoop::handle_output(const OutputFrame& o, std::uint64_t pipeline_ns) 
     return;
   }
   for (int i = 0; i < follower_count_; ++i)
-    if (!follower_[static_cast<std::size_t>(i)]->send(o.frame)) ++send_failures_;
+    if (!follower_[static_cast<std::size_t>(i)]->send(o.follower, o.frame)) ++send_failures_;
   const std::uint64_t sent_ns = now_ns();
   if (recorder_) recorder_->record(pipeline_ns, kLogFollower, o.frame);
-  for (const link::Arm arm : {link::Arm::kLeft, link::Arm::kRight}) {
-    if (o.frame.extended || o.frame.id != link::follower_frame_id(arm, link::FollowerMessage::kCommand))
-      continue;
+  if (o.follower.kind == FollowerOutputKind::kCommand) {
+    const link::Arm arm = o.follower.arm;
+    const link::FollowerCommand& c = o.follower.command;
     ArmLoopStats& s = arm_stats_[static_cast<std::size_t>(arm)];
     if (s.last_command_ns != 0)
       s.command_interval.add(static_cast<double>(sent_ns - s.last_command_ns) * 1e-3);
     s.last_command_ns = sent_ns;
-    link::FollowerCommand c;
-    if (link::decode(arm, o.frame, c) != link::LinkStatus::kOk || c.leader_time_us == 0) continue;
+    if (c.leader_time_us == 0) return;
     const std::uint64_t rx_ns = last_leader_rx_ns_[static_cast<std::size_t>(arm)];
     if (rx_ns != 0) s.bridge_latency.add_ns(static_cast<std::int64_t>(sent_ns - rx_ns));
     const ArmPipelineStats& p = pipeline_.stats().arms[static_cast<std::size_t>(arm)];

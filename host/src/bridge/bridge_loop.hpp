@@ -28,6 +28,7 @@
 
 #include "bridge/bridge_pipeline.hpp"
 #include "bridge/can_channel.hpp"
+#include "bridge/follower_sink.hpp"
 
 namespace airec::host::bridge {
 
@@ -102,9 +103,9 @@ struct LoopClocks {
 
 class BridgeLoop {
  public:
-  // follower: one channel (a CAN bus, the simulated follower) or one per arm (Dynamixel buses).
+  // follower: one sink (a CAN bus, the simulated follower) or one per arm (Dynamixel buses).
   // busy_poll: look at the channels continuously instead of sleeping (RealtimeConfig::busy_poll).
-  BridgeLoop(BridgePipeline& pipeline, CanChannel& leader, std::span<CanChannel* const> follower,
+  BridgeLoop(BridgePipeline& pipeline, CanChannel& leader, std::span<FollowerSink* const> follower,
              FrameRecorder* recorder, double period_s, bool busy_poll = false, LoopClocks clocks = {});
 
   // The session clock (ns): what the pipeline is fed and the log shows. The leader's time sync is answered
@@ -140,7 +141,7 @@ class BridgeLoop {
 
   BridgePipeline& pipeline_;
   CanChannel& leader_;
-  std::array<CanChannel*, 2> follower_{};
+  std::array<FollowerSink*, 2> follower_{};
   int follower_count_ = 0;
   FrameRecorder* recorder_;
   std::uint64_t period_ns_;

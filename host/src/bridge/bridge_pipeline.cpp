@@ -1,6 +1,7 @@
 #include "bridge/bridge_pipeline.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -29,6 +30,12 @@ link::FollowerCommandState wire_state(BridgeState s) {
 
 std::string arm_key(int i) {
   return i == 0 ? "arm.left" : "arm.right";
+}
+
+// A value as the wire carries it: the decoder's arithmetic (lsb * per_lsb; + 0.0 turns a -0 into the +0 a
+// decoder gives), so the typed output a sink takes is exactly what a CAN follower decodes from the frame.
+double at_wire_resolution(double value, double per_lsb) {
+  return std::round(value / per_lsb) * per_lsb + 0.0;
 }
 
 bool moving(BridgeState s) {
@@ -91,12 +98,12 @@ BridgePipeline::BridgePipeline(const BridgeConfig& config) : config_(config) {
   if (!any) throw BridgeConfigError("arm", "no arm is enabled");
 }
 
-void BridgePipeline::emit(Bus bus, const hal::CanFrame& frame) {
+void BridgePipeline::emit(Bus bus, const hal::CanFrame& frame, const FollowerOutput& follower) {
   if (output_count_ == kMaxOutputs) {
     ++stats_.output_overflows;
     return;
   }
-  outputs_[output_count_++] = OutputFrame{bus, frame};
+  outputs_[output_count_++] = OutputFrame{bus, frame, follower};
 }
 
 void BridgePipeline::on_frame(Bus bus, const hal::CanFrame& frame, std::uint64_t t_ns) {
@@ -260,7 +267,10 @@ void BridgePipeline::on_estop(const link::Estop& e) {
   }
   // The follower's controllers see the e-stop (and its reset) directly too, not only as a command state.
   hal::CanFrame f;
-  if (link::encode(e, f) == link::LinkStatus::kOk) emit(Bus::kFollower, f);
+  FollowerOutput typed;
+  typed.kind = FollowerOutputKind::kEstop;
+  typed.estop = e;
+  if (link::encode(e, f) == link::LinkStatus::kOk) emit(Bus::kFollower, f, typed);
 }
 
 void BridgePipeline::on_control(const link::BridgeControl& c, std::uint64_t t_ns) {
@@ -404,10 +414,29 @@ void BridgePipeline::step(ArmRuntime& a, std::uint64_t t_ns, const std::optional
     raw.raw_rad[k] = static_cast<float>(cmd.raw_rad[k]);
   }
   hal::CanFrame f;
-  // The limits were checked against the wire's range at construction, so encoding cannot fail; if it ever
-  // did, nothing is sent (the follower's own watchdog then stops it) rather than a wrapped value.
-  if (link::encode(a.arm, out, f) == link::LinkStatus::kOk) {
-    emit(Bus::kFollower, f);
+  // The limits were checked against the wire's range at construction (validate()), so encoding cannot fail:
+  // debug builds assert it. If it ever did, nothing is sent (the follower's own watchdog then stops it)
+  // rather than a wrapped value.
+  const bool encoded = link::encode(a.arm, out, f) == link::LinkStatus::kOk;
+  assert(encoded && "a validated config's command always fits the wire");
+  if (encoded) {
+    FollowerOutput typed;
+    typed.kind = FollowerOutputKind::kCommand;
+    typed.arm = a.arm;
+    typed.command = out;
+    for (int j = 0; j < a.channels; ++j) {
+      const auto k = static_cast<std::size_t>(j);
+      typed.command.target_rad[k] = at_wire_resolution(out.target_rad[k], link::kFollowerPositionPerLsb_rad);
+      typed.command.current_limit_A[k] =
+          at_wire_resolution(out.current_limit_A[k], link::kFollowerCurrentPerLsb_A);
+    }
+    // The actuators follow the command's joints (the gripper is the last channel), through the same map.
+    const int joints = a.channels - 1;
+    a.map.actuator_targets(
+        std::span<const double>(typed.command.target_rad.data(), static_cast<std::size_t>(joints)),
+        typed.command.target_rad[static_cast<std::size_t>(joints)], typed.actuator_target_rad);
+    typed.actuator_count = a.map.config().actuator_count;
+    emit(Bus::kFollower, f, typed);
     ++s.commands_sent;
     a.last_command = out;
   }

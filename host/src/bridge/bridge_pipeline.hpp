@@ -5,11 +5,12 @@
 //
 // Per arm: receive -> decode (link::decode) -> validate (LeaderValidator) -> map (core::JointMap: offsets,
 // signs, tandem actuators, gripper) -> safety (SafetyFilter: limits, slew, bumpless engage, staleness hold,
-// latched e-stop) -> encode (link::FollowerCommand) -> send. Each accepted state is stepped at once (no
-// added latency); the safety stage moves each step for the time since the previous one (at most a period),
-// so however the frames come — early, late, bunched — the velocity and acceleration limits hold in wall
-// time. With no leader state for 1.5 periods the arm steps without a target (the hold, the ramp's progress,
-// and the staleness watchdog's clock).
+// latched e-stop) -> encode (link::FollowerCommand) -> send. A follower-bus output carries, next to its
+// frame, the typed command and its actuator targets (FollowerOutput): what the follower sinks take. Each
+// accepted state is stepped at once (no added latency); the safety stage moves each step for the time since
+// the previous one (at most a period), so however the frames come — early, late, bunched — the velocity and
+// acceleration limits hold in wall time. With no leader state for 1.5 periods the arm steps without a target
+// (the hold, the ramp's progress, and the staleness watchdog's clock).
 //
 // Nothing is commanded to an arm whose follower pose is unknown (no FollowerState yet): its first command
 // would otherwise be a jump to zero. Engaging such an arm is refused and counted.
@@ -35,6 +36,7 @@
 #include "airec/link/follower_link.hpp"
 #include "airec/link/leader_link.hpp"
 #include "bridge/bridge_config.hpp"
+#include "bridge/follower_sink.hpp"
 #include "bridge/leader_validator.hpp"
 #include "bridge/safety_filter.hpp"
 
@@ -45,6 +47,9 @@ enum class Bus : std::uint8_t { kLeader = 0, kFollower = 1, kLogOnly = 2 };
 struct OutputFrame {
   Bus bus = Bus::kFollower;
   hal::CanFrame frame{};
+  // Bus::kFollower: what the frame says, typed, for the follower sinks (follower_sink.hpp), which take it
+  // with the frame and never decode the frame.
+  FollowerOutput follower{};
 };
 
 // Why an engage was refused or an engaged arm was disengaged by the follower's health.
@@ -228,7 +233,7 @@ class BridgePipeline {
   void skip_time(std::uint64_t skipped_ns);
   static void start_clock(ArmRuntime& a, std::uint64_t t_ns);
   void step(ArmRuntime& a, std::uint64_t t_ns, const std::optional<Target>& target);
-  void emit(Bus bus, const hal::CanFrame& frame);
+  void emit(Bus bus, const hal::CanFrame& frame, const FollowerOutput& follower = {});
 
   BridgeConfig config_;
   std::uint64_t period_ns_ = 1'000'000;

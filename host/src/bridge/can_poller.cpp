@@ -30,9 +30,16 @@ CanPoller::~CanPoller() {
 }
 
 void CanPoller::add(CanChannel& channel) {
-  const int fd = channel.readable_fd();
+  add_fd(channel.readable_fd(), channel.name(), &channel);
+}
+
+void CanPoller::add(FollowerSink& sink) {
+  add_fd(sink.readable_fd(), sink.name(), nullptr);
+}
+
+void CanPoller::add_fd(int fd, const std::string& name, CanChannel* channel) {
   if (fd < 0) {
-    throw std::invalid_argument("CanPoller: channel " + channel.name() +
+    throw std::invalid_argument("CanPoller: channel " + name +
                                 " has no file descriptor to wait on; poll it with receive() instead");
   }
   if (count_ == kMaxChannels) {
@@ -42,9 +49,9 @@ void CanPoller::add(CanChannel& channel) {
   event.events = EPOLLIN;
   event.data.u32 = static_cast<std::uint32_t>(count_);
   if (::epoll_ctl(epoll_fd_, EPOLL_CTL_ADD, fd, &event) != 0) {
-    throw std::runtime_error("CanPoller: cannot wait on " + channel.name() + ": " + std::strerror(errno));
+    throw std::runtime_error("CanPoller: cannot wait on " + name + ": " + std::strerror(errno));
   }
-  channels_[count_++] = &channel;
+  channels_[count_++] = channel;
 }
 
 int CanPoller::wait(std::int64_t timeout_ns) {

@@ -10,6 +10,7 @@
 #include <cstdint>
 
 #include "bridge/can_channel.hpp"
+#include "bridge/follower_sink.hpp"
 
 namespace airec::host::bridge {
 
@@ -25,6 +26,8 @@ class CanPoller {
   // Throws std::invalid_argument for a channel without a readable_fd() (those are polled, not waited on) or
   // when kMaxChannels are already added, std::runtime_error if epoll refuses the descriptor.
   void add(CanChannel& channel);
+  // A follower sink's descriptor, on the same terms. ready() does not name it (the loop only waits).
+  void add(FollowerSink& sink);
 
   // Returns how many channels are readable (0: `timeout_ns` passed without a frame; a timeout <= 0 only
   // looks). A signal (EINTR) does not cut the wait short: it resumes with what is left of the timeout. Throws
@@ -36,6 +39,7 @@ class CanPoller {
   std::size_t size() const { return count_; }
 
  private:
+  void add_fd(int fd, const std::string& name, CanChannel* channel);
   int epoll_fd_ = -1;
   std::size_t count_ = 0;
   std::array<CanChannel*, kMaxChannels> channels_{};

@@ -1,9 +1,10 @@
-// The all-Dynamixel follower (`[follower] kind = "dynamixel"`): the bridge's follower bus is a Dynamixel
-// Protocol 2.0 serial bus. Seen by the pipeline as a CanChannel, so the same pipeline drives it: each
-// FollowerCommand becomes one Sync Write of Goal Position to every actuator of the arm (tandem actuators
-// included: actuator angle = sign * joint angle + offset, docs/bridge.md), and the servos' Present Position
-// comes back as FollowerState frames (read at open, then every pose_read_every commands), which the bumpless
-// engage starts from.
+// The all-Dynamixel follower (`[follower] kind = "dynamixel"`): the bridge's follower is a Dynamixel
+// Protocol 2.0 serial bus per arm, a FollowerSink like every follower backend. Each command of its arm
+// becomes one Sync Write of Goal Position to every actuator of the arm: the actuator targets the pipeline
+// mapped (tandem actuators included: actuator angle = sign * joint angle + offset, docs/bridge.md), written
+// as they are — no frame is decoded and no joint map applied here. The servos' Present Position comes back
+// as FollowerState frames (read at open, then every pose_read_every commands), which the bumpless engage
+// starts from.
 //
 // Bring-up (open()), per servo: ping, torque off, Extended Position mode (4: a joint that came back one turn
 // off still maps), Bus Watchdog 0 (clears an expired one), then Goal Position := Present Position and torque
@@ -13,7 +14,8 @@
 //
 // Commands by state (D2 of issue 9): a kDisengaged command writes no Goal Position (torque stays on, each
 // servo holds where it is); every other state writes the command's targets. Either way the pose keeps being
-// read every pose_read_every commands, so the bridge keeps seeing the follower.
+// read every pose_read_every commands, so the bridge keeps seeing the follower. An e-stop output: the servos
+// keep their last goal (they hold).
 //
 // Health (D3): every pose read also reads each servo's Torque Enable, Hardware Error Status and Bus Watchdog
 // (one Sync Read of 64..98). The FollowerState then says truthfully: torque_on only if every servo has
@@ -44,6 +46,7 @@
 #include "airec/link/follower_link.hpp"
 #include "bridge/bridge_config.hpp"
 #include "bridge/can_channel.hpp"
+#include "bridge/follower_sink.hpp"
 
 namespace airec::host::bridge {
 
@@ -61,7 +64,7 @@ struct DynamixelFollowerCounters {
 };
 
 template <hal::ServoBus Bus, hal::MonotonicClock Clock>
-class DynamixelFollower final : public CanChannel {
+class DynamixelFollower final : public FollowerSink {
  public:
   // Replies at 4 Mbit/s take tens of microseconds; 5 ms also covers a servo still at the factory Return
   // Delay (500 us) on a 57.6 kbit/s bus for a short read.
@@ -124,16 +127,15 @@ class DynamixelFollower final : public CanChannel {
   const CanChannelCounters& counters() const override { return counters_; }
   const DynamixelFollowerCounters& dxl_counters() const { return dxl_counters_; }
 
-  // FollowerCommand of our arm: one Sync Write of every actuator's Goal Position. An e-stop frame: the servos
-  // keep their last goal (they hold). Anything else is not for this bus and is accepted silently.
-  bool send(const hal::CanFrame& frame) override {
-    link::FollowerCommand c;
-    if (link::decode(arm_, frame, c) != link::LinkStatus::kOk) return true;
-    if (c.channel_count != channels_) {
+  // A command of our arm: one Sync Write of every actuator's Goal Position, the output's actuator targets.
+  // An e-stop: the servos keep their last goal (they hold). Another arm's command is accepted silently.
+  bool send(const FollowerOutput& out, const hal::CanFrame&) override {
+    if (out.kind != FollowerOutputKind::kCommand || out.arm != arm_) return true;
+    if (out.command.channel_count != channels_ || out.actuator_count != actuators_) {
       ++counters_.tx_dropped;
       return false;
     }
-    if (c.state == link::FollowerCommandState::kDisengaged) {
+    if (out.command.state == link::FollowerCommandState::kDisengaged) {
       ++dxl_counters_.disengaged_commands;
       ++counters_.tx_frames;
       count_command_for_pose_read();
@@ -143,11 +145,9 @@ class DynamixelFollower final : public CanChannel {
     std::array<dxl::SyncWriteEntry, core::kMaxActuators> entries{};
     for (int a = 0; a < actuators_; ++a) {
       const auto k = static_cast<std::size_t>(a);
-      const auto& m = config_.mapping.actuators[k];
-      const int channel = m.joint == core::kGripperJoint ? channels_ - 1 : m.joint;
-      const double angle = m.sign * c.target_rad[static_cast<std::size_t>(channel)] + m.offset_rad;
       dxl::write_le(data[k], 0, 4,
-                    static_cast<std::uint32_t>(core::rad_to_ticks(kFollowerServoAngles, angle)));
+                    static_cast<std::uint32_t>(
+                        core::rad_to_ticks(kFollowerServoAngles, out.actuator_target_rad[k])));
       entries[k] = dxl::SyncWriteEntry{ids_[k], std::span<const std::uint8_t>(data[k].data(), 4)};
     }
     const dxl::EncodeResult e = dxl::encode_sync_write(

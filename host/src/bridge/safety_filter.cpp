@@ -1,6 +1,7 @@
 #include "bridge/safety_filter.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -23,6 +24,13 @@ const char* to_string(BridgeState s) {
   return "unknown";
 }
 
+int first_channel_slower_than_engage(const SafetyConfig& c) {
+  const int channels = std::clamp(c.joint_count, 0, kMaxBridgeJoints);
+  for (int j = 0; j < channels; ++j)
+    if (!(c.engage_speed_rad_s <= c.joints[static_cast<std::size_t>(j)].max_velocity_rad_s)) return j;
+  return -1;
+}
+
 bool SafetyFilter::configure(const SafetyConfig& c) {
   if (c.joint_count < 1 || c.joint_count > kMaxBridgeJoints) return false;
   if (!(c.period_s > 0) || !std::isfinite(c.period_s) || !(c.engage_speed_rad_s > 0) ||
@@ -36,9 +44,10 @@ bool SafetyFilter::configure(const SafetyConfig& c) {
     if (!(l.max_velocity_rad_s > 0) || !(l.max_acceleration_rad_s2 > 0) ||
         !std::isfinite(l.max_velocity_rad_s) || !std::isfinite(l.max_acceleration_rad_s2))
       return false;
-    if (c.engage_speed_rad_s > l.max_velocity_rad_s) return false;
   }
+  if (first_channel_slower_than_engage(c) >= 0) return false;
   config_ = c;
+  configured_ = true;
   state_ = BridgeState::kDisengaged;
   velocity_.fill(0.0);
   have_target_ = false;
@@ -139,6 +148,9 @@ double SafetyFilter::limited_step(int j, double goal, double max_speed, double d
 
 const SafetyCommand& SafetyFilter::step(std::uint64_t now_ns,
                                         const std::optional<std::array<double, kMaxBridgeJoints>>& target) {
+  // The filter assumes a config it accepted (and, in the bridge, one validate(BridgeConfig) passed): it has
+  // no refusal of its own at run time.
+  assert(configured_ && "SafetyFilter::step before configure() accepted a config");
   const int n = config_.joint_count;
   // The time this step may move for: what passed since the last step, at most one period. Frames that come
   // early (or several at once) therefore move the command less, never faster than the limits in wall time;

@@ -67,6 +67,11 @@ struct SafetyCounters {
   std::uint64_t estops = 0;
 };
 
+// The engage-speed rule (the bumpless ramp is never faster than a channel may move): the first channel whose
+// max velocity is below the engage speed, -1 if there is none. Its one definition: configure() refuses by
+// it, and validate(BridgeConfig) reports by it with the arm's key.
+int first_channel_slower_than_engage(const SafetyConfig& config);
+
 class SafetyFilter {
  public:
   // False if the configuration is invalid (limits inverted or non-finite, speeds not positive, ramp speed
@@ -100,6 +105,7 @@ class SafetyFilter {
   const SafetyConfig& config() const { return config_; }
 
  private:
+  bool configured_ = false;  // configure() accepted a config
   double limited_step(int j, double goal_rad, double max_speed_rad_s, double dt_s);
   void hold_follower_pose();  // disengaged: command := the follower's latest pose, at rest
 

@@ -1,7 +1,8 @@
 #include "bridge/sim_follower.hpp"
 
-#include <algorithm>
-#include <cmath>
+#include <memory>
+
+#include "bridge/follower_registry.hpp"
 
 namespace airec::host::bridge {
 
@@ -19,82 +20,30 @@ SimFollowerConfig sim_follower_config_for(const BridgeConfig& c) {
   return s;
 }
 
-SimFollowerChannel::SimFollowerChannel(const SimFollowerConfig& config, std::function<std::uint64_t()> now_ns,
-                                       std::string name)
-    : config_(config), now_ns_(std::move(now_ns)), name_(std::move(name)) {
-  const std::uint64_t now = now_ns_();
-  for (std::size_t i = 0; i < 2; ++i) {
-    arms_[i].pose_rad = config.start_pose_rad[i];
-    arms_[i].target_rad = config.start_pose_rad[i];
-    arms_[i].next_state_ns = now;
-    arms_[i].last_update_ns = now;
-  }
-}
+SimFollowerSink::SimFollowerSink(const SimFollowerConfig& config, std::function<std::uint64_t()> now_ns,
+                                 std::string name)
+    : now_ns_(std::move(now_ns)), name_(std::move(name)), follower_(config, now_ns_()) {}
 
-void SimFollowerChannel::integrate(ArmSim& a, int channels, std::uint64_t now_ns) const {
-  const double dt = static_cast<double>(now_ns - a.last_update_ns) * 1e-9;
-  a.last_update_ns = now_ns;
-  const double max_step = config_.servo_speed_rad_s * dt;
-  for (int j = 0; j < channels; ++j) {
-    const auto k = static_cast<std::size_t>(j);
-    a.pose_rad[k] += std::clamp(a.target_rad[k] - a.pose_rad[k], -max_step, max_step);
-  }
-}
-
-bool SimFollowerChannel::send(const hal::CanFrame& frame) {
+bool SimFollowerSink::send(const FollowerOutput& output, const hal::CanFrame&) {
   ++counters_.tx_frames;
-  const std::uint64_t now = now_ns_();
-  link::Estop estop;
-  if (link::decode(frame, estop) == link::LinkStatus::kOk) {
-    frozen_ = estop.latch;
-    for (std::size_t i = 0; i < 2; ++i)
-      if (frozen_ && config_.arm_enabled[i]) {
-        integrate(arms_[i], config_.channel_count[i], now);
-        arms_[i].target_rad = arms_[i].pose_rad;
-      }
-    return true;
-  }
-  for (std::size_t i = 0; i < 2; ++i) {
-    link::FollowerCommand c;
-    if (!config_.arm_enabled[i] || link::decode(static_cast<link::Arm>(i), frame, c) != link::LinkStatus::kOk)
-      continue;
-    if (c.channel_count != config_.channel_count[i]) return true;  // not a command this follower can take
-    integrate(arms_[i], config_.channel_count[i], now);
-    ++arms_[i].commands;
-    // A follower controller moves only on commands it is meant to follow; disengaged and e-stop hold, and
-    // so does a faulted one. Limp (torque off), it cannot move at all.
-    if (!arms_[i].torque_on || arms_[i].fault) arms_[i].target_rad = arms_[i].pose_rad;
-    if (!frozen_ && arms_[i].torque_on && !arms_[i].fault &&
-        (c.state == link::FollowerCommandState::kEngaging ||
-         c.state == link::FollowerCommandState::kEngaged ||
-         c.state == link::FollowerCommandState::kStaleHold))
-      for (int j = 0; j < c.channel_count; ++j)
-        arms_[i].target_rad[static_cast<std::size_t>(j)] = c.target_rad[static_cast<std::size_t>(j)];
-  }
+  if (output.kind == FollowerOutputKind::kEstop) follower_.estop(output.estop.latch, now_ns_());
+  if (output.kind == FollowerOutputKind::kCommand) follower_.command(output.arm, output.command, now_ns_());
   return true;
 }
 
-bool SimFollowerChannel::receive(ReceivedCanFrame& out) {
+bool SimFollowerSink::receive(ReceivedCanFrame& out) {
   const std::uint64_t now = now_ns_();
-  for (int n = 0; n < 2; ++n) {
-    const auto i = static_cast<std::size_t>((next_arm_ + n) % 2);
-    ArmSim& a = arms_[i];
-    if (!config_.arm_enabled[i] || a.silent || now < a.next_state_ns) continue;
-    a.next_state_ns = now + config_.state_period_ns;
-    integrate(a, config_.channel_count[i], now);
-    link::FollowerState s;
-    s.sequence = ++a.state_sequence;
-    s.torque_on = a.torque_on;
-    s.fault = a.fault;
-    s.channel_count = config_.channel_count[i];
-    s.position_rad = a.pose_rad;
-    if (link::encode(static_cast<link::Arm>(i), s, out.frame) != link::LinkStatus::kOk) continue;
-    out.rx_time_ns = now;
-    next_arm_ = static_cast<int>(i) + 1;
-    ++counters_.rx_frames;
-    return true;
-  }
-  return false;
+  if (!follower_.next_state(now, out.frame)) return false;
+  out.rx_time_ns = now;
+  ++counters_.rx_frames;
+  return true;
+}
+
+FollowerSinks make_sim_follower(const FollowerContext& context) {
+  FollowerSinks sinks;
+  sinks.push_back(
+      std::make_unique<SimFollowerSink>(sim_follower_config_for(context.config), context.now_ns, context.name));
+  return sinks;
 }
 
 }  // namespace airec::host::bridge

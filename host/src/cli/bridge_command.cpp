@@ -1,9 +1,5 @@
 #include "cli/bridge_command.hpp"
 
-#include <signal.h>
-#include <termios.h>
-#include <unistd.h>
-
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -21,12 +17,11 @@
 #include "bridge/bridge_pipeline.hpp"
 #include "bridge/bridge_replay.hpp"
 #include "bridge/candump_log.hpp"
-#include "bridge/dynamixel_follower.hpp"
-#include "bridge/memory_can_channel.hpp"
-#include "bridge/sim_follower.hpp"
-#include "bridge/slcan_channel.hpp"
-#include "bridge/socketcan_channel.hpp"
-#include "dxl/serial_port.hpp"
+#include "bridge/can_bus_open.hpp"
+#include "bridge/follower_registry.hpp"
+#include "bridge/loop_thread.hpp"
+#include "bridge/operator_input.hpp"
+#include "bridge/session_report.hpp"
 
 namespace airec::host {
 namespace {
@@ -48,68 +43,6 @@ struct BridgeOptions {
 struct LoadedConfig {
   BridgeConfig config;
   std::uint64_t identity = 0;
-};
-
-// Kernel receive filters: only the identifiers the pipeline takes reach the socket (the other nodes' traffic
-// on a shared bus costs the real-time thread nothing).
-std::vector<CanReceiveFilter> leader_bus_filters(const BridgeConfig& c) {
-  std::vector<CanReceiveFilter> f{{link::kEstopId, 0x7FF, false}, {link::kBridgeControlId, 0x7FF, false}};
-  for (const ArmBridgeConfig& arm : c.arms)
-    if (arm.enabled)  // the arm's 64 identifiers: base + 0x00 .. base + 0x3F
-      f.push_back({link::kArmBaseId[static_cast<int>(arm.arm)], 0x7C0, false});
-  return f;
-}
-std::vector<CanReceiveFilter> follower_bus_filters(const BridgeConfig& c) {
-  std::vector<CanReceiveFilter> f;
-  for (const ArmBridgeConfig& arm : c.arms)
-    if (arm.enabled)
-      f.push_back({link::follower_frame_id(arm.arm, link::FollowerMessage::kState), 0x7FF, false});
-  return f;
-}
-
-std::unique_ptr<CanChannel> open_can(const CanBusConfig& b, const std::string& log_name,
-                                     std::vector<CanReceiveFilter> filters) {
-  if (b.backend == CanBackend::kSocketCan) {
-    SocketCanOptions o;
-    o.fd = b.fd;
-    o.filters = std::move(filters);
-    // Room for ~100 ms of both arms' states at full rate should the thread ever stall, instead of the
-    // kernel's default (a few dozen FD frames).
-    o.receive_buffer_bytes = 1 << 20;
-    return SocketCanChannel::open(b.interface, o);
-  }
-  SlcanOptions o;
-  o.name = log_name;
-  o.serial_baud = static_cast<std::uint32_t>(b.slcan_serial_baud);
-  o.bitrate_kbit = static_cast<std::uint32_t>(b.slcan_bitrate_kbit);
-  o.fd = b.fd;
-  return std::make_unique<SlcanChannel>(b.interface, o);
-}
-
-// Keys on a terminal, without Enter: the operator's e-stop and engage. Restores the terminal on exit.
-class Keyboard {
- public:
-  Keyboard() {
-    if (!isatty(STDIN_FILENO) || tcgetattr(STDIN_FILENO, &saved_) != 0) return;
-    termios raw = saved_;
-    raw.c_lflag &= static_cast<tcflag_t>(~(ICANON | ECHO));
-    raw.c_cc[VMIN] = 0;
-    raw.c_cc[VTIME] = 1;  // reads return every 100 ms so the thread sees stop
-    active_ = tcsetattr(STDIN_FILENO, TCSANOW, &raw) == 0;
-  }
-  ~Keyboard() {
-    if (active_) tcsetattr(STDIN_FILENO, TCSANOW, &saved_);
-  }
-  bool active() const { return active_; }
-  // The next key, or 0 after 100 ms without one.
-  char key() const {
-    char c = 0;
-    return ::read(STDIN_FILENO, &c, 1) == 1 ? c : 0;
-  }
-
- private:
-  termios saved_{};
-  bool active_ = false;
 };
 
 int run_replay(const LoadedConfig& loaded, const BridgeOptions& o) {
@@ -176,6 +109,8 @@ int run_replay(const LoadedConfig& loaded, const BridgeOptions& o) {
   return diff.empty() ? 0 : 1;
 }
 
+// A live session: the units it is made of, composed. Each says on stderr what went wrong; exit status 1 for
+// a failure at run time (a bus or servo that cannot be opened, a log that lost frames).
 int run_live(const LoadedConfig& loaded, const BridgeOptions& o) {
   // --engage is engage_on_start and nothing else: one mechanism, which the session record carries into the
   // log (a BridgeControl sent as well could come before the follower's pose is known and be refused, which a
@@ -185,158 +120,55 @@ int run_live(const LoadedConfig& loaded, const BridgeOptions& o) {
   BridgePipeline pipeline(config);  // the config was checked; a BridgeConfigError here is still exit 2
   const auto names = log_interface_names(config);
   std::unique_ptr<CanChannel> leader;
-  std::unique_ptr<CanChannel> follower_can;
-  std::unique_ptr<SimFollowerChannel> follower_sim;
-  std::vector<std::unique_ptr<SerialPort>> serial_ports;
-  HostClock clock;
-  std::vector<std::unique_ptr<DynamixelFollower<SerialPort, HostClock>>> follower_dxl;
-  std::vector<CanChannel*> followers;
+  FollowerSinks followers;
+  std::optional<SessionLog> log;
   try {
     leader = open_can(config.leader_bus, names[0], leader_bus_filters(config));
-    switch (config.follower) {
-      case FollowerKind::kCan:
-        follower_can = open_can(config.follower_bus, names[1], follower_bus_filters(config));
-        followers.push_back(follower_can.get());
-        break;
-      case FollowerKind::kSim:
-        follower_sim =
-            std::make_unique<SimFollowerChannel>(sim_follower_config_for(config), monotonic_now_ns, names[1]);
-        followers.push_back(follower_sim.get());
-        break;
-      case FollowerKind::kDynamixel:
-        for (std::size_t k = 0; k < 2; ++k) {
-          const ArmBridgeConfig& arm = config.arms[k];
-          if (!arm.enabled) continue;
-          auto port = std::make_unique<SerialPort>();
-          if (!port->open(arm.dynamixel.device, static_cast<std::uint32_t>(arm.dynamixel.baud)))
-            throw std::runtime_error(port->error());
-          auto dxl = std::make_unique<DynamixelFollower<SerialPort, HostClock>>(*port, clock, arm.arm, arm,
-                                                                                names[1]);
-          dxl->open();
-          followers.push_back(dxl.get());
-          serial_ports.push_back(std::move(port));
-          follower_dxl.push_back(std::move(dxl));
-        }
-        break;
-    }
+    followers = make_follower_sinks(FollowerContext{config, names[1]});
+    if (!o.log_path.empty()) log.emplace(o.log_path, names, SessionRecord{config.engage_on_start, loaded.identity});
   } catch (const std::exception& e) {
     std::cerr << "airec bridge: " << e.what() << "\n";
     return 1;
   }
 
-  std::unique_ptr<CandumpLogWriter> log_writer;
-  std::unique_ptr<CandumpRecorder> recorder;
-  std::string log_path;
-  if (!o.log_path.empty()) {
-    try {
-      // Never over an earlier session (a service with a fixed --log path restarts onto the same name).
-      log_writer = create_session_log(o.log_path, std::vector<std::string>(names.begin(), names.end()),
-                                      std::time(nullptr), log_path);
-    } catch (const std::exception& e) {
-      std::cerr << "airec bridge: " << e.what() << "\n";
-      return 1;
-    }
-    if (log_path != o.log_path)
-      std::cerr << "airec bridge: " << o.log_path
-                << " exists (an earlier session, kept): this session's log is " << log_path << "\n";
-    recorder = std::make_unique<CandumpRecorder>(*log_writer,
-                                                 SessionRecord{config.engage_on_start, loaded.identity});
-  }
-
-  // Signals are taken by this thread only (sigtimedwait below): every other thread blocks them.
-  sigset_t signals;
-  sigemptyset(&signals);
-  for (int s : {SIGINT, SIGTERM, SIGUSR1, SIGUSR2}) sigaddset(&signals, s);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-
-  BridgeLoop loop(pipeline, *leader, followers, recorder.get(), config.period_s, config.realtime.busy_poll);
-  // Two flags: `quit` is the operator's (q, SIGINT, SIGTERM, --duration), `stop` the loop's. The loop runs on
-  // until the exit report has been taken from it: a loop already stopped answers no report.
+  const OperatorSignals signals;  // before any thread starts: only signals.wait() takes them
+  std::vector<FollowerSink*> sinks;
+  for (const auto& f : followers) sinks.push_back(f.get());
+  BridgeLoop loop(pipeline, *leader, sinks, log ? log->recorder() : nullptr, config.period_s,
+                  config.realtime.busy_poll);
+  // Two flags: `quit` is the operator's (q, SIGINT, SIGTERM, --duration), the loop thread's stop its own. The
+  // loop runs on until the exit report has been taken from it: a loop already stopped answers no report.
+  LoopThread rt(loop, config.realtime);
   std::atomic<bool> quit{false};
-  std::atomic<bool> stop{false};
-  std::thread rt([&] {
-    for (const std::string& w : make_thread_realtime(config.realtime.fifo_priority, config.realtime.cpu,
-                                                     config.realtime.lock_memory))
-      std::cerr << "airec bridge: warning: " << w << "\n";
-    loop.run(stop);
-  });
-
-  std::optional<Keyboard> keyboard;
-  std::thread keys;
-  if (o.keyboard) {
-    keyboard.emplace();
-    if (keyboard->active()) {
-      std::cerr << "airec bridge: keys: e or space = E-STOP, r = reset e-stop, g = engage, d = disengage, q "
-                   "= quit\n";
-      keys = std::thread([&] {
-        while (!quit.load()) {
-          switch (keyboard->key()) {
-            case 'e':
-            case ' ':
-              loop.request_estop();
-              break;
-            case 'r':
-              loop.request_estop_reset();
-              break;
-            case 'g':
-              loop.request_engage();
-              break;
-            case 'd':
-              loop.request_disengage();
-              break;
-            case 'q':
-              quit = true;
-              break;
-            default:
-              break;
-          }
-        }
-      });
-    }
-  }
+  OperatorKeys keys(loop, quit, o.keyboard);
   std::cerr << "airec bridge: running (" << names[0] << " -> " << names[1]
             << "); SIGUSR2 = e-stop, SIGUSR1 = "
             << "report now, SIGINT/SIGTERM = stop\n";
 
-  const std::array<bool, 2> arms_enabled{config.arms[0].enabled, config.arms[1].enabled};
-  const std::array<std::string, 2> follower_names{names[1],
-                                                  follower_dxl.size() > 1 ? names[1] : std::string()};
+  SessionReporter reporter(loop, config, names, sinks.size());
   const auto start = std::chrono::steady_clock::now();
-  auto next_report = start + std::chrono::duration<double>(config.stats_period_s);
-  auto report = [&] {
-    LoopReport r;
-    // A generous wait: under emulation (the VM tests) the loop may take a while to answer.
-    if (loop.take_report(r, 1000))
-      std::cerr << format_report(r, arms_enabled, names[0], follower_names);
-    else
-      std::cerr << "airec bridge: the loop did not answer the report request within 1 s\n";
-  };
   while (!quit.load()) {
-    const timespec wait{0, 100'000'000};
-    const int sig = sigtimedwait(&signals, nullptr, &wait);
-    if (sig == SIGINT || sig == SIGTERM) quit = true;
-    if (sig == SIGUSR2) loop.request_estop();
-    if (sig == SIGUSR1) report();
-    const auto now = std::chrono::steady_clock::now();
-    if (config.stats_period_s > 0 && now >= next_report) {
-      report();
-      next_report += std::chrono::duration<double>(config.stats_period_s);
+    switch (signals.wait(100'000'000)) {
+      case OperatorSignals::Event::kStop:
+        quit = true;
+        break;
+      case OperatorSignals::Event::kEstop:
+        loop.request_estop();
+        break;
+      case OperatorSignals::Event::kReport:
+        reporter.report();
+        break;
+      case OperatorSignals::Event::kNone:
+        break;
     }
+    const auto now = std::chrono::steady_clock::now();
+    reporter.on_time(now);
     if (o.duration_s > 0 && now - start >= std::chrono::duration<double>(o.duration_s)) quit = true;
   }
-  report();  // the exit report, while the loop still answers
-  stop = true;
-  rt.join();
-  if (keys.joinable()) keys.join();
-  if (log_writer) {
-    log_writer->close();
-    std::cerr << "airec bridge: log " << log_path << ": " << log_writer->written() << " frames written, "
-              << log_writer->dropped() << " dropped";
-    if (log_writer->write_failures()) std::cerr << ", write errors: " << log_writer->write_error();
-    std::cerr << "\n";
-    if (log_writer->dropped() || log_writer->write_failures()) return 1;
-  }
-  return 0;
+  reporter.report();  // the exit report, while the loop still answers
+  rt.stop();
+  keys.join();
+  return log && !log->close_and_report() ? 1 : 0;
 }
 
 int run_bridge(const BridgeOptions& o) {

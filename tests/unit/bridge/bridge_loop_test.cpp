@@ -34,9 +34,9 @@ TEST(BridgeLoop, RelaysALiveSessionAndItsRecordingReplaysIdentically) {
     pose.fill(0.15);
     pose[8] = 0.4;
   }
-  SimFollowerChannel follower(sim, monotonic_now_ns);
+  SimFollowerSink follower(sim, monotonic_now_ns);
   MemoryRecorder recorder(200'000);
-  CanChannel* followers[] = {&follower};
+  FollowerSink* followers[] = {&follower};
   BridgeLoop loop(pipeline, leader_link.a(), followers, &recorder, config.period_s);
 
   std::atomic<bool> stop{false};

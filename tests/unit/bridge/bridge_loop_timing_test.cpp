@@ -37,16 +37,17 @@ struct SentCommand {
   double target0_rad = 0.0;
 };
 
-// Forwards to a channel and notes, for the left arm's FollowerCommands, when each was sent and what it said.
-class SendTimingChannel final : public CanChannel {
+// Forwards to a follower and notes, for the left arm's FollowerCommands, when each was sent and what its
+// frame said (decoded here: the test reads the wire, as a CAN follower would).
+class SendTimingChannel final : public FollowerSink {
  public:
-  explicit SendTimingChannel(CanChannel& inner) : inner_(inner) { sent.reserve(100'000); }
+  explicit SendTimingChannel(FollowerSink& inner) : inner_(inner) { sent.reserve(100'000); }
   const std::string& name() const override { return inner_.name(); }
-  bool send(const hal::CanFrame& frame) override {
+  bool send(const FollowerOutput& output, const hal::CanFrame& frame) override {
     link::FollowerCommand c;
     if (link::decode(Arm::kLeft, frame, c) == link::LinkStatus::kOk)
       sent.push_back(SentCommand{monotonic_now_ns(), c.state, c.target_rad[0]});
-    return inner_.send(frame);
+    return inner_.send(output, frame);
   }
   bool receive(ReceivedCanFrame& out) override { return inner_.receive(out); }
   int readable_fd() const override { return inner_.readable_fd(); }
@@ -55,7 +56,7 @@ class SendTimingChannel final : public CanChannel {
   std::vector<SentCommand> sent;  // read after the loop thread has stopped
 
  private:
-  CanChannel& inner_;
+  FollowerSink& inner_;
 };
 
 // The leader bus as the loop sees it, with a receive() that blocks once for stall_next_ms when asked: the
@@ -134,10 +135,10 @@ TEST(BridgeLoopTiming, AfterAStallTheCommandMovesWithinTheVelocityLimitPerSendTi
   BridgePipeline pipeline(config);
   MemoryCanLink leader_link("can0", "leader-sim");
   StallingChannel leader(leader_link.a());
-  SimFollowerChannel sim_follower(follower_at(0.15), monotonic_now_ns);
+  SimFollowerSink sim_follower(follower_at(0.15), monotonic_now_ns);
   SendTimingChannel follower(sim_follower);
   MemoryRecorder recorder(200'000);
-  CanChannel* followers[] = {&follower};
+  FollowerSink* followers[] = {&follower};
   BridgeLoop loop(pipeline, leader, followers, &recorder, config.period_s);
   std::atomic<bool> stop{false};
   std::thread bridge([&] { loop.run(stop); });
@@ -241,10 +242,10 @@ TEST(BridgeLoopTiming, WallClockStepsBothWaysChangeNothing) {
   // The leader channel stamps with the stepping wall clock: the stamps of a SocketCAN channel whose kernel
   // stamp conversion was fooled. The loop must not take its control time from them.
   MemoryCanLink leader_link("can0", "leader-sim", stepped_wall_ns);
-  SimFollowerChannel sim_follower(follower_at(0.15), monotonic_now_ns);
+  SimFollowerSink sim_follower(follower_at(0.15), monotonic_now_ns);
   SendTimingChannel follower(sim_follower);
   MemoryRecorder recorder(200'000);
-  CanChannel* followers[] = {&follower};
+  FollowerSink* followers[] = {&follower};
   LoopClocks clocks;
   clocks.wall_ns = stepped_wall_ns;
   const std::uint64_t wall_at_start_ns = wall_now_ns();

@@ -332,7 +332,7 @@ TEST(BridgePipelineSafety, TheSimulatedFollowerReportsItsHealthAndThePipelineAct
   config.follower = FollowerKind::kSim;
   config.engage_on_start = true;
   std::uint64_t now = 0;
-  SimFollowerChannel sim(sim_follower_config_for(config), [&now] { return now; });
+  SimFollowerSink sim(sim_follower_config_for(config), [&now] { return now; });
   BridgePipeline p(config);
   std::uint16_t seq = 0;
   auto run_ms = [&](int ms) {
@@ -341,11 +341,11 @@ TEST(BridgePipelineSafety, TheSimulatedFollowerReportsItsHealthAndThePipelineAct
       ReceivedCanFrame rx;
       while (sim.receive(rx)) p.on_frame(Bus::kFollower, rx.frame, rx.rx_time_ns);
       p.advance_to(now, [&sim](const OutputFrame& o, std::uint64_t) {
-        if (o.bus == Bus::kFollower) sim.send(o.frame);
+        if (o.bus == Bus::kFollower) sim.send(o.follower, o.frame);
       });
       p.on_frame(Bus::kLeader, leader_frame(Arm::kLeft, ++seq, 0.2), now);
       for (const OutputFrame& o : p.outputs())
-        if (o.bus == Bus::kFollower) sim.send(o.frame);
+        if (o.bus == Bus::kFollower) sim.send(o.follower, o.frame);
       p.clear_outputs();
     }
   };

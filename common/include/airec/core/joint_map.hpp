@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <span>
 
 #include "airec/core/types.hpp"
 
@@ -130,10 +131,18 @@ class JointMap {
       out.joint_rad[i] = clamped;
     }
     out.gripper = map_gripper(leader_gripper, out);
+    actuator_targets(std::span<const Scalar>(out.joint_rad.data(), kMaxJoints), out.gripper, out.actuator_rad);
+  }
+
+  // The actuators' angles for follower joint angles joint_rad (index: joint, at least joint_count of them)
+  // and the gripper's command: actuator a = sign_a * (its joint's angle, or the gripper's) + offset_a. What
+  // map() gives in actuator_rad, for joint targets that changed after the map (the bridge's safety stage).
+  void actuator_targets(std::span<const Scalar> joint_rad, Scalar gripper,
+                        std::array<Scalar, kMaxActuators>& actuator_rad) const {
     for (int a = 0; a < config_.actuator_count; ++a) {
       const auto& e = config_.actuators[static_cast<std::size_t>(a)];
-      const Scalar joint = e.joint == kGripperJoint ? out.gripper : out.joint_rad[e.joint];
-      out.actuator_rad[static_cast<std::size_t>(a)] = e.sign * joint + e.offset_rad;
+      const Scalar joint = e.joint == kGripperJoint ? gripper : joint_rad[static_cast<std::size_t>(e.joint)];
+      actuator_rad[static_cast<std::size_t>(a)] = e.sign * joint + e.offset_rad;
     }
   }
 

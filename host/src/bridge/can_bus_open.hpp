@@ -1,0 +1,24 @@
+// Opening the bridge's CAN buses from the configuration (SocketCAN or an slcan adapter), with the kernel
+// receive filters of each bus: before the real-time loop starts, so these may allocate and throw.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bridge/bridge_config.hpp"
+#include "bridge/can_channel.hpp"
+#include "bridge/socketcan_channel.hpp"
+
+namespace airec::host::bridge {
+
+// Kernel receive filters: only the identifiers the pipeline takes reach the socket (the other nodes' traffic
+// on a shared bus costs the real-time thread nothing).
+std::vector<CanReceiveFilter> leader_bus_filters(const BridgeConfig& c);
+std::vector<CanReceiveFilter> follower_bus_filters(const BridgeConfig& c);
+
+// Throws std::runtime_error (the interface or device and why) when the bus cannot be opened.
+std::unique_ptr<CanChannel> open_can(const CanBusConfig& b, const std::string& log_name,
+                                     std::vector<CanReceiveFilter> filters);
+
+}  // namespace airec::host::bridge
