@@ -1,5 +1,6 @@
 // Proof that the bridge's real-time I/O calls do not allocate: CandumpLogWriter::log(), SlcanChannel::send()
-// and SlcanChannel::receive() are run 10^5 / 10^4 times each while every operator new / malloc / calloc /
+// and SlcanChannel::receive(), the simulated follower sink and the Dynamixel follower sink (send, with its
+// pose reads, and receive) are run 10^5 / 10^4 times each while every operator new / malloc / calloc /
 // realloc of the calling thread is counted (the log's writer thread and the fake adapter may allocate: they
 // are not the real-time thread). Set-up (opening, constructing) is outside the count.
 #include <poll.h>
@@ -17,6 +18,7 @@
 #include "allocation_counter.hpp"
 #include "bridge/bridge_pipeline.hpp"
 #include "bridge/candump_log.hpp"
+#include "bridge/dynamixel_follower.hpp"
 #include "bridge/memory_can_channel.hpp"
 #include "bridge/sim_follower.hpp"
 #include "bridge/slcan_channel.hpp"
@@ -70,6 +72,50 @@ class Responder {
   std::string path_;
   std::atomic<bool> stop_{false};
   std::thread thread_;
+};
+
+// A Dynamixel bus of servos that always answer (no allocation of its own, so any count is the follower's):
+// a Sync Read gets one status per id (Present Position 2048, or a health block with torque on), a Write one
+// empty status, a Sync Write nothing.
+class AnsweringServoBus {
+ public:
+  bool send(std::span<const std::uint8_t> tx) {
+    if (tx.size() < 10) return true;
+    const std::uint8_t instruction = tx[7];
+    if (instruction == 0x03) return queue_status(tx[4], {});  // Write
+    if (instruction != 0x82 || tx.size() < 14) return true;   // Sync Read: address, length, ids, CRC
+    const std::size_t length = static_cast<std::size_t>(tx[10] | (tx[11] << 8));
+    std::array<std::uint8_t, 64> params{};
+    if (length == 4) params[1] = 0x08;  // 2048, little-endian
+    else params[0] = 1;                 // Torque Enable on, no hardware error, watchdog running
+    for (std::size_t i = 12; i + 2 < tx.size(); ++i)
+      if (!queue_status(tx[i], std::span<const std::uint8_t>(params.data(), std::min(length, params.size()))))
+        return false;
+    return true;
+  }
+  std::size_t receive(std::span<std::uint8_t> rx, std::uint64_t) {
+    std::size_t n = 0;
+    while (n < rx.size() && head_ < tail_) rx[n++] = queue_[head_++];
+    return n;
+  }
+  std::uint32_t baud_rate() const { return 4'000'000; }
+
+ private:
+  bool queue_status(std::uint8_t id, std::span<const std::uint8_t> params) {
+    if (head_ == tail_) head_ = tail_ = 0;
+    const auto r = dxl::encode_status(id, 0, params, std::span<std::uint8_t>(queue_).subspan(tail_));
+    if (!r.ok()) return false;
+    tail_ += r.size_bytes;
+    return true;
+  }
+  std::array<std::uint8_t, 4096> queue_{};
+  std::size_t head_ = 0, tail_ = 0;
+};
+static_assert(hal::ServoBus<AnsweringServoBus>);
+
+struct CountingClock {
+  std::uint64_t t = 0;
+  std::uint64_t now_ns() { return t += 1000; }
 };
 
 }  // namespace
@@ -172,6 +218,47 @@ int main() {
         static_cast<long>(pipeline.stats().arms[0].leader_frames + pipeline.stats().arms[1].leader_frames),
         commands, in_pipeline);
     failures += in_pipeline != 0 || commands < 90'000;
+  }
+  {
+    // The Dynamixel follower sink per step: the pipeline's typed commands (two joints and the gripper on
+    // four servos, a tandem pair), one Sync Write each, a pose and health read every 10, their FollowerStates.
+    ArmBridgeConfig arm = testing::test_arm_config(link::Arm::kLeft);
+    arm.mapping.joint_count = 2;
+    arm.safety.joint_count = 3;
+    arm.mapping.actuator_count = 4;
+    arm.mapping.actuators[0] = {0, 1.0, 0.0};
+    arm.mapping.actuators[1] = {0, -1.0, 0.0};
+    arm.mapping.actuators[2] = {1, 1.0, 0.1};
+    arm.mapping.actuators[3] = {core::kGripperJoint, 1.0, 0.0};
+    arm.dynamixel.actuator_count = 4;
+    arm.dynamixel.ids = {1, 2, 3, 4};
+    AnsweringServoBus bus;
+    CountingClock clock;
+    // Not open()ed: bring-up's pings and confirmed reads are set-up, not the per-step path measured here.
+    DynamixelFollower<AnsweringServoBus, CountingClock> follower(bus, clock, link::Arm::kLeft, arm, "dxl", 10);
+    FollowerOutput out;
+    out.kind = FollowerOutputKind::kCommand;
+    out.command.state = link::FollowerCommandState::kEngaged;
+    out.command.channel_count = 3;
+    out.actuator_count = 4;
+    const hal::CanFrame no_frame{};
+    long written = 0, states = 0;
+    const long in_dxl = count([&] {
+      ReceivedCanFrame rx;
+      for (int i = 0; i < 100'000; ++i) {
+        const double q = 0.3 * std::sin(i * 1e-3);
+        out.command.target_rad = {q, -q, 0.4};
+        out.actuator_target_rad = {q, -q, -q + 0.1, 0.4};
+        written += follower.send(out, no_frame) ? 1 : 0;
+        while (follower.receive(rx)) ++states;
+      }
+    });
+    std::printf("DynamixelFollower (send, pose reads, receive): %ld commands, %llu sync writes, %ld states, "
+                "%llu incomplete reads, %ld allocations\n",
+                written, static_cast<unsigned long long>(follower.dxl_counters().sync_writes), states,
+                static_cast<unsigned long long>(follower.dxl_counters().incomplete_pose_reads), in_dxl);
+    failures += in_dxl != 0 || follower.dxl_counters().sync_writes != 100'000 || states < 10'000 ||
+                follower.dxl_counters().incomplete_pose_reads != 0;
   }
   if (failures) {
     std::fprintf(stderr, "FAIL: a real-time bridge I/O call allocated or lost frames\n");
