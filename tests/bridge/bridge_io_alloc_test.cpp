@@ -86,8 +86,10 @@ class AnsweringServoBus {
     if (instruction != 0x82 || tx.size() < 14) return true;   // Sync Read: address, length, ids, CRC
     const std::size_t length = static_cast<std::size_t>(tx[10] | (tx[11] << 8));
     std::array<std::uint8_t, 64> params{};
-    if (length == 4) params[1] = 0x08;  // 2048, little-endian
-    else params[0] = 1;                 // Torque Enable on, no hardware error, watchdog running
+    if (length == 4)
+      params[1] = 0x08;  // 2048, little-endian
+    else
+      params[0] = 1;  // Torque Enable on, no hardware error, watchdog running
     for (std::size_t i = 12; i + 2 < tx.size(); ++i)
       if (!queue_status(tx[i], std::span<const std::uint8_t>(params.data(), std::min(length, params.size()))))
         return false;
@@ -192,7 +194,9 @@ int main() {
     link::LeaderState s;
     s.app_state = link::LeaderAppState::kRunning;
     long commands = 0;
-    auto sink = [&](const OutputFrame& o, std::uint64_t) { commands += follower.send(o.follower, o.frame) ? 1 : 0; };
+    auto sink = [&](const OutputFrame& o, std::uint64_t) {
+      commands += follower.send(o.follower, o.frame) ? 1 : 0;
+    };
     const long in_pipeline = count([&] {
       ReceivedCanFrame rx;
       for (int i = 0; i < 100'000; ++i) {
@@ -221,7 +225,8 @@ int main() {
   }
   {
     // The Dynamixel follower sink per step: the pipeline's typed commands (two joints and the gripper on
-    // four servos, a tandem pair), one Sync Write each, a pose and health read every 10, their FollowerStates.
+    // four servos, a tandem pair), one Sync Write each, a pose and health read every 10, their
+    // FollowerStates.
     ArmBridgeConfig arm = testing::test_arm_config(link::Arm::kLeft);
     arm.mapping.joint_count = 2;
     arm.safety.joint_count = 3;
@@ -235,7 +240,8 @@ int main() {
     AnsweringServoBus bus;
     CountingClock clock;
     // Not open()ed: bring-up's pings and confirmed reads are set-up, not the per-step path measured here.
-    DynamixelFollower<AnsweringServoBus, CountingClock> follower(bus, clock, link::Arm::kLeft, arm, "dxl", 10);
+    DynamixelFollower<AnsweringServoBus, CountingClock> follower(bus, clock, link::Arm::kLeft, arm, "dxl",
+                                                                 10);
     FollowerOutput out;
     out.kind = FollowerOutputKind::kCommand;
     out.command.state = link::FollowerCommandState::kEngaged;
@@ -253,10 +259,11 @@ int main() {
         while (follower.receive(rx)) ++states;
       }
     });
-    std::printf("DynamixelFollower (send, pose reads, receive): %ld commands, %llu sync writes, %ld states, "
-                "%llu incomplete reads, %ld allocations\n",
-                written, static_cast<unsigned long long>(follower.dxl_counters().sync_writes), states,
-                static_cast<unsigned long long>(follower.dxl_counters().incomplete_pose_reads), in_dxl);
+    std::printf(
+        "DynamixelFollower (send, pose reads, receive): %ld commands, %llu sync writes, %ld states, "
+        "%llu incomplete reads, %ld allocations\n",
+        written, static_cast<unsigned long long>(follower.dxl_counters().sync_writes), states,
+        static_cast<unsigned long long>(follower.dxl_counters().incomplete_pose_reads), in_dxl);
     failures += in_dxl != 0 || follower.dxl_counters().sync_writes != 100'000 || states < 10'000 ||
                 follower.dxl_counters().incomplete_pose_reads != 0;
   }

@@ -206,8 +206,8 @@ TEST(DynamixelFollower, WritesExactlyTheActuatorTargetsThePipelineMappedAndNever
   config.engage_on_start = true;
   const auto& actuators = config.arms[0].mapping.actuators;
   BridgePipeline pipeline(config);
-  DynamixelFollower<sim::SimServoBus, sim::World> follower(rig.bus, rig.world, link::Arm::kLeft, config.arms[0],
-                                                           "dxl-test", 10);
+  DynamixelFollower<sim::SimServoBus, sim::World> follower(rig.bus, rig.world, link::Arm::kLeft,
+                                                           config.arms[0], "dxl-test", 10);
   follower.open();
 
   hal::CanFrame decoy;
@@ -226,7 +226,8 @@ TEST(DynamixelFollower, WritesExactlyTheActuatorTargetsThePipelineMappedAndNever
     link::FollowerCommand wire;
     ASSERT_EQ(link::decode(link::Arm::kLeft, o.frame, wire), link::LinkStatus::kOk);
     for (int j = 0; j < 3; ++j)
-      EXPECT_EQ(out.command.target_rad[static_cast<std::size_t>(j)], wire.target_rad[static_cast<std::size_t>(j)]);
+      EXPECT_EQ(out.command.target_rad[static_cast<std::size_t>(j)],
+                wire.target_rad[static_cast<std::size_t>(j)]);
     // ...and its actuator targets are the mapping's: sign * joint (or gripper) + offset.
     ASSERT_EQ(out.actuator_count, 4);
     for (int a = 0; a < 4; ++a) {

@@ -13,7 +13,8 @@ namespace {
 // The serial port and the follower on it, owned together (the follower holds the port by reference).
 class SerialDynamixelFollower final : public FollowerSink {
  public:
-  SerialDynamixelFollower(std::unique_ptr<SerialPort> port, const ArmBridgeConfig& arm, const std::string& name)
+  SerialDynamixelFollower(std::unique_ptr<SerialPort> port, const ArmBridgeConfig& arm,
+                          const std::string& name)
       : port_(std::move(port)), follower_(*port_, clock_, arm.arm, arm, name) {}
   void open() { follower_.open(); }
 

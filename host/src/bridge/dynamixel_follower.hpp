@@ -145,9 +145,9 @@ class DynamixelFollower final : public FollowerSink {
     std::array<dxl::SyncWriteEntry, core::kMaxActuators> entries{};
     for (int a = 0; a < actuators_; ++a) {
       const auto k = static_cast<std::size_t>(a);
-      dxl::write_le(data[k], 0, 4,
-                    static_cast<std::uint32_t>(
-                        core::rad_to_ticks(kFollowerServoAngles, out.actuator_target_rad[k])));
+      dxl::write_le(
+          data[k], 0, 4,
+          static_cast<std::uint32_t>(core::rad_to_ticks(kFollowerServoAngles, out.actuator_target_rad[k])));
       entries[k] = dxl::SyncWriteEntry{ids_[k], std::span<const std::uint8_t>(data[k].data(), 4)};
     }
     const dxl::EncodeResult e = dxl::encode_sync_write(

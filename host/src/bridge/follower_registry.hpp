@@ -19,7 +19,7 @@ namespace airec::host::bridge {
 // What a backend is made from.
 struct FollowerContext {
   const BridgeConfig& config;
-  std::string name;                            // the follower's name in the log and the report
+  std::string name;                              // the follower's name in the log and the report
   std::uint64_t (*now_ns)() = monotonic_now_ns;  // the bridge's clock (the loop's, before its session shift)
 };
 

@@ -13,8 +13,9 @@ SessionReporter::SessionReporter(BridgeLoop& loop, const BridgeConfig& config,
       leader_name_(names[0]),
       follower_names_{names[1], follower_sinks > 1 ? names[1] : std::string()},
       stats_period_s_(config.stats_period_s),
-      next_report_(std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                          std::chrono::duration<double>(config.stats_period_s))) {}
+      next_report_(std::chrono::steady_clock::now() +
+                   std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                       std::chrono::duration<double>(config.stats_period_s))) {}
 
 void SessionReporter::report() const {
   LoopReport r;

@@ -41,8 +41,8 @@ bool SimFollowerSink::receive(ReceivedCanFrame& out) {
 
 FollowerSinks make_sim_follower(const FollowerContext& context) {
   FollowerSinks sinks;
-  sinks.push_back(
-      std::make_unique<SimFollowerSink>(sim_follower_config_for(context.config), context.now_ns, context.name));
+  sinks.push_back(std::make_unique<SimFollowerSink>(sim_follower_config_for(context.config), context.now_ns,
+                                                    context.name));
   return sinks;
 }
 

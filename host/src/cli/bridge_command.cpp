@@ -16,8 +16,8 @@
 #include "bridge/bridge_loop.hpp"
 #include "bridge/bridge_pipeline.hpp"
 #include "bridge/bridge_replay.hpp"
-#include "bridge/candump_log.hpp"
 #include "bridge/can_bus_open.hpp"
+#include "bridge/candump_log.hpp"
 #include "bridge/follower_registry.hpp"
 #include "bridge/loop_thread.hpp"
 #include "bridge/operator_input.hpp"
@@ -125,7 +125,8 @@ int run_live(const LoadedConfig& loaded, const BridgeOptions& o) {
   try {
     leader = open_can(config.leader_bus, names[0], leader_bus_filters(config));
     followers = make_follower_sinks(FollowerContext{config, names[1]});
-    if (!o.log_path.empty()) log.emplace(o.log_path, names, SessionRecord{config.engage_on_start, loaded.identity});
+    if (!o.log_path.empty())
+      log.emplace(o.log_path, names, SessionRecord{config.engage_on_start, loaded.identity});
   } catch (const std::exception& e) {
     std::cerr << "airec bridge: " << e.what() << "\n";
     return 1;

@@ -20,22 +20,25 @@ TEST(FollowerRegistry, AnUnknownKindFailsNamingTheKnownOnes) {
     make_follower_sinks("canopen", FollowerContext{config, "follower"});
     FAIL() << "an unknown follower kind was accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()), "\"canopen\" is not a follower kind; use \"can\", \"dynamixel\" or \"sim\"");
+    EXPECT_EQ(std::string(e.what()),
+              "\"canopen\" is not a follower kind; use \"can\", \"dynamixel\" or \"sim\"");
   }
   // The configuration's parser refuses it with the same words, at its key.
   try {
     parse_bridge_config("[follower]\nkind = \"canopen\"\n", "t.toml");
     FAIL() << "the parser accepted an unknown follower kind";
   } catch (const BridgeConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("\"canopen\" is not a follower kind; use \"can\", \"dynamixel\" or \"sim\""),
+    EXPECT_NE(std::string(e.what()).find(
+                  "\"canopen\" is not a follower kind; use \"can\", \"dynamixel\" or \"sim\""),
               std::string::npos)
         << e.what();
   }
 }
 
 TEST(FollowerRegistry, EveryKindHasOneBackendAndTheSimulatedOneIsMadeFromTheConfig) {
-  for (const auto& [kind, id] : {std::pair{"can", FollowerKind::kCan}, std::pair{"dynamixel", FollowerKind::kDynamixel},
-                                 std::pair{"sim", FollowerKind::kSim}}) {
+  for (const auto& [kind, id] :
+       {std::pair{"can", FollowerKind::kCan}, std::pair{"dynamixel", FollowerKind::kDynamixel},
+        std::pair{"sim", FollowerKind::kSim}}) {
     const FollowerBackend* b = find_follower_backend(kind);
     ASSERT_NE(b, nullptr) << kind;
     EXPECT_EQ(b->id, id) << kind;

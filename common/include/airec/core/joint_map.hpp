@@ -131,7 +131,8 @@ class JointMap {
       out.joint_rad[i] = clamped;
     }
     out.gripper = map_gripper(leader_gripper, out);
-    actuator_targets(std::span<const Scalar>(out.joint_rad.data(), kMaxJoints), out.gripper, out.actuator_rad);
+    actuator_targets(std::span<const Scalar>(out.joint_rad.data(), kMaxJoints), out.gripper,
+                     out.actuator_rad);
   }
 
   // The actuators' angles for follower joint angles joint_rad (index: joint, at least joint_count of them)
