@@ -2,7 +2,8 @@
 // DxlJointBus + HostLink, as host::LeaderSession runs it: sim_hal's XM430 servos answering real Dynamixel
 // bytes on the MuJoCo leader arm, held and moved by sim_hal's simulated operator) → its CAN frames on the
 // leader bus → the real bridge pipeline (config/bridge.toml through the real parser) → the follower bus →
-// the simulated follower (host::bridge::SimFollowerChannel), whose FollowerStates go back to the pipeline.
+// the simulated follower (host::bridge::SimFollowerSink, sim_hal's follower controller), whose FollowerStates
+// go back to the pipeline.
 // Both buses carry frames with their CAN FD bit time, one frame on a bus at a time, the lowest identifier
 // first when several wait (arbitration), none preempted.
 //
@@ -93,10 +94,13 @@ class TimedCanWire {
     Node from;
     std::uint64_t sent_ns;  // handed to the controller
     std::uint64_t end_ns;   // its last bit: received by the others
+    // What the bridge's pipeline handed the follower sinks with this frame (its frames on the follower bus).
+    host::bridge::FollowerOutput output{};
   };
 
-  void send(const hal::CanFrame& f, Node from, std::uint64_t now_ns) {
-    waiting_.push_back({f, from, now_ns, 0});
+  void send(const hal::CanFrame& f, Node from, std::uint64_t now_ns,
+            const host::bridge::FollowerOutput& output = {}) {
+    waiting_.push_back({f, from, now_ns, 0, output});
     if (!on_wire_) start_next(now_ns);
   }
   // When the frame on the wire ends (max when the bus is idle).
@@ -291,7 +295,7 @@ class WholeChain {
   void on_follower_bus(const TimedCanWire<FollowerNode>::Delivery& d) {
     if (d.from == FollowerNode::kFollower) return to_pipeline(Bus::kFollower, d.frame, d.end_ns);
     const std::uint64_t before = follower_.commands_taken(kArm);
-    follower_.send(d.frame);
+    follower_.send(d.output, d.frame);
     if (link::Estop e; link::decode(d.frame, e) == link::LinkStatus::kOk)
       follower_estops_.emplace_back(d.end_ns, e);
     link::FollowerCommand c;
@@ -319,7 +323,7 @@ class WholeChain {
       case Bus::kLeader:
         return leader_bus_.send(o.frame, LeaderNode::kBridge, t_ns);
       case Bus::kFollower:
-        return follower_bus_.send(o.frame, FollowerNode::kBridge, t_ns);
+        return follower_bus_.send(o.frame, FollowerNode::kBridge, t_ns, o.follower);
       case Bus::kLogOnly: {
         link::RawTargetRecord r;
         if (link::decode(kArm, o.frame, r) == link::LinkStatus::kOk) raw_by_sequence_[r.sequence] = r;
@@ -339,7 +343,7 @@ class WholeChain {
   BridgePipeline pipeline_{config_};
   std::uint64_t event_ns_ =
       session_.world().now_ns();  // the time of the event being run: the follower's clock
-  host::bridge::SimFollowerChannel follower_;
+  host::bridge::SimFollowerSink follower_;
   std::uint64_t next_follower_report_ns_ = event_ns_;
   std::uint64_t next_tick_ns_ = session_.world().now_ns() + 1'000'000;  // LeaderSession's schedule
   std::vector<Published> published_;

@@ -1,6 +1,7 @@
 // The bridge's real-time loop: sleeps until a frame arrives or the pipeline's next deadline, takes every
-// waiting frame from the leader and follower channels in receive-timestamp order, runs the pipeline, sends
-// what it produced, and records inputs and outputs for the log. It runs on one thread (run()); other
+// waiting frame from the leader channel and the follower sinks in receive-timestamp order, runs the
+// pipeline, sends what it produced (leader-bus frames to the leader channel, follower outputs, typed and
+// encoded, to every follower sink), and records inputs and outputs for the log. It runs on one thread (run()); other
 // threads talk to it only through atomics (local e-stop/engage requests, stop) and a snapshot of its
 // statistics taken under a lock it only ever try-locks. Nothing here allocates once run() has started.
 //
@@ -29,6 +30,8 @@
 
 #include "bridge/any_can_port.hpp"
 #include "bridge/bridge_pipeline.hpp"
+#include "bridge/can_channel.hpp"
+#include "bridge/follower_sink.hpp"
 
 namespace airec::host::bridge {
 
@@ -103,9 +106,9 @@ struct LoopClocks {
 
 class BridgeLoop {
  public:
-  // follower: one channel (a CAN bus, the simulated follower) or one per arm (Dynamixel buses).
+  // follower: one sink (a CAN bus, the simulated follower) or one per arm (Dynamixel buses).
   // busy_poll: look at the channels continuously instead of sleeping (RealtimeConfig::busy_poll).
-  BridgeLoop(BridgePipeline& pipeline, AnyCanPort leader, std::span<const AnyCanPort> follower,
+  BridgeLoop(BridgePipeline& pipeline, AnyCanPort leader, std::span<FollowerSink* const> follower,
              FrameRecorder* recorder, double period_s, bool busy_poll = false, LoopClocks clocks = {});
 
   // The session clock (ns): what the pipeline is fed and the log shows. The leader's time sync is answered
@@ -141,7 +144,7 @@ class BridgeLoop {
 
   BridgePipeline& pipeline_;
   AnyCanPort leader_;
-  std::array<std::optional<AnyCanPort>, 2> follower_{};
+  std::array<FollowerSink*, 2> follower_{};
   int follower_count_ = 0;
   FrameRecorder* recorder_;
   std::uint64_t period_ns_;
