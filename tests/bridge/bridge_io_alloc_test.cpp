@@ -227,16 +227,7 @@ int main() {
     // The Dynamixel follower sink per step: the pipeline's typed commands (two joints and the gripper on
     // four servos, a tandem pair), one Sync Write each, a pose and health read every 10, their
     // FollowerStates.
-    ArmBridgeConfig arm = testing::test_arm_config(link::Arm::kLeft);
-    arm.mapping.joint_count = 2;
-    arm.safety.joint_count = 3;
-    arm.mapping.actuator_count = 4;
-    arm.mapping.actuators[0] = {0, 1.0, 0.0};
-    arm.mapping.actuators[1] = {0, -1.0, 0.0};
-    arm.mapping.actuators[2] = {1, 1.0, 0.1};
-    arm.mapping.actuators[3] = {core::kGripperJoint, 1.0, 0.0};
-    arm.dynamixel.actuator_count = 4;
-    arm.dynamixel.ids = {1, 2, 3, 4};
+    const ArmBridgeConfig arm = testing::dynamixel_follower_arm_config();
     AnsweringServoBus bus;
     CountingClock clock;
     // Not open()ed: bring-up's pings and confirmed reads are set-up, not the per-step path measured here.

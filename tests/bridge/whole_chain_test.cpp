@@ -1,5 +1,5 @@
-// The whole chain in one process, on one virtual clock: the leader application of firmware/app (LeaderApp +
-// DxlJointBus + HostLink, as host::LeaderSession runs it: sim_hal's XM430 servos answering real Dynamixel
+// The whole chain in one process, on one virtual clock: the leader application of firmware/app (its one boot
+// and run sequence, LeaderMain: LeaderApp + DxlJointBus + HostLink, as host::LeaderSession runs it: sim_hal's XM430 servos answering real Dynamixel
 // bytes on the MuJoCo leader arm, held and moved by sim_hal's simulated operator) → its CAN frames on the
 // leader bus → the real bridge pipeline (config/bridge.toml through the real parser) → the follower bus →
 // the simulated follower (host::bridge::SimFollowerSink, sim_hal's follower controller), whose FollowerStates
@@ -9,7 +9,7 @@
 //
 // All the wiring is in WholeChain below; the three tests speak only through its methods (step_ms,
 // leader_joint_rad, follower_pose_rad, follower_target_rad, raise_estop, mute_leader, ...), so that the
-// wiring can move to new seams (sim_hal's timed in-memory CAN bus, the FollowerSink) without touching what
+// wiring can move (to sim_hal's timed in-memory CAN bus should it model arbitration) without touching what
 // the tests assert.
 #include <gtest/gtest.h>
 
@@ -28,7 +28,6 @@
 #include "airec/link/leader_link.hpp"
 #include "airec/sim/can_bus.hpp"
 #include "airec/sim/operator.hpp"
-#include "app/host_link.hpp"
 #include "bridge/bridge_config.hpp"
 #include "bridge/bridge_pipeline.hpp"
 #include "bridge/sim_follower.hpp"
@@ -49,43 +48,20 @@ constexpr int kFollowerChannels = 9;  // 8 joints, then the gripper
 // ---------------------------------------------------------------------------------------------------------
 // Wire time. Both buses run CAN FD at 1 Mbit/s nominal and 5 Mbit/s data (docs/protocol.md, docs/bridge.md:
 // set on the interface by `ip link ... bitrate 1000000 dbitrate 5000000`; the bridge's configuration has no
-// key for it, the adapter's setting is the configuration).
-struct CanBitRates {
-  double nominal_bit_s = 1e6;
-  double data_bit_s = 5e6;
-};
-constexpr CanBitRates kBitRates{};
-
-// The worst-case time one frame holds the bus (ISO 11898-1; docs/protocol.md "Bus load" counts the same
-// bits), n data bytes:
-//  classic:  SOF, id, RTR, IDE, r0, DLC = 19; data 8n; CRC 15 + delimiter; ACK slot + delimiter; EOF 7;
-//            intermission 3: 47 + 8n bits, plus stuff bits, at most one per 4 bits of SOF..CRC (34 + 8n
-//            bits): n = 8: 111 + 24 = 135 bits.
-//  CAN FD:   at the nominal rate SOF, id, RRS, IDE, FDF, res, BRS = 17, ACK slot + delimiter, EOF,
-//            intermission = 12, and up to 4 stuff bits (33 bits); at the data rate (with bit-rate switch)
-//            ESI + DLC = 5, data 8n, stuff count 4, CRC-17 (n <= 16) or CRC-21 with its delimiter, dynamic
-//            stuff bits up to (5 + 8n) / 4, and the fixed stuff bits of the CRC field: one before the stuff
-//            count and one after every 4 bits of stuff count + CRC (6 for CRC-17, 7 for CRC-21; protocol.md
-//            counts 6 for the 64-byte frame, one bit less: this is the upper bound). A 64-byte LeaderState:
-//            33 us + 679 bits / 5 Mbit/s = 168.8 us.
-std::uint64_t worst_case_wire_time_ns(const hal::CanFrame& f, const CanBitRates& rates = kBitRates) {
-  const double n = f.length_bytes;
-  if (!f.fd) {
-    const double bits = 47 + 8 * n + std::floor((34 + 8 * n - 1) / 4);
-    return static_cast<std::uint64_t>(std::ceil(bits / rates.nominal_bit_s * 1e9));
-  }
-  const double crc_bits = f.length_bytes <= 16 ? 17 : 21;
-  const double nominal_bits = 17 + 12 + 4;
-  const double data_bits =
-      5 + 8 * n + 4 + (crc_bits + 1) + std::floor((5 + 8 * n) / 4) + (1 + std::floor((4 + crc_bits - 1) / 4));
-  const double data_rate = f.bit_rate_switch ? rates.data_bit_s : rates.nominal_bit_s;
-  return static_cast<std::uint64_t>(
-      std::ceil((nominal_bits / rates.nominal_bit_s + data_bits / data_rate) * 1e9));
+// key for it, the adapter's setting is the configuration). How long a frame holds the bus is sim_hal's rule
+// (sim::can_frame_duration_ns, the worst case of ISO 11898-1's bit count, checked in its own tests), the same
+// that sim::CanBus's wire time uses: a 64-byte LeaderState with bit-rate switch 169.6 us, a classic 8-byte
+// frame 135 us.
+constexpr sim::CanWireTiming kWireTiming{1'000'000, 5'000'000};
+std::uint64_t worst_case_wire_time_ns(const hal::CanFrame& f) {
+  return sim::can_frame_duration_ns(f, kWireTiming);
 }
 
-// One CAN bus's timing: a frame holds the bus for its wire time; when the bus falls idle the waiting frame
-// with the lowest identifier goes next (arbitration; equal identifiers in the order sent); a frame on the
-// wire is never preempted. Who receives a frame is the caller's business (every node but its sender).
+// One CAN bus's timing: a frame holds the bus for its wire time (above); when the bus falls idle the waiting
+// frame with the lowest identifier goes next (arbitration; equal identifiers in the order sent); a frame on
+// the wire is never preempted. Who receives a frame is the caller's business (every node but its sender).
+// sim::CanBus's wire time sends in the order sent, without arbitration: here three nodes share a bus and the
+// e-stop's identifier must win, so the rig keeps the order itself and takes only the bit time from sim_hal.
 template <typename Node>
 class TimedCanWire {
  public:
@@ -135,14 +111,13 @@ host::bridge::BridgeConfig shipped_config() {
   return host::bridge::load_bridge_config(AIREC_SOURCE_DIR "/config/bridge.toml");
 }
 
-using Link =
-    firmware::HostLink<sim::CanBusPort,
-                       std::remove_reference_t<decltype(std::declval<host::LeaderSession&>().app())>>;
+
 
 // ---------------------------------------------------------------------------------------------------------
-// The rig. Time: the leader session's world clock. Its ticks start every 1 ms; between them (and during a
-// tick, up to the point where HostLink reads and publishes) every event of the buses, the pipeline's
-// deadlines and the follower's reports runs at its own time, in time order.
+// The rig. Time: the leader session's world clock. Its ticks start every 1 ms; between them every event of
+// the buses, the pipeline's deadlines and the follower's reports runs at its own time, in time order. A tick
+// runs whole (LeaderMain's period: the app's tick, then HostLink reads its port and publishes); the bus
+// events that fell inside it run right after it, at their own times.
 class WholeChain {
  public:
   enum class LeaderNode { kLeader, kBridge, kButton };  // the nodes on the leader bus
@@ -243,15 +218,17 @@ class WholeChain {
     leader_bus_.send(f, LeaderNode::kButton, now_ns());
   }
 
-  // Called by the session right after each tick: what happened on the buses during the tick first, then the
-  // leader's host link reads its port and publishes.
+  // Called by the session right after each tick: what happened on the buses during the tick, then what the
+  // leader's host link published at its end.
   void after_leader_tick() {
     const std::uint64_t t = now_ns();
     run_events_until(t);
     const std::uint64_t sample_ns = t - session_.app().loop_statistics().last_tick_ns;
-    link_.after_tick(t);
-    hal::CanFrame f;
-    while (bridge_port_.receive(f)) {
+    // The leader's host link (LeaderMain's, on the session's board) has read its port and published at the
+    // end of the tick; what it sent is taken off the bus side here.
+    hal::ReceivedCanFrame rx;
+    while (bridge_port_.receive(rx)) {
+      const hal::CanFrame& f = rx.frame;
       link::LeaderState s;
       const bool state = link::decode(kArm, f, s) == link::LinkStatus::kOk;
       if (state) published_.push_back({s, sample_ns, t, f, leader_muted_});
@@ -334,10 +311,9 @@ class WholeChain {
 
   host::bridge::BridgeConfig config_;
   host::LeaderSession session_;
-  sim::CanBus leader_can_;  // the leader's CanPort (HostLink) and the bus side the timed wire reads
-  sim::CanBusPort& leader_port_ = leader_can_.add_port();
-  sim::CanBusPort& bridge_port_ = leader_can_.add_port(4096);
-  Link link_{leader_port_, session_.app(), firmware::HostLinkConfig{kArm}};
+  // The bus side of the leader's own CAN port (the session board's in-memory bus, where LeaderMain's
+  // HostLink sends and reads): what the timed wire takes from and delivers to the leader.
+  sim::CanBusPort& bridge_port_ = session_.leader_can().add_port(4096);
   TimedCanWire<LeaderNode> leader_bus_;
   TimedCanWire<FollowerNode> follower_bus_;
   BridgePipeline pipeline_{config_};
@@ -419,7 +395,7 @@ TEST(WholeChain, ALeaderJointMovedByTheOperatorArrivesAtTheFollowerWithinOnePeri
   const std::uint64_t wire_ns = worst_case_wire_time_ns(leader_state_frame) +
                                 worst_case_wire_time_ns(classic8) + worst_case_wire_time_ns(command_frame) +
                                 worst_case_wire_time_ns(other_command);
-  EXPECT_EQ(worst_case_wire_time_ns(leader_state_frame), 168'800u);  // the formula, checked by hand once
+  EXPECT_EQ(worst_case_wire_time_ns(leader_state_frame), 169'600u);  // 34 bits at 1 Mbit/s + 678 at 5
   EXPECT_EQ(worst_case_wire_time_ns(classic8), 135'000u);            // protocol.md's worst case
 
   // Which joint the operator moved most: the one whose arrival is measured on its new values.

@@ -65,12 +65,12 @@ struct BoardRig {
   }
   // The frames the leader's host link sent since the last call, decoded as the bridge decodes them.
   void drain(std::vector<link::LeaderState>& states, std::vector<link::FaultReport>& faults) {
-    hal::CanFrame f;
-    while (host_port.receive(f)) {
+    hal::ReceivedCanFrame rx;
+    while (host_port.receive(rx)) {
       link::LeaderState s;
       link::FaultReport r;
-      if (link::decode(link::Arm::kLeft, f, s) == link::LinkStatus::kOk) states.push_back(s);
-      if (link::decode(link::Arm::kLeft, f, r) == link::LinkStatus::kOk) faults.push_back(r);
+      if (link::decode(link::Arm::kLeft, rx.frame, s) == link::LinkStatus::kOk) states.push_back(s);
+      if (link::decode(link::Arm::kLeft, rx.frame, r) == link::LinkStatus::kOk) faults.push_back(r);
     }
   }
 

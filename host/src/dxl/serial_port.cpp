@@ -92,7 +92,8 @@ int open_raw_serial_fd(const std::string& device, std::uint32_t baud, std::strin
   const int fd = ::open(device.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0) {
     error =
-        device + ": " + std::strerror(errno) + (errno == EACCES ? " (add yourself to group dialout)" : "");
+        device + ": " + std::strerror(errno) +
+        (errno == EACCES ? " (add yourself to group dialout, or install udev/99-airec-dynamixel.rules)" : "");
     return -1;
   }
   termios tio{};
@@ -129,31 +130,9 @@ bool SerialPort::open(const std::string& device, std::uint32_t baud) {
              " is not one of 9600, 57600, 115200, 1000000, 2000000, 3000000, 4000000";
     return false;
   }
-  fd_ = ::open(device.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
-  if (fd_ < 0) {
-    error_ =
-        device + ": " + std::strerror(errno) +
-        (errno == EACCES ? " (add yourself to group dialout, or install udev/99-airec-dynamixel.rules)" : "");
-    return false;
-  }
-  termios tio{};
-  if (tcgetattr(fd_, &tio) != 0) {
-    error_ = device + ": not a serial port (" + std::strerror(errno) + ")";
-    close();
-    return false;
-  }
-  cfmakeraw(&tio);
-  tio.c_cflag |= CLOCAL | CREAD;
-  tio.c_cflag &= ~static_cast<tcflag_t>(CSTOPB | PARENB | CRTSCTS);
-  tio.c_cc[VMIN] = 0;
-  tio.c_cc[VTIME] = 0;
-  cfsetispeed(&tio, speed);
-  cfsetospeed(&tio, speed);
-  if (tcsetattr(fd_, TCSANOW, &tio) != 0) {
-    error_ = device + ": cannot set " + std::to_string(baud) + " baud (" + std::strerror(errno) + ")";
-    close();
-    return false;
-  }
+  // The Dynamixel rates are a subset of what open_raw_serial_fd() takes: the same raw 8N1 set-up.
+  fd_ = open_raw_serial_fd(device, baud, error_);
+  if (fd_ < 0) return false;
   baud_ = baud;
   flush_input();
   return true;
