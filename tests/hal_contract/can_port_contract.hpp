@@ -231,6 +231,12 @@ TYPED_TEST_P(CanPortContract, AFullReceiveSideLosesFramesVisiblyAndKeepsWorking)
       ++quiet;
     }
   }
+  // And the port receives again. A loss is counted by then at the latest: SocketCAN reports the socket's
+  // drop count with the next frame it delivers (SO_RXQ_OVFL), so the count is read after that frame.
+  const hal::CanFrame after = contract_frame(0x456, 4);
+  ASSERT_TRUE(this->rig.peer_send(after));
+  ASSERT_TRUE(this->receive_within(rx));
+  EXPECT_TRUE(same_frame(rx.frame, after));
   const std::uint64_t counted = this->rig.overflow_count() - counted_before;
   EXPECT_GT(counted, 0u) << "the loss is counted";
   switch (TypeParam::kTraits.overflow) {
@@ -245,11 +251,6 @@ TYPED_TEST_P(CanPortContract, AFullReceiveSideLosesFramesVisiblyAndKeepsWorking)
       EXPECT_EQ(kept, 0u);
       break;
   }
-  // And the port receives again.
-  const hal::CanFrame after = contract_frame(0x456, 4);
-  ASSERT_TRUE(this->rig.peer_send(after));
-  ASSERT_TRUE(this->receive_within(rx));
-  EXPECT_TRUE(same_frame(rx.frame, after));
 }
 
 TYPED_TEST_P(CanPortContract, AClosedPortRefusesToSendAndReceivesNothing) {

@@ -23,10 +23,10 @@ class SocketCanRig {
  public:
   static constexpr CanPortTraits kTraits{"SocketCAN vcan0", true, true, ReceiveOverflow::kKernelCountsDrops,
                                          true};
+  // The port under test with the kernel's default receive buffer: the contract's bursts (a few dozen frames)
+  // must arrive whole. overfill() alone reopens it with the smallest buffer.
   SocketCanRig() {
-    SocketCanOptions o;
-    o.receive_buffer_bytes = kSmallReceiveBufferBytes;
-    port_ = SocketCanChannel::open("vcan0", o);
+    port_ = SocketCanChannel::open("vcan0", SocketCanOptions{});
     peer_ = SocketCanChannel::open("vcan0", SocketCanOptions{});
   }
   SocketCanChannel& port() { return *port_; }
@@ -40,6 +40,9 @@ class SocketCanRig {
   std::uint64_t now_ns() { return host::bridge::monotonic_now_ns(); }
   void idle() { std::this_thread::sleep_for(std::chrono::microseconds(200)); }
   std::size_t overfill() {
+    SocketCanOptions small;
+    small.receive_buffer_bytes = kSmallReceiveBufferBytes;
+    port_ = SocketCanChannel::open("vcan0", small);  // before the burst: counted from zero
     std::size_t sent = 0;
     for (std::size_t i = 0; i < kOverfillFrames; ++i)
       sent +=
