@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
+#include <random>
+
 namespace airec::board::cortex_m {
 namespace {
 
@@ -32,6 +35,36 @@ TEST(SysTickTime, AClockBuiltFromItIsMonotonicAcrossTicks) {
     const std::uint64_t taken = (tick + 1) * 100 + systick_elapsed_counts(0, reload, false);
     EXPECT_GE(taken, previous);
     previous = taken;
+  }
+}
+
+// The 32-bit form of now_ns()'s arithmetic equals the 64-bit formula it replaced,
+// (ticks_high * 2^32 + ticks_low) * period_ns + elapsed_ns modulo 2^64, at both boards' periods.
+TEST(SysTickTime, NowNsInWordsIsTheSixtyFourBitFormula) {
+  const auto formula = [](std::uint32_t high, std::uint32_t low, std::uint32_t period_ns,
+                          std::uint32_t elapsed_ns) {
+    const std::uint64_t ticks = (static_cast<std::uint64_t>(high) << 32) | low;
+    return ticks * period_ns + elapsed_ns;
+  };
+  constexpr std::uint32_t kEdges[] = {0u,    1u,           2u,           999u,         1000u,       4294u,
+                                      4295u, 0x7FFF'FFFFu, 0x8000'0000u, 0xFFFF'FFFEu, 0xFFFF'FFFFu};
+  // 1 ms (both boards), and periods whose products carry into the upper word in other ways.
+  constexpr std::uint32_t kPeriods[] = {1'000'000u, 1u, 1000u, 0xFFFF'FFFFu};
+  // Elapsed: 0, one count, a whole period at 25 MHz (25,000 x 40) and at 170 MHz (170,000 x 100 / 17).
+  constexpr std::uint32_t kElapsed[] = {0u, 40u, 999'999u, 1'000'000u, 0xFFFF'FFFFu};
+  for (const std::uint32_t period : kPeriods)
+    for (const std::uint32_t high : kEdges)
+      for (const std::uint32_t low : kEdges)
+        for (const std::uint32_t elapsed : kElapsed)
+          ASSERT_EQ(systick_now_ns(high, low, period, elapsed), formula(high, low, period, elapsed))
+              << high << " " << low << " " << period << " " << elapsed;
+  std::mt19937_64 rng(20261221);
+  for (int i = 0; i < 1'000'000; ++i) {
+    const auto high = static_cast<std::uint32_t>(rng() >> (rng() % 33));
+    const auto low = static_cast<std::uint32_t>(rng());
+    const auto elapsed = static_cast<std::uint32_t>(rng() % 1'000'001u);
+    ASSERT_EQ(systick_now_ns(high, low, 1'000'000u, elapsed), formula(high, low, 1'000'000u, elapsed))
+        << high << " " << low << " " << elapsed;
   }
 }
 

@@ -43,7 +43,9 @@ class SysTickClock {
   // Returns false if the reload did not read back.
   bool start();
 
-  std::uint64_t now_ns() const;
+  // Always inlined: called five times a control tick, where the call and its register saves were ~8 of its
+  // ~33 instructions (2026-12-21).
+  [[gnu::always_inline]] std::uint64_t now_ns() const;
   // Ticks (milliseconds) since start(), wrapping after 2^32 (49.7 days); now_ns() does not wrap.
   std::uint32_t ticks() const;
   // Sleeps (WFI) until the next tick interrupt has run; returns the new tick count.
@@ -75,7 +77,7 @@ bool SysTickClock<kCoreClockHz>::start() {
 }
 
 template <std::uint32_t kCoreClockHz>
-std::uint64_t SysTickClock<kCoreClockHz>::now_ns() const {
+[[gnu::always_inline]] inline std::uint64_t SysTickClock<kCoreClockHz>::now_ns() const {
   std::uint32_t high = 0;
   std::uint32_t low = 0;
   std::uint32_t count = 0;
@@ -88,9 +90,8 @@ std::uint64_t SysTickClock<kCoreClockHz>::now_ns() const {
     count = reg32(kSysTickCvr) & kSysTickMaxReload;
     tick_pending = count == 0u && (reg32(kScbIcsr) & kScbIcsrPendStSet) != 0u;
   } while (low != g_systick_ticks_low || high != g_systick_ticks_high);
-  const std::uint64_t ticks = (static_cast<std::uint64_t>(high) << 32) | low;
   const std::uint32_t elapsed_counts = systick_elapsed_counts(count, kReload, tick_pending);
-  return ticks * kTickPeriodNs + elapsed_counts * kNsNumerator / kNsDenominator;
+  return systick_now_ns(high, low, kTickPeriodNs, elapsed_counts * kNsNumerator / kNsDenominator);
 }
 
 template <std::uint32_t kCoreClockHz>

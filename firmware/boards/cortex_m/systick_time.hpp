@@ -19,6 +19,17 @@ constexpr std::uint32_t systick_elapsed_counts(std::uint32_t count, std::uint32_
   return counts_per_tick - (count > reload ? reload : count);
 }
 
+// The clock reading in ns: ticks * period_ns + elapsed_ns, ticks = ticks_high * 2^32 + ticks_low, modulo 2^64
+// exactly as that 64-bit formula (tests/firmware/systick_time_test.cpp). Written as a 32x32->64 multiply-add
+// of the low word (umull/umlal on the M4) and a 32-bit multiply of the high word into the upper half: GCC
+// expands the 64-bit product by the constant 10^6 into ~20 shifts and adds instead (2026-12-21, in the
+// tick's five clock reads).
+constexpr std::uint64_t systick_now_ns(std::uint32_t ticks_high, std::uint32_t ticks_low,
+                                       std::uint32_t period_ns, std::uint32_t elapsed_ns) {
+  const std::uint64_t low_part = static_cast<std::uint64_t>(ticks_low) * period_ns + elapsed_ns;
+  return low_part + (static_cast<std::uint64_t>(ticks_high * period_ns) << 32);
+}
+
 // Sleeps (WFI) until the tick counter differs from its value at entry; returns the new value. Masking
 // interrupts around the test closes the window in which the tick could fire between the test and the WFI
 // (which would then sleep a whole extra tick). WFI still wakes on an interrupt masked by PRIMASK; it is taken
