@@ -14,6 +14,7 @@
 
 #include "airec/hal/can_port.hpp"
 #include "airec/link/leader_link.hpp"
+#include "airec/link/leader_state_parts.hpp"
 #include "boot.hpp"
 #include "leader_app.hpp"
 
@@ -36,17 +37,33 @@ struct HostLinkStatistics {
   std::uint32_t trigger_readings_rejected = 0;
 };
 
-// now_ns / 1000 modulo 2^32 (the link's microsecond fields wrap), exactly, in 32-bit operations: the M4
-// divides a uint64 in a libgcc call (~50 instructions), this takes ~15. With n = ns / 8 = h * 2^32 + l,
-// ns / 1000 = n / 125, and modulo 2^32 that is (h % 125 * 2^32 + l) / 125, where 2^32 = 125 * 34359738 + 46
-// and l = 125 * (l / 125) + l % 125 (tests/hil/host_link_hil_test.cpp compares it with the division).
-constexpr std::uint32_t microseconds_mod_2p32(std::uint64_t ns) {
-  const std::uint64_t n = ns >> 3;
-  const auto h_rem = static_cast<std::uint32_t>(n >> 32) % 125u;
+// now_ns / (2^kShift * kOdd) modulo 2^32 (the link's microsecond and millisecond fields wrap), exactly, in
+// 32-bit operations: the M4 divides a uint64 in a libgcc call (~50 instructions), this takes ~15.
+// With n = ns >> kShift = h * 2^32 + l, the quotient is n / kOdd, and modulo 2^32 that is
+// (h % kOdd * 2^32 + l) / kOdd (below 2^32), where 2^32 = kOdd * kQuot + kRem and
+// l = kOdd * (l / kOdd) + l % kOdd (tests/hil/host_link_hil_test.cpp compares both uses with the division).
+template <unsigned kShift, std::uint32_t kOdd>
+constexpr std::uint32_t divide_mod_2p32(std::uint64_t ns) {
+  constexpr std::uint64_t k2p32 = 1ull << 32;
+  constexpr auto kQuot = static_cast<std::uint32_t>(k2p32 / kOdd);
+  constexpr auto kRem = static_cast<std::uint32_t>(k2p32 % kOdd);
+  // h % kOdd * kRem + l % kOdd must not overflow.
+  static_assert(static_cast<std::uint64_t>(kOdd - 1) * kRem + (kOdd - 1) < k2p32);
+  const std::uint64_t n = ns >> kShift;
+  const auto h_rem = static_cast<std::uint32_t>(n >> 32) % kOdd;
   const auto l = static_cast<std::uint32_t>(n);
-  const std::uint32_t l_quot = l / 125u;
-  const std::uint32_t l_rem = l - 125u * l_quot;
-  return h_rem * 34'359'738u + l_quot + (h_rem * 46u + l_rem) / 125u;
+  const std::uint32_t l_quot = l / kOdd;
+  const std::uint32_t l_rem = l - kOdd * l_quot;
+  return h_rem * kQuot + l_quot + (h_rem * kRem + l_rem) / kOdd;
+}
+// now_ns / 1000 modulo 2^32: 1000 = 2^3 * 125.
+constexpr std::uint32_t microseconds_mod_2p32(std::uint64_t ns) {
+  return divide_mod_2p32<3, 125>(ns);
+}
+// now_ns / 10^6 modulo 2^32: 10^6 = 2^6 * 15625 (the heartbeat's milliseconds, ~50 instructions less on the
+// 10 Hz heartbeat's tick, which is the tick bench's max; 2026-12-21).
+constexpr std::uint32_t milliseconds_mod_2p32(std::uint64_t ns) {
+  return divide_mod_2p32<6, 15625>(ns);
 }
 
 template <hal::CanPort Port, typename App>
@@ -163,39 +180,63 @@ class HostLink {
     s.gravity_feedforward = core.shc().gravity_feedforward();
     s.app_state = to_link_state(app_.state());
     s.fault_flags = fault_flags();
-    for (int j = 0; j < core::kMaxJoints; ++j) {
-      const auto k = static_cast<std::size_t>(j);
-      const bool joint = j < app_.joint_count();
-      s.position_rad[k] =
-          joint ? clamp_nan(raw.position_rad[j], link::kLeaderSentMaxPosition_rad) : std::nanf("");
-      s.velocity_rad_s[k] =
-          joint ? clamp_nan(raw.velocity_rad_s[j], link::kLeaderSentMaxVelocity_rad_s) : std::nanf("");
-      s.current_lsb[k] = joint ? app_.last_currents()[k] : link::kNotAvailable;
-    }
     // The last slot is the gripper trigger's, whatever the joint count (docs/protocol.md): its reading as the
     // joint bus validated it, NaN when this leader has none or it was missing or refused this tick. Not in
     // the safe state, where no calibration says what the servos are.
     static_assert(core::kMaxJoints == link::kLinkJoints - 1, "joints, then the trigger's slot");
-    constexpr auto kTrigger = static_cast<std::size_t>(link::kLinkJoints - 1);
+    constexpr int kTrigger = link::kLinkJoints - 1;
     const bool trigger = raw.trigger == TriggerReading::kOk && !safe_state;
-    // (DxlJointBus keeps the trigger's bounds within the wire's range: no clamp needed.)
-    s.position_rad[kTrigger] = trigger ? raw.trigger_position_rad : std::nanf("");
-    s.velocity_rad_s[kTrigger] = trigger ? raw.trigger_velocity_rad_s : std::nanf("");
-    s.current_lsb[kTrigger] = trigger ? raw.trigger_current_lsb : link::kNotAvailable;
+    const int joints = app_.joint_count();
     hal::CanFrame& frame = frame_;
     if (!config_.classic_can) {
-      if (link::encode(config_.arm, s, frame) == link::LinkStatus::kOk && send(frame)) ++stats_.states_sent;
-    } else if (s.sequence % 3 == 0) {
-      std::array<hal::CanFrame, 3> frames;
-      if (link::encode_classic(config_.arm, s, frames) == link::LinkStatus::kOk) {
-        bool ok = true;
-        for (const auto& f : frames) ok = send(f) && ok;
-        if (ok) ++stats_.states_sent;
+      // The frame written in parts (link/leader_state_parts.hpp): the same bytes as filling the state's slots
+      // below and link::encode(), without the second pass over them (~190 instructions a tick on the M4).
+      namespace parts = link::leader_state_parts;
+      parts::encode_header(config_.arm, s, frame);
+      // A local reference: the byte stores into the frame would otherwise make GCC reload it per joint.
+      const GoalCurrents& currents = app_.last_currents();
+      for (int j = 0; j < core::kMaxJoints; ++j) {
+        if (j < joints) {
+          parts::put_bounded(frame, j, raw.position_rad[j], raw.velocity_rad_s[j],
+                             currents[static_cast<std::size_t>(j)]);
+        } else {
+          parts::put_unavailable(frame, j);
+        }
+      }
+      // (DxlJointBus keeps the trigger's bounds within the wire's range: no clamp needed.)
+      bool encoded = true;
+      if (trigger) {
+        encoded = parts::put(frame, kTrigger, raw.trigger_position_rad, raw.trigger_velocity_rad_s,
+                             raw.trigger_current_lsb);
+      } else {
+        parts::put_unavailable(frame, kTrigger);
+      }
+      if (encoded && send(frame)) ++stats_.states_sent;
+    } else {
+      for (int j = 0; j < core::kMaxJoints; ++j) {
+        const auto k = static_cast<std::size_t>(j);
+        const bool joint = j < joints;
+        s.position_rad[k] =
+            joint ? clamp_nan(raw.position_rad[j], link::kLeaderSentMaxPosition_rad) : std::nanf("");
+        s.velocity_rad_s[k] =
+            joint ? clamp_nan(raw.velocity_rad_s[j], link::kLeaderSentMaxVelocity_rad_s) : std::nanf("");
+        s.current_lsb[k] = joint ? app_.last_currents()[k] : link::kNotAvailable;
+      }
+      constexpr auto kTriggerSlot = static_cast<std::size_t>(kTrigger);
+      s.position_rad[kTriggerSlot] = trigger ? raw.trigger_position_rad : std::nanf("");
+      s.velocity_rad_s[kTriggerSlot] = trigger ? raw.trigger_velocity_rad_s : std::nanf("");
+      s.current_lsb[kTriggerSlot] = trigger ? raw.trigger_current_lsb : link::kNotAvailable;
+      if (s.sequence % 3 == 0) {
+        std::array<hal::CanFrame, 3> frames;
+        if (link::encode_classic(config_.arm, s, frames) == link::LinkStatus::kOk) {
+          bool ok = true;
+          for (const auto& f : frames) ok = send(f) && ok;
+          if (ok) ++stats_.states_sent;
+        }
       }
     }
     if (config_.heartbeat_every_ticks != 0 && s.sequence % config_.heartbeat_every_ticks == 0) {
-      link::encode(config_.arm,
-                   link::Heartbeat{s.app_state, s.sequence, static_cast<std::uint32_t>(now_ns / 1'000'000)},
+      link::encode(config_.arm, link::Heartbeat{s.app_state, s.sequence, milliseconds_mod_2p32(now_ns)},
                    frame);
       send(frame);
     }

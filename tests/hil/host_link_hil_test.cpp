@@ -74,6 +74,30 @@ TEST(HostLinkHil, LeaderTimeInMicrosecondsIsExactlyTheDivision) {
   for (const std::uint64_t ns : cases) ASSERT_EQ(firmware::microseconds_mod_2p32(ns), want(ns)) << ns;
 }
 
+// The heartbeat's milliseconds, the same way (they replaced static_cast<std::uint32_t>(now_ns / 1'000'000)).
+TEST(HostLinkHil, HeartbeatTimeInMillisecondsIsExactlyTheDivision) {
+  const auto want = [](std::uint64_t ns) { return static_cast<std::uint32_t>(ns / 1'000'000); };
+  std::vector<std::uint64_t> cases = {0,
+                                      1,
+                                      63,
+                                      64,
+                                      999'999,
+                                      1'000'000,
+                                      1'000'001,
+                                      0xFFFF'FFFFull,
+                                      0x1'0000'0000ull,
+                                      0x1'0000'003Full,
+                                      ~0ull,
+                                      ~0ull - 999'999,
+                                      ~0ull - 1'000'000};
+  for (std::uint64_t wrap = 1; wrap < 2000; ++wrap)  // the millisecond field wraps every 2^32 ms
+    for (const std::int64_t d : {-1'000'001, -1'000'000, -999'999, -64, -1, 0, 1, 63, 64, 999'999, 1'000'000})
+      cases.push_back(wrap * 1'000'000ull * (1ull << 32) + static_cast<std::uint64_t>(d));
+  std::mt19937_64 rng(12);
+  for (int i = 0; i < 1'000'000; ++i) cases.push_back(rng() >> (rng() % 64));
+  for (const std::uint64_t ns : cases) ASSERT_EQ(firmware::milliseconds_mod_2p32(ns), want(ns)) << ns;
+}
+
 TEST(HostLinkHil, PublishesTheStateEveryTick) {
   LinkRig rig;
   rig.session.run_ticks(200);

@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "airec/core/actuator.hpp"
+#include "airec/link/leader_state_parts.hpp"
 #include "airec/link/wire_fields.hpp"
 
 namespace airec::link {
@@ -64,16 +65,21 @@ const char* to_string(LinkStatus s) {
 // LeaderState, 64 bytes: 0 version | 1 flags (bit 0 SHC on, 1 transitioning, 2 feed-forward, 3 servo-native,
 // 4-7 app state) | 2-3 sequence | 4-7 leader time us | 8-9 fault flags | 10-27 positions | 28-45 velocities |
 // 46-63 currents, 9 x int16 each.
-LinkStatus encode(Arm arm, const LeaderState& s, CanFrame& f) {
-  // Every one of the 64 data bytes is written below, so the frame's header is set without start()'s clearing
-  // of the data (the encode runs every tick on the leader, within its instruction budget).
+namespace leader_state_parts {
+
+void encode_header(Arm arm, const LeaderState& s, CanFrame& f) {
+  // Every one of the 64 data bytes is written by the header and the nine slots, so the frame's header is set
+  // without start()'s clearing of the data (the encode runs every tick on the leader, within its
+  // instruction budget).
   f.id = frame_id(arm, Message::kLeaderState);
   f.extended = false;
   f.fd = true;
   f.bit_rate_switch = true;
   f.length_bytes = kStateLength;
-  static_assert(kStateLength == hal::kCanFdMaxBytes && 46 + 2 * kLinkJoints == kStateLength,
-                "the fields below cover the whole frame");
+  static_assert(kStateLength == hal::kCanFdMaxBytes && kCurrentsAt + 2 * kLinkJoints == kStateLength &&
+                    kVelocitiesAt == kPositionsAt + 2 * kLinkJoints &&
+                    kCurrentsAt == kVelocitiesAt + 2 * kLinkJoints && kPositionsAt == 10,
+                "the header and the slots cover the whole frame");
   f.data[0] = kProtocolVersion;
   f.data[1] = static_cast<std::uint8_t>((s.shc_enabled ? 1u : 0u) | (s.shc_transitioning ? 2u : 0u) |
                                         (s.gravity_feedforward ? 4u : 0u) | (s.servo_native ? 8u : 0u) |
@@ -81,14 +87,26 @@ LinkStatus encode(Arm arm, const LeaderState& s, CanFrame& f) {
   put_u16(f, 2, s.sequence);
   put_u32(f, 4, s.leader_time_us);
   put_u16(f, 8, s.fault_flags);
+}
+
+bool put(CanFrame& f, int j, float position_rad, float velocity_rad_s, std::int16_t current_lsb) {
+  std::int16_t p = 0, v = 0;
+  if (!scale(position_rad, kPositionPerLsb_rad, p) || !scale(velocity_rad_s, kVelocityPerLsb_rad_s, v))
+    return false;
+  put_u16(f, kPositionsAt + 2 * j, static_cast<std::uint16_t>(p));
+  put_u16(f, kVelocitiesAt + 2 * j, static_cast<std::uint16_t>(v));
+  put_u16(f, kCurrentsAt + 2 * j, static_cast<std::uint16_t>(current_lsb));
+  return true;
+}
+
+}  // namespace leader_state_parts
+
+LinkStatus encode(Arm arm, const LeaderState& s, CanFrame& f) {
+  leader_state_parts::encode_header(arm, s, f);
   for (int j = 0; j < kLinkJoints; ++j) {
-    std::int16_t p = 0, v = 0;
-    if (!scale(s.position_rad[static_cast<std::size_t>(j)], kPositionPerLsb_rad, p) ||
-        !scale(s.velocity_rad_s[static_cast<std::size_t>(j)], kVelocityPerLsb_rad_s, v))
+    const auto k = static_cast<std::size_t>(j);
+    if (!leader_state_parts::put(f, j, s.position_rad[k], s.velocity_rad_s[k], s.current_lsb[k]))
       return LinkStatus::kOutOfRange;
-    put_u16(f, 10 + 2 * j, static_cast<std::uint16_t>(p));
-    put_u16(f, 28 + 2 * j, static_cast<std::uint16_t>(v));
-    put_u16(f, 46 + 2 * j, static_cast<std::uint16_t>(s.current_lsb[static_cast<std::size_t>(j)]));
   }
   return LinkStatus::kOk;
 }
