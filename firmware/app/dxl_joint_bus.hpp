@@ -60,7 +60,6 @@ class DxlJointBus {
           (config.angle_maps[trigger].direction == 1 || config.angle_maps[trigger].direction == -1)))
       return dxl::Result::kBadArgument;
     joint_count_ = config.joint_count;
-    servo_count_ = config.ids.size();
     angle_maps_ = config.angle_maps;
     for (std::size_t i = 0; i < angle_scales_.size(); ++i)
       angle_scales_[i] = core::angle_scale<float>(angle_maps_[i]);
@@ -103,10 +102,9 @@ class DxlJointBus {
 
   BusStatus write_goal_currents(const GoalCurrents& currents) {
     bench_codec_resume();
-    std::array<std::int16_t, dxl::kMaxArmServos> all{};
-    for (std::size_t i = 0; i < static_cast<std::size_t>(joint_count_); ++i) all[i] = currents[i];
-    // Extra servos (the gripper trigger) get no homing current from the joint loop.
-    const bool sent = arm_.write_goal_currents(std::span<const std::int16_t>(all.data(), servo_count_));
+    // Extra servos (the gripper trigger) get no homing current from the joint loop: ArmBus writes them 0.
+    const bool sent = arm_.write_goal_currents_then_zero(
+        std::span<const std::int16_t>(currents.data(), static_cast<std::size_t>(joint_count_)));
     bench_codec_end();
     return sent ? BusStatus::kOk : BusStatus::kTimeout;
   }
@@ -163,7 +161,6 @@ class DxlJointBus {
   std::array<core::ServoAngleMap, dxl::kMaxArmServos> angle_maps_{};
   std::array<core::ServoAngleScale<float>, dxl::kMaxArmServos> angle_scales_{};  // angle_maps_, as floats
   int joint_count_ = 0;
-  std::size_t servo_count_ = 0;
 };
 
 }  // namespace airec::firmware

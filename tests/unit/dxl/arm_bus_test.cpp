@@ -303,5 +303,35 @@ TEST(ArmBus, PatchedGoalCurrentWriteEqualsTheFullEncoder) {
   }
 }
 
+// write_goal_currents_then_zero (DxlJointBus's write: the joints' currents, then 0 for the gripper trigger)
+// sends exactly what write_goal_currents sends for the currents padded with zeros, for every count of given
+// currents; more currents than servos are refused and nothing is sent.
+TEST(ArmBus, ZeroPaddedGoalCurrentWriteEqualsThePaddedWrite) {
+  const std::vector<std::vector<std::uint8_t>> id_sets = {
+      {1, 2, 3, 4, 5, 6, 7, 8, 9}, {252, 0, 0xFB, 0xFA, 17}, {42}, {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12}};
+  std::mt19937 rng(20261221);
+  for (const auto& ids : id_sets) {
+    ScriptedBus bus, padded_bus;
+    StepClock clock, padded_clock;
+    ArmBus<ScriptedBus, StepClock> arm(bus, clock), padded_arm(padded_bus, padded_clock);
+    ASSERT_EQ(arm.configure({ids, ReadMode::kSyncRead, 800'000, 0, 3}), Result::kOk);
+    ASSERT_EQ(padded_arm.configure({ids, ReadMode::kSyncRead, 800'000, 0, 3}), Result::kOk);
+    for (int trial = 0; trial < 500; ++trial) {
+      for (std::size_t given = 0; given <= ids.size(); ++given) {
+        std::vector<std::int16_t> padded(ids.size(), 0);
+        for (std::size_t i = 0; i < given; ++i) padded[i] = static_cast<std::int16_t>(rng() & 0xFFFF);
+        ASSERT_TRUE(arm.write_goal_currents_then_zero(std::span<const std::int16_t>(padded.data(), given)));
+        ASSERT_TRUE(padded_arm.write_goal_currents(padded));
+        ASSERT_EQ(bus.sent.back(), padded_bus.sent.back()) << "trial " << trial << ", " << given << " given";
+      }
+    }
+    const std::vector<std::int16_t> too_many(ids.size() + 1, 1);
+    const std::size_t sent = bus.sent.size();
+    EXPECT_FALSE(arm.write_goal_currents_then_zero(too_many));
+    EXPECT_EQ(bus.sent.size(), sent);
+    EXPECT_EQ(arm.statistics().writes, 500u * (ids.size() + 1));
+  }
+}
+
 }  // namespace
 }  // namespace airec::dxl

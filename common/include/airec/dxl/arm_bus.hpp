@@ -236,6 +236,18 @@ class ArmBus {
   // One Sync Write of Goal Current (2.69 mA LSB) to every servo, in joint order. No reply comes back.
   bool write_goal_currents(std::span<const std::int16_t> currents_lsb) {
     if (currents_lsb.size() != count_) return false;
+    return write_currents_then_zero(currents_lsb);
+  }
+  // The same Sync Write with the first currents_lsb.size() servos' currents and 0 for the servos after them
+  // (the gripper trigger after the joints): the bytes write_goal_currents() sends for those currents padded
+  // with zeros, without the caller's padded copy (~30 instructions a tick on the M4, 2026-12-21).
+  bool write_goal_currents_then_zero(std::span<const std::int16_t> first_currents_lsb) {
+    if (first_currents_lsb.size() > count_) return false;
+    return write_currents_then_zero(first_currents_lsb);
+  }
+
+ private:
+  bool write_currents_then_zero(std::span<const std::int16_t> currents_lsb) {
     std::size_t size = write_template_size_;
     if (size != 0) {
       // The packet encoded at configure() with only the currents and the CRC left to fill in: the bytes
@@ -245,16 +257,19 @@ class ArmBus {
       // The count in a local (the byte stores may alias the member, which was reloaded per servo) and each
       // current stored whole on a little-endian machine (one unaligned strh on the M4, not two strb).
       std::uint8_t* p = write_buffer_.data() + kFirstGoalCurrentIndex;
+      const std::size_t given = currents_lsb.size();
       const std::size_t count = count_;
-      for (std::size_t i = 0; i < count; ++i, p += kGoalCurrentStride) {
-        const auto c = static_cast<std::uint16_t>(currents_lsb[i]);
+      const auto store = [](std::uint8_t* at, std::uint16_t c) {
         if constexpr (std::endian::native == std::endian::little) {
-          std::memcpy(p, &c, sizeof c);
+          std::memcpy(at, &c, sizeof c);
         } else {
-          p[0] = static_cast<std::uint8_t>(c);
-          p[1] = static_cast<std::uint8_t>(c >> 8);
+          at[0] = static_cast<std::uint8_t>(c);
+          at[1] = static_cast<std::uint8_t>(c >> 8);
         }
-      }
+      };
+      std::size_t i = 0;
+      for (; i < given; ++i, p += kGoalCurrentStride) store(p, static_cast<std::uint16_t>(currents_lsb[i]));
+      for (; i < count; ++i, p += kGoalCurrentStride) store(p, 0);
       const std::uint16_t crc = crc16_update(
           write_crc_prefix_, std::span<const std::uint8_t>(write_buffer_.data() + kFirstGoalCurrentIndex,
                                                            size - kCrcBytes - kFirstGoalCurrentIndex));
@@ -273,7 +288,6 @@ class ArmBus {
     return true;
   }
 
- private:
   // One way to read: the request for the first `servo_count` servos, encoded once, and what its reply takes.
   struct ReadPlan {
     ReadMode mode = ReadMode::kFastSyncRead;
@@ -421,8 +435,8 @@ class ArmBus {
   EncodeResult encode_goal_currents(std::span<const std::int16_t> currents_lsb) {
     std::array<std::array<std::uint8_t, 2>, kMaxArmServos> data{};
     std::array<SyncWriteEntry, kMaxArmServos> entries{};
-    for (std::size_t i = 0; i < count_; ++i) {
-      store_u16_le(data[i], static_cast<std::uint16_t>(currents_lsb[i]));
+    for (std::size_t i = 0; i < count_; ++i) {  // the servos past currents_lsb keep data's zeros
+      if (i < currents_lsb.size()) store_u16_le(data[i], static_cast<std::uint16_t>(currents_lsb[i]));
       entries[i] = {ids_[i], data[i]};
     }
     return encode_sync_write(xm::kGoalCurrent.address, xm::kGoalCurrent.size_bytes,
