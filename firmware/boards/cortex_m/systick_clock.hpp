@@ -21,8 +21,8 @@
 namespace airec::board::cortex_m {
 
 // The tick count, written only by the ISR (count_systick_tick()) and read in thread mode. 64 bits as two
-// words: the ISR runs to completion before the thread resumes, so the thread re-reads until it saw a stable
-// pair (see now_ns()). Defined in systick_clock.cpp.
+// words: the ISR runs to completion before the thread resumes, so the thread re-reads until it saw the low
+// word unchanged, which every ISR run changes (see now_ns()). Defined in systick_clock.cpp.
 extern volatile std::uint32_t g_systick_ticks_low;
 extern volatile std::uint32_t g_systick_ticks_high;
 
@@ -83,13 +83,17 @@ template <std::uint32_t kCoreClockHz>
   std::uint32_t count = 0;
   bool tick_pending = false;
   // If the counter reloads between the reads, its interrupt becomes pending and (thread mode, interrupts on)
-  // runs before the next instruction, so the second read of the tick count differs and we read again.
+  // runs before the next instruction, so the second read of the tick count differs and we read again. The
+  // low word alone tells, read first: every run of the ISR changes it (2^32 runs, 49.7 days, between two
+  // reads would bring it back) and the high word changes only in a run, so a low word unchanged from before
+  // the high word's read to after the counter's means that no run came between any of the reads.
+  // (Re-reading the high word too cost 3 instructions of each clock read, five a tick; 2026-12-21.)
   do {
-    high = g_systick_ticks_high;
     low = g_systick_ticks_low;
+    high = g_systick_ticks_high;
     count = reg32(kSysTickCvr) & kSysTickMaxReload;
     tick_pending = count == 0u && (reg32(kScbIcsr) & kScbIcsrPendStSet) != 0u;
-  } while (low != g_systick_ticks_low || high != g_systick_ticks_high);
+  } while (low != g_systick_ticks_low);
   const std::uint32_t elapsed_counts = systick_elapsed_counts(count, kReload, tick_pending);
   return systick_now_ns(high, low, kTickPeriodNs, elapsed_counts * kNsNumerator / kNsDenominator);
 }
