@@ -72,7 +72,8 @@ class HostLink {
   HostLink(Port& port, App& app, const HostLinkConfig& config = {})
       : port_(port), app_(app), config_(config) {}
 
-  // Call once per control tick, after app.tick(), with the same clock reading domain (ns).
+  // Call once per control tick, after app.tick(), with a reading of the same clock (ns): LeaderMain passes
+  // the tick's end, app.tick_finished_ns(), which stamps the state and the heartbeat.
   void after_tick(std::uint64_t now_ns) {
     hal::ReceivedCanFrame rx;
     while (port_.receive(rx)) handle(rx.frame, now_ns);

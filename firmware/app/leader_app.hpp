@@ -156,8 +156,13 @@ class LeaderApp {
     control();
     actuate();
     stages_.kick_if_all_checked_in(watchdog_);
-    accounting_.tick_finished(clock_.now_ns());
+    tick_finished_ns_ = clock_.now_ns();
+    accounting_.tick_finished(tick_finished_ns_);
   }
+  // The clock's reading at the end of the last tick() (outputs written): the host link stamps the tick's
+  // state with it rather than reading the clock again right after (a clock read is ~30 instructions of the
+  // tick on the M4; 2026-12-21).
+  std::uint64_t tick_finished_ns() const { return tick_finished_ns_; }
 
   // Starts the timing statistics afresh (after a pause in ticking, which would otherwise count as missed
   // deadlines).
@@ -302,6 +307,7 @@ class LeaderApp {
   std::uint32_t ticks_since_retry_ = 0;
   GoalCurrents currents_{};
   bool estop_latched_ = false;
+  std::uint64_t tick_finished_ns_ = 0;
 };
 
 }  // namespace airec::firmware

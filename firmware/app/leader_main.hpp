@@ -190,7 +190,7 @@ class LeaderMain {
   // the deeper set-up that servos_came_back() runs.
   __attribute__((noinline)) void control_period() {
     app_.tick();
-    if (board_.host_link_ready()) host_link_.after_tick(board_.clock().now_ns());
+    if (board_.host_link_ready()) host_link_.after_tick(app_.tick_finished_ns());
   }
 
   // The servo list of the joint bus: each joint's servo from the blob, then the gripper trigger (unless the

@@ -117,7 +117,7 @@ class TickBench {
     if (!load_replies(plant)) return false;
     bench_full_tick_begin();
     app_.tick();
-    link_.after_tick(clock_.now_ns());
+    link_.after_tick(app_.tick_finished_ns());  // as LeaderMain::control_period() does
     bench_full_tick_end();
     // The plant steps on the currents the Sync Write carried (LeaderApp wrote them to the bus above).
     return plant.write_goal_currents(app_.last_currents()) == BusStatus::kOk;
