@@ -70,7 +70,9 @@ template <hal::CanPort Port, typename App>
 class HostLink {
  public:
   HostLink(Port& port, App& app, const HostLinkConfig& config = {})
-      : port_(port), app_(app), config_(config) {}
+      : port_(port), app_(app), config_(config) {
+    link::encode(config_.arm, link::Heartbeat{}, heartbeat_frame_);
+  }
 
   // Call once per control tick, after app.tick(), with a reading of the same clock (ns): LeaderMain passes
   // the tick's end, app.tick_finished_ns(), which stamps the state and the heartbeat.
@@ -86,7 +88,10 @@ class HostLink {
   // the safe state, so the host sees why the leader does not run (docs/protocol.md).
   void set_boot_report(const BootDecision& d) { boot_ = d; }
   // Which arm's identifiers to use (the STM32 board reads it from a strap pin at boot, after construction).
-  void set_arm(link::Arm arm) { config_.arm = arm; }
+  void set_arm(link::Arm arm) {
+    config_.arm = arm;
+    link::encode(config_.arm, link::Heartbeat{}, heartbeat_frame_);
+  }
 
  private:
   void handle(const hal::CanFrame& f, std::uint64_t now_ns) {
@@ -237,9 +242,10 @@ class HostLink {
       }
     }
     if (config_.heartbeat_every_ticks != 0 && s.sequence % config_.heartbeat_every_ticks == 0) {
-      link::encode(config_.arm, link::Heartbeat{s.app_state, s.sequence, milliseconds_mod_2p32(now_ns)},
-                   frame);
-      send(frame);
+      // Its own frame, encoded for this arm at construction and set_arm(): only the fields change.
+      link::update_heartbeat(link::Heartbeat{s.app_state, s.sequence, milliseconds_mod_2p32(now_ns)},
+                             heartbeat_frame_);
+      send(heartbeat_frame_);
     }
     const std::uint16_t fresh = static_cast<std::uint16_t>(s.fault_flags & ~reported_faults_);
     if (fresh != 0) {
@@ -314,6 +320,7 @@ class HostLink {
   BootDecision boot_{};
   link::LeaderState state_{};  // publish()'s, see there
   hal::CanFrame frame_{};
+  hal::CanFrame heartbeat_frame_{};  // a Heartbeat of config_.arm, see publish()
 };
 
 }  // namespace airec::firmware

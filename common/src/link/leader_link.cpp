@@ -140,10 +140,14 @@ LinkStatus decode(Arm arm, const CanFrame& f, LeaderState& s) {
 LinkStatus encode(Arm arm, const Heartbeat& h, CanFrame& f) {
   start(f, frame_id(arm, Message::kHeartbeat), false, 8);
   f.data[0] = kProtocolVersion;
+  update_heartbeat(h, f);
+  return LinkStatus::kOk;
+}
+void update_heartbeat(const Heartbeat& h, CanFrame& f) {
+  // Every byte encode() writes but the header's and the version, which are the same for every heartbeat.
   f.data[1] = static_cast<std::uint8_t>(h.app_state);
   put_u16(f, 2, h.sequence);
   put_u32(f, 4, h.uptime_ms);
-  return LinkStatus::kOk;
 }
 LinkStatus decode(Arm arm, const CanFrame& f, Heartbeat& h) {
   const LinkStatus c = check(f, frame_id(arm, Message::kHeartbeat), false, 8);

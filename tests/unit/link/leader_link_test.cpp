@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 namespace airec::link {
 namespace {
@@ -183,6 +184,38 @@ TEST(LeaderLink, StateEncodeOverwritesEveryByteOfAUsedFrame) {
   EXPECT_EQ(used.data, fresh.data);
   LeaderState out;
   EXPECT_EQ(decode(Arm::kLeft, used, out), LinkStatus::kOk);
+}
+
+// update_heartbeat on a frame encode() made for another heartbeat of the same arm (the host link's kept
+// frame) leaves exactly what encode() writes for the new one: header and all 64 data bytes.
+TEST(LeaderLink, HeartbeatUpdatedInPlaceEqualsItsEncode) {
+  std::mt19937 rng(20261221);
+  const auto random_heartbeat = [&rng] {
+    return Heartbeat{static_cast<LeaderAppState>(rng() % 5u), static_cast<std::uint16_t>(rng()),
+                     static_cast<std::uint32_t>(rng())};
+  };
+  for (const Arm arm : {Arm::kLeft, Arm::kRight}) {
+    hal::CanFrame kept;
+    ASSERT_EQ(encode(arm, Heartbeat{}, kept), LinkStatus::kOk);
+    for (int i = 0; i < 10'000; ++i) {
+      const Heartbeat h =
+          i == 0 ? Heartbeat{LeaderAppState::kSafeState, 0xFFFF, 0xFFFF'FFFFu} : random_heartbeat();
+      update_heartbeat(h, kept);
+      hal::CanFrame want;
+      want.data.fill(0xA5);
+      ASSERT_EQ(encode(arm, h, want), LinkStatus::kOk);
+      ASSERT_EQ(kept.id, want.id);
+      ASSERT_EQ(kept.extended, want.extended);
+      ASSERT_EQ(kept.fd, want.fd);
+      ASSERT_EQ(kept.bit_rate_switch, want.bit_rate_switch);
+      ASSERT_EQ(kept.length_bytes, want.length_bytes);
+      ASSERT_EQ(kept.data, want.data) << "heartbeat " << i;
+      Heartbeat out;
+      ASSERT_EQ(decode(arm, kept, out), LinkStatus::kOk);
+      ASSERT_EQ(out.sequence, h.sequence);
+      ASSERT_EQ(out.uptime_ms, h.uptime_ms);
+    }
+  }
 }
 
 TEST(LeaderLink, CommandsRoundTripAndRejectReservedBits) {

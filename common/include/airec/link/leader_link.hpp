@@ -165,6 +165,11 @@ LinkStatus encode(Arm arm, const LeaderState& state, hal::CanFrame& frame);
 LinkStatus decode(Arm arm, const hal::CanFrame& frame, LeaderState& state);
 LinkStatus encode(Arm arm, const Heartbeat& hb, hal::CanFrame& frame);
 LinkStatus decode(Arm arm, const hal::CanFrame& frame, Heartbeat& hb);
+// A Heartbeat frame updated in place: `frame` must hold what encode(arm, h0, frame) wrote for some heartbeat
+// h0 and this arm (the leader's host link keeps such a frame); it then holds exactly what
+// encode(arm, hb, frame) writes, without clearing the frame's 64 bytes again (~35 instructions of the
+// heartbeat's tick on the M4, the tick bench's max; 2026-12-21).
+void update_heartbeat(const Heartbeat& hb, hal::CanFrame& frame);
 LinkStatus encode(Arm arm, const FaultReport& fault, hal::CanFrame& frame);
 LinkStatus decode(Arm arm, const hal::CanFrame& frame, FaultReport& fault);
 LinkStatus encode(const Estop& estop, hal::CanFrame& frame);
