@@ -210,20 +210,25 @@ class LeaderApp {
       // Written so that NaN fails every comparison and is rejected.
       const bool valid =
           q >= reach_lower_rad_[i] && q <= reach_upper_rad_[i] && std::fabs(dq) <= velocity_bound_rad_s_[i];
-      if (valid) {
-        q_rad_[i] = q;
-        dq_rad_s_[i] = dq;
-        consecutive_bad_[k] = 0;
+      if (!valid) [[unlikely]] {
+        all_valid = false;
+        reject_reading(i);
         continue;
       }
-      all_valid = false;
-      dq_rad_s_[i] = 0.0f;  // q_rad_[i] keeps the last good position
-      ++faults_.rejected_readings;
-      faults_.rejected_joint_mask = static_cast<std::uint16_t>(faults_.rejected_joint_mask | (1u << i));
-      if (++consecutive_bad_[k] > settings_.max_consecutive_bad_ticks)
-        fault_stop(FaultStopReason::kJointReadingsBad, i);
+      q_rad_[i] = q;
+      dq_rad_s_[i] = dq;
+      consecutive_bad_[k] = 0;
     }
     if (state_ == AppState::kWaitingForReadings && all_valid) state_ = AppState::kRunning;
+  }
+
+  // Out of line: inlined, GCC computed parts of it in every joint's common path (2026-12-21).
+  [[gnu::noinline]] void reject_reading(int i) {
+    dq_rad_s_[i] = 0.0f;  // q_rad_[i] keeps the last good position
+    ++faults_.rejected_readings;
+    faults_.rejected_joint_mask = static_cast<std::uint16_t>(faults_.rejected_joint_mask | (1u << i));
+    if (++consecutive_bad_[static_cast<std::size_t>(i)] > settings_.max_consecutive_bad_ticks)
+      fault_stop(FaultStopReason::kJointReadingsBad, i);
   }
 
   // The loop is alive and has decided not to read: that is a check-in. The watchdog still catches a loop
@@ -252,10 +257,8 @@ class LeaderApp {
         const std::int16_t limit = current_limit_lsb_[k];
         // current outside [-limit, limit] (limit >= 0, see configure()) in one unsigned comparison instead
         // of two, in the check every tick pays for.
-        if (static_cast<std::uint32_t>(current + limit) > static_cast<std::uint32_t>(2 * limit)) {
-          ++faults_.out_of_range_currents;
-          current = std::clamp(current, static_cast<std::int16_t>(-limit), limit);
-        }
+        if (static_cast<std::uint32_t>(current + limit) > static_cast<std::uint32_t>(2 * limit)) [[unlikely]]
+          current = clamp_current(current, limit);
         currents_[k] = current;
       }
     } else {
@@ -265,6 +268,12 @@ class LeaderApp {
       core_.shc().restart_ramps_from_zero();
     }
     stages_.check_in(kStageControl);
+  }
+
+  // Out of line, like reject_reading().
+  [[gnu::noinline]] std::int16_t clamp_current(std::int16_t current, std::int16_t limit) {
+    ++faults_.out_of_range_currents;
+    return std::clamp(current, static_cast<std::int16_t>(-limit), limit);
   }
 
   void actuate() {
