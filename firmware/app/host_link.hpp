@@ -201,14 +201,12 @@ class HostLink {
       parts::encode_header(config_.arm, s, frame);
       // A local reference: the byte stores into the frame would otherwise make GCC reload it per joint.
       const GoalCurrents& currents = app_.last_currents();
-      for (int j = 0; j < core::kMaxJoints; ++j) {
-        if (j < joints) {
-          parts::put_bounded(frame, j, raw.position_rad[j], raw.velocity_rad_s[j],
-                             currents[static_cast<std::size_t>(j)]);
-        } else {
-          parts::put_unavailable(frame, j);
-        }
-      }
+      // Two loops, not one with a test of j per joint.
+      int j = 0;
+      for (; j < joints; ++j)
+        parts::put_bounded(frame, j, raw.position_rad[j], raw.velocity_rad_s[j],
+                           currents[static_cast<std::size_t>(j)]);
+      for (; j < core::kMaxJoints; ++j) parts::put_unavailable(frame, j);
       // (DxlJointBus keeps the trigger's bounds within the wire's range: no clamp needed.)
       bool encoded = true;
       if (trigger) {
