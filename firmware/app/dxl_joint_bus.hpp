@@ -78,20 +78,33 @@ class DxlJointBus {
   BusStatus read_joints(JointReadings& readings) {
     bench_codec_begin();
     arm_.read_feedback(feedback_);
-    const float nan = std::numeric_limits<float>::quiet_NaN();
-    int answered = 0;
-    for (int i = 0; i < joint_count_; ++i) {
+    // Both values computed before either is stored: a float store may alias the scale, which GCC then
+    // loaded again.
+    const auto convert = [this, &readings](int i) {
       const auto k = static_cast<std::size_t>(i);
       const dxl::ServoFeedback& s = feedback_.servos[k];
-      if (!s.valid) {
-        readings.position_rad[i] = nan;
-        readings.velocity_rad_s[i] = nan;
-        continue;
-      }
-      ++answered;
       const core::ServoAngleScale<float>& scale = angle_scales_[k];
-      readings.position_rad[i] = core::ticks_to_rad(scale, s.position_ticks);
-      readings.velocity_rad_s[i] = scale.direction * static_cast<float>(s.velocity_lsb) * kRadPerSecondPerLsb;
+      const float q = core::ticks_to_rad(scale, s.position_ticks);
+      const float dq = scale.direction * static_cast<float>(s.velocity_lsb) * kRadPerSecondPerLsb;
+      readings.position_rad[i] = q;
+      readings.velocity_rad_s[i] = dq;
+    };
+    int answered = 0;
+    if (feedback_.all_valid()) [[likely]] {
+      // Every servo, so every joint, gave a reading (the normal tick): no test per joint.
+      for (int i = 0; i < joint_count_; ++i) convert(i);
+      answered = joint_count_;
+    } else {
+      const float nan = std::numeric_limits<float>::quiet_NaN();
+      for (int i = 0; i < joint_count_; ++i) {
+        if (!feedback_.servos[static_cast<std::size_t>(i)].valid) {
+          readings.position_rad[i] = nan;
+          readings.velocity_rad_s[i] = nan;
+          continue;
+        }
+        ++answered;
+        convert(i);
+      }
     }
     read_trigger(readings);
     // A hardware alert (overload, overheating) leaves the reading itself valid; it is reported through
