@@ -161,7 +161,7 @@ class ArmBus {
     out.invalid_mask = 0;
     out.alert_mask = 0;
     out.dropped_mask = dropped_mask_;
-    for (std::size_t i = 0; i < count_; ++i) out.servos[i].valid = false;
+    for (ServoFeedback& s : std::span<ServoFeedback>(out.servos.data(), count_)) s.valid = false;
     ++stats_.reads;
     rx_.reset();
     next_reply_ = 0;
