@@ -227,16 +227,16 @@ count_between() {
 #    and bench_codec_end without the validation and the current checks between them (the plugin's pause= and
 #    resume= markers). Met since 2026-12-12 (max 4888), so held to the issue's 5000 like the core step;
 #  - the whole tick in the tick-bench image: the above plus validation, stage watchdog, loop accounting,
-#    clock reads and the LeaderState encode, against the same 5000 target (issue 10, item 8). Not met
-#    (2026-12-17: max 5556 after the CRC, gravity, SHC and codec changes of docs/firmware.md items 19-26;
-#    6259 before, 7041 before the encode lost its roundf calls and memsets), so also held to a regression
-#    ceiling, 6,100 (was 6,800): that max plus ~10 %, room for the issue's other changes to this tick (the
-#    CAN receive calls in HostLink::after_tick, the boot path) without a bench failure on merge. Counts
-#    are exact under -icount (two runs give the same figures), so the margin is for code, not for noise;
+#    clock reads and the LeaderState encode, against the same 5000 target (issue 10, item 8). Met since
+#    2026-12-21 (max 4975 after docs/firmware.md items 27-36; 5556 after items 19-26, 6259 before them, 7041
+#    before the encode lost its roundf calls and memsets), so held to the issue's 5000 like the other two
+#    (until then a regression ceiling, 6,100). Counts are exact under -icount (two runs give the same
+#    figures): the 25 instructions below the target are for code, not for noise, and a change that adds
+#    work to this tick (the CAN receive calls in HostLink::after_tick, the boot path) must pay for itself;
 #  - the rest of the whole tick, the part outside codec + core (validation, current checks, stage watchdog,
 #    loop accounting, clock reads, the host link's LeaderState encode): the whole-tick bracket with the codec
 #    and core pieces paused, so that each stage's share is printed, not inferred.
-whole_tick_ceiling=6100
+whole_tick_ceiling=$ticks_instruction_budget
 codec_core_ceiling=$ticks_instruction_budget
 step_bench() {
   need qemu-system-arm arm-none-eabi-nm timeout "${CC:-gcc}"
