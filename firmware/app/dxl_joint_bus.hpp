@@ -60,7 +60,6 @@ class DxlJointBus {
           (config.angle_maps[trigger].direction == 1 || config.angle_maps[trigger].direction == -1)))
       return dxl::Result::kBadArgument;
     joint_count_ = config.joint_count;
-    servo_count_ = config.ids.size();
     angle_maps_ = config.angle_maps;
     for (std::size_t i = 0; i < angle_scales_.size(); ++i)
       angle_scales_[i] = core::angle_scale<float>(angle_maps_[i]);
@@ -79,20 +78,33 @@ class DxlJointBus {
   BusStatus read_joints(JointReadings& readings) {
     bench_codec_begin();
     arm_.read_feedback(feedback_);
-    const float nan = std::numeric_limits<float>::quiet_NaN();
-    int answered = 0;
-    for (int i = 0; i < joint_count_; ++i) {
+    // Both values computed before either is stored: a float store may alias the scale, which GCC then
+    // loaded again.
+    const auto convert = [this, &readings](int i) {
       const auto k = static_cast<std::size_t>(i);
       const dxl::ServoFeedback& s = feedback_.servos[k];
-      if (!s.valid) {
-        readings.position_rad[i] = nan;
-        readings.velocity_rad_s[i] = nan;
-        continue;
-      }
-      ++answered;
       const core::ServoAngleScale<float>& scale = angle_scales_[k];
-      readings.position_rad[i] = core::ticks_to_rad(scale, s.position_ticks);
-      readings.velocity_rad_s[i] = scale.direction * static_cast<float>(s.velocity_lsb) * kRadPerSecondPerLsb;
+      const float q = core::ticks_to_rad(scale, s.position_ticks);
+      const float dq = scale.direction * static_cast<float>(s.velocity_lsb) * kRadPerSecondPerLsb;
+      readings.position_rad[i] = q;
+      readings.velocity_rad_s[i] = dq;
+    };
+    int answered = 0;
+    if (feedback_.all_valid()) [[likely]] {
+      // Every servo, so every joint, gave a reading (the normal tick): no test per joint.
+      for (int i = 0; i < joint_count_; ++i) convert(i);
+      answered = joint_count_;
+    } else {
+      const float nan = std::numeric_limits<float>::quiet_NaN();
+      for (int i = 0; i < joint_count_; ++i) {
+        if (!feedback_.servos[static_cast<std::size_t>(i)].valid) {
+          readings.position_rad[i] = nan;
+          readings.velocity_rad_s[i] = nan;
+          continue;
+        }
+        ++answered;
+        convert(i);
+      }
     }
     read_trigger(readings);
     // A hardware alert (overload, overheating) leaves the reading itself valid; it is reported through
@@ -103,10 +115,9 @@ class DxlJointBus {
 
   BusStatus write_goal_currents(const GoalCurrents& currents) {
     bench_codec_resume();
-    std::array<std::int16_t, dxl::kMaxArmServos> all{};
-    for (std::size_t i = 0; i < static_cast<std::size_t>(joint_count_); ++i) all[i] = currents[i];
-    // Extra servos (the gripper trigger) get no homing current from the joint loop.
-    const bool sent = arm_.write_goal_currents(std::span<const std::int16_t>(all.data(), servo_count_));
+    // Extra servos (the gripper trigger) get no homing current from the joint loop: ArmBus writes them 0.
+    const bool sent = arm_.write_goal_currents_then_zero(
+        std::span<const std::int16_t>(currents.data(), static_cast<std::size_t>(joint_count_)));
     bench_codec_end();
     return sent ? BusStatus::kOk : BusStatus::kTimeout;
   }
@@ -163,7 +174,6 @@ class DxlJointBus {
   std::array<core::ServoAngleMap, dxl::kMaxArmServos> angle_maps_{};
   std::array<core::ServoAngleScale<float>, dxl::kMaxArmServos> angle_scales_{};  // angle_maps_, as floats
   int joint_count_ = 0;
-  std::size_t servo_count_ = 0;
 };
 
 }  // namespace airec::firmware
