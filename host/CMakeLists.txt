@@ -3,6 +3,7 @@
 find_package(urdfdom REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)  # Debian's libtomlplusplus-dev (3.x, shared library)
+find_package(HDF5 REQUIRED COMPONENTS C)  # Debian's libhdf5-dev (1.10, serial, thread-safe): the recorder
 
 # One source per line (several people add files here at once).
 add_library(airec_host STATIC
@@ -32,6 +33,12 @@ add_library(airec_host STATIC
   src/bridge/can_poller.cpp
   src/bridge/bridge_config.cpp
   src/bridge/toml_section.cpp
+  src/recording/episode_layout.cpp
+  src/recording/sample_pool.cpp
+  src/recording/hdf5_support.cpp
+  src/recording/episode_file_writer.cpp
+  src/recording/episode_file_reader.cpp
+  src/recording/episode_recorder.cpp
 )
 target_include_directories(airec_host PUBLIC src)
 target_link_libraries(airec_host PUBLIC airec_core ${urdfdom_LIBRARIES} PUBLIC tomlplusplus::tomlplusplus PRIVATE
@@ -39,6 +46,8 @@ target_link_libraries(airec_host PUBLIC airec_core ${urdfdom_LIBRARIES} PUBLIC t
 # The simulated follower (`[follower] kind = "sim"`) is sim_hal's; host/src/bridge holds only its glue.
 target_link_libraries(airec_host PUBLIC airec_sim_hal)
 target_include_directories(airec_host SYSTEM PUBLIC ${urdfdom_INCLUDE_DIRS})
+# host/src/recording writes the episodes with HDF5's C API.
+target_link_libraries(airec_host PUBLIC hdf5::hdf5)
 
 # host/src/cli/: one file per subcommand; main.cpp only wires them into CLI11.
 add_executable(airec

@@ -20,6 +20,8 @@ packages=(
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm openocd
   # the bridge: its TOML configuration; python-can reads the candump logs it writes (a test)
   libtomlplusplus-dev python3-can
+  # the demonstration recorder writes HDF5 (ACT/ALOHA layout); h5py reads it back in a test, as ACT does
+  libhdf5-dev python3-h5py
   # real SocketCAN in a VM (tests/vm): the machines have no CAN in their kernel, so the tests boot Debian's own
   # kernel (downloaded, never installed) in QEMU with a busybox initramfs and can-utils as independent clients
   qemu-system-x86 busybox-static can-utils cpio

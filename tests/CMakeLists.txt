@@ -99,3 +99,6 @@ add_subdirectory(firmware)
 
 add_test(NAME cli_sim COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/sim_cli_test.sh $<TARGET_FILE:airec>)
 set_tests_properties(cli_sim PROPERTIES LABELS cli)
+
+# The demonstration recorder: no-allocation proof, crash test, h5py loader check, `airec dataset`.
+add_subdirectory(recording)

@@ -1,0 +1,67 @@
+// Reads an episode file back: its layout, its rows, its figures. Used by `airec dataset` (check, info,
+// recover) and the tests. Trusts nothing: a file that is not HDF5, or lacks a dataset, or has one of another
+// shape, is an h5::Error naming the problem, never a crash.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "recording/episode_layout.hpp"
+#include "recording/hdf5_support.hpp"
+#include "recording/sample_pool.hpp"
+
+namespace airec::host::recording {
+
+// What a dataset of a file is, as stored.
+struct StoredDataset {
+  bool exists = false;
+  H5T_class_t type_class = H5T_NO_CLASS;
+  std::size_t type_size_bytes = 0;
+  bool type_signed = false;
+  std::vector<std::uint64_t> dims;
+  std::vector<std::uint64_t> chunk_dims;  // empty when not chunked
+
+  // "float64", "uint8", "uint64", "int32", "string", ... as numpy would name it.
+  std::string type_name() const;
+  std::string shape_text() const;  // "(100, 20)"
+};
+StoredDataset inspect_dataset(hid_t file, const std::string& path);
+
+class EpisodeFileReader {
+ public:
+  // Opens read-only; a file still marked as being written (an interrupted recording) is opened as a SWMR
+  // reader. Throws h5::Error when it is not an HDF5 file or its layout cannot be read.
+  explicit EpisodeFileReader(const std::filesystem::path& path);
+
+  const EpisodeLayout& layout() const { return layout_; }
+  // Rows every dataset has (the smallest row count).
+  std::int64_t rows() const { return rows_; }
+  // /recorder/flushed_samples: rows known on disk; nullopt in a file without it.
+  std::optional<std::int64_t> flushed_samples() const { return flushed_samples_; }
+  // True when the file was still marked as being written (its writer did not close it).
+  bool was_interrupted() const { return interrupted_; }
+  // The figures of /figures (those given at start and those added at save).
+  const std::vector<std::pair<std::string, double>>& figures() const { return figures_; }
+  hid_t file() const { return file_.get(); }
+
+  // Reads row `row` (< rows()) into `out`, whose spans must have the layout's sizes (a SamplePool slot for
+  // this layout). Throws h5::Error.
+  void read_sample(std::int64_t row, RecordingSample& out) const;
+
+ private:
+  void read_row(const std::string& path, hid_t memory_type, std::int64_t row, void* out) const;
+
+  std::filesystem::path path_;
+  h5::Handle file_;
+  EpisodeLayout layout_;
+  std::int64_t rows_ = 0;
+  std::optional<std::int64_t> flushed_samples_;
+  bool interrupted_ = false;
+  std::vector<std::pair<std::string, double>> figures_;
+};
+
+}  // namespace airec::host::recording

@@ -1,0 +1,94 @@
+#include "recording/episode_layout.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+namespace airec::host::recording {
+
+std::string EpisodeLayout::problem() const {
+  if (joint_names.empty()) return "the layout has no joint";
+  std::set<std::string> seen;
+  for (const auto& n : joint_names) {
+    if (n.empty()) return "a joint name is empty";
+    if (!seen.insert(n).second) return "joint name '" + n + "' appears twice";
+  }
+  seen.clear();
+  for (const auto& c : cameras) {
+    if (c.name.empty() || c.name.find('/') != std::string::npos)
+      return "camera name '" + c.name + "' is empty or holds a '/'";
+    if (!seen.insert(c.name).second) return "camera name '" + c.name + "' appears twice";
+    // 4096 x 4096 is far above any camera the robot carries; it keeps the byte counts far from overflow.
+    if (c.height_px <= 0 || c.width_px <= 0 || c.height_px > 4096 || c.width_px > 4096)
+      return "camera '" + c.name + "' has an image size of " + std::to_string(c.height_px) + "x" +
+             std::to_string(c.width_px) + " px (1..4096 each)";
+  }
+  if (leader_channel_count < 0) return "the leader channel count is negative";
+  if (!(rate_Hz > 0.0) || !std::isfinite(rate_Hz)) return "the recording rate must be a positive number of Hz";
+  if (episode_steps < 0) return "--episode-steps must not be negative";
+  return {};
+}
+
+std::string episode_file_name(int index) { return "episode_" + std::to_string(index) + ".hdf5"; }
+std::string partial_episode_file_name(int index) { return episode_file_name(index) + kPartialSuffix; }
+
+std::optional<int> parse_episode_index(const std::string& name, bool& is_partial) {
+  static const std::string prefix = "episode_";
+  static const std::string complete = ".hdf5";
+  static const std::string partial = std::string(".hdf5") + kPartialSuffix;
+  if (name.rfind(prefix, 0) != 0) return std::nullopt;
+  std::string rest = name.substr(prefix.size());
+  if (rest.size() > partial.size() && rest.compare(rest.size() - partial.size(), partial.size(), partial) == 0) {
+    is_partial = true;
+    rest.resize(rest.size() - partial.size());
+  } else if (rest.size() > complete.size() &&
+             rest.compare(rest.size() - complete.size(), complete.size(), complete) == 0) {
+    is_partial = false;
+    rest.resize(rest.size() - complete.size());
+  } else {
+    return std::nullopt;
+  }
+  // Digits only, no leading zero (episode_01 is not episode_1), at most 9 of them.
+  if (rest.empty() || rest.size() > 9 || !std::all_of(rest.begin(), rest.end(), ::isdigit) ||
+      (rest.size() > 1 && rest[0] == '0'))
+    return std::nullopt;
+  return std::stoi(rest);
+}
+
+DatasetListing list_dataset(const std::filesystem::path& dir) {
+  DatasetListing listing;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    bool is_partial = false;
+    const auto index = parse_episode_index(name, is_partial);
+    if (!index || !entry.is_regular_file()) {
+      listing.others.push_back(entry.path());
+      continue;
+    }
+    (is_partial ? listing.partials : listing.episodes).emplace_back(*index, entry.path());
+  }
+  std::sort(listing.episodes.begin(), listing.episodes.end());
+  std::sort(listing.partials.begin(), listing.partials.end());
+  std::sort(listing.others.begin(), listing.others.end());
+  return listing;
+}
+
+namespace {
+bool has_index(const std::vector<std::pair<int, std::filesystem::path>>& v, int i) {
+  return std::any_of(v.begin(), v.end(), [i](const auto& e) { return e.first == i; });
+}
+}  // namespace
+
+int next_recording_index(const DatasetListing& listing) {
+  int i = 0;
+  while (has_index(listing.episodes, i) || has_index(listing.partials, i)) ++i;
+  return i;
+}
+
+int next_complete_index(const DatasetListing& listing) {
+  int i = 0;
+  while (has_index(listing.episodes, i)) ++i;
+  return i;
+}
+
+}  // namespace airec::host::recording
