@@ -39,6 +39,7 @@ add_library(airec_host STATIC
   src/recording/episode_file_writer.cpp
   src/recording/episode_file_reader.cpp
   src/recording/episode_recorder.cpp
+  src/recording/dataset_tools.cpp
 )
 target_include_directories(airec_host PUBLIC src)
 target_link_libraries(airec_host PUBLIC airec_core ${urdfdom_LIBRARIES} PUBLIC tomlplusplus::tomlplusplus PRIVATE
@@ -58,6 +59,7 @@ add_executable(airec
   src/cli/sim_command.cpp
   src/cli/calib_command.cpp
   src/cli/bridge_command.cpp
+  src/cli/dataset_command.cpp
 )
 # The simulator (host/src/sim) runs the leader firmware's application (airec_leader_app: firmware/app, never
 # firmware/boards) against sim_hal.

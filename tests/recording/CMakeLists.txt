@@ -11,3 +11,14 @@ if(NOT AIREC_SANITIZE)
   add_test(NAME recorder_allocates_nothing COMMAND recorder_alloc_test)
   set_tests_properties(recorder_allocates_nothing PROPERTIES LABELS alloc)
 endif()
+
+# Episodes with checkable contents, through the real recorder (the crash test's victim, the CLI test's input).
+add_executable(record_test_episodes record_test_episodes.cpp)
+target_include_directories(record_test_episodes PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_link_libraries(record_test_episodes PRIVATE airec_host airec_warnings)
+
+# `airec dataset` from the command line (h5py writes the wrong files it must reject).
+add_test(NAME cli_dataset
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dataset_cli_test.sh $<TARGET_FILE:airec>
+                 $<TARGET_FILE:record_test_episodes> ${AIREC_SYSTEM_PYTHON3})
+set_tests_properties(cli_dataset PROPERTIES LABELS cli TIMEOUT 120)

@@ -69,7 +69,20 @@ std::uint64_t rows_of(hid_t file, const std::string& path, const std::vector<std
 
 }  // namespace
 
-EpisodeFileReader::EpisodeFileReader(const std::filesystem::path& path) : path_(path) {
+namespace {
+// The recorder's save reopens the finished file for its closing attributes outside SWMR mode; a writer
+// killed in that window leaves the file marked as open for writing. h5clear -s clears the mark with the
+// file-access property "clear_status_flags" (HDF5 1.10, not in the public headers; H5Pset is public).
+bool clear_status_flags(const std::string& where) {
+  h5::Handle fapl(H5Pcreate(H5P_FILE_ACCESS));
+  hbool_t clear = 1;
+  if (!fapl.valid() || H5Pset(fapl.get(), "clear_status_flags", &clear) < 0) return false;
+  const hid_t f = H5Fopen(where.c_str(), H5F_ACC_RDWR, fapl.get());
+  return f >= 0 && H5Fclose(f) >= 0;
+}
+}  // namespace
+
+EpisodeFileReader::EpisodeFileReader(const std::filesystem::path& path, bool clear_write_marks) : path_(path) {
   h5::silence_library_errors();
   const std::string where = path.string();
   std::error_code ec;
@@ -79,6 +92,10 @@ EpisodeFileReader::EpisodeFileReader(const std::filesystem::path& path) : path_(
   if (!file_.valid()) {
     // Still marked as open by its (killed) SWMR writer: only a SWMR reader may open it.
     file_ = h5::Handle(H5Fopen(where.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT));
+    interrupted_ = file_.valid();
+  }
+  if (!file_.valid() && clear_write_marks && clear_status_flags(where)) {
+    file_ = h5::Handle(H5Fopen(where.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
     interrupted_ = file_.valid();
   }
   if (!file_.valid()) throw h5::Error(where + ": cannot be opened as HDF5 (damaged?)");

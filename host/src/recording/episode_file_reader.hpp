@@ -34,8 +34,10 @@ StoredDataset inspect_dataset(hid_t file, const std::string& path);
 class EpisodeFileReader {
  public:
   // Opens read-only; a file still marked as being written (an interrupted recording) is opened as a SWMR
-  // reader. Throws h5::Error when it is not an HDF5 file or its layout cannot be read.
-  explicit EpisodeFileReader(const std::filesystem::path& path);
+  // reader. A file its writer left marked as open for a plain (non-SWMR) write, which no reader may open,
+  // has that mark cleared first when `clear_write_marks` (as HDF5's h5clear -s does; recover only: it
+  // modifies the file). Throws h5::Error when it is not an HDF5 file or its layout cannot be read.
+  explicit EpisodeFileReader(const std::filesystem::path& path, bool clear_write_marks = false);
 
   const EpisodeLayout& layout() const { return layout_; }
   // Rows every dataset has (the smallest row count).
