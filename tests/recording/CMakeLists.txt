@@ -22,3 +22,11 @@ add_test(NAME cli_dataset
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dataset_cli_test.sh $<TARGET_FILE:airec>
                  $<TARGET_FILE:record_test_episodes> ${AIREC_SYSTEM_PYTHON3})
 set_tests_properties(cli_dataset PROPERTIES LABELS cli TIMEOUT 120)
+
+# kill -9 at 20 seeded random moments of a recording: complete episodes intact, the partial reported and
+# recovered to exactly its flushed, correct samples.
+add_executable(recorder_crash_test recorder_crash_test.cpp)
+target_include_directories(recorder_crash_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_link_libraries(recorder_crash_test PRIVATE airec_host airec_warnings)
+add_test(NAME recorder_crash COMMAND recorder_crash_test $<TARGET_FILE:record_test_episodes> 20261221)
+set_tests_properties(recorder_crash PROPERTIES LABELS unit TIMEOUT 120)

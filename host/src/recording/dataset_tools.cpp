@@ -207,7 +207,25 @@ DatasetCheck check_dataset(const std::filesystem::path& dir) {
 
 std::vector<RecoveryOutcome> recover_dataset(const std::filesystem::path& dir, bool discard) {
   std::vector<RecoveryOutcome> outcomes;
-  for (const auto& [index, partial] : list_dataset(dir).partials) {
+  const DatasetListing listing = list_dataset(dir);
+  // Leftovers of a recorder killed while creating a file, or of a recover killed while writing one: no
+  // sample is only there.
+  for (const auto& other : listing.others) {
+    std::string n = other.filename().string();
+    bool stripped = false, partial = false;
+    for (bool again = true; again;) {
+      again = false;
+      for (const std::string_view suffix : {std::string_view(kCreatingSuffix), std::string_view(".recovering")}) {
+        if (n.size() > suffix.size() && n.ends_with(suffix)) {
+          n.resize(n.size() - suffix.size());
+          stripped = again = true;
+        }
+      }
+    }
+    std::error_code ec;
+    if (stripped && parse_episode_index(n, partial)) std::filesystem::remove(other, ec);
+  }
+  for (const auto& [index, partial] : listing.partials) {
     RecoveryOutcome o;
     o.partial = partial;
     std::error_code ec;

@@ -35,7 +35,11 @@ EpisodeFileWriter::EpisodeFileWriter(const std::filesystem::path& path, const Ep
     : path_(path), layout_(layout) {
   h5::silence_library_errors();
   if (const std::string p = layout.problem(); !p.empty()) throw h5::Error("invalid episode layout: " + p);
-  const std::string where = path.string();
+  const std::filesystem::path creating = path.string() + kCreatingSuffix;
+  const std::string where = creating.string();
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec)) throw h5::Error("cannot create " + path.string() + ": it exists");
+  std::filesystem::remove(creating, ec);  // a leftover of a start that was killed: it never held a sample
   h5::Handle fapl = h5::checked(H5Pcreate(H5P_FILE_ACCESS), "cannot create file properties");
   // SWMR needs the 1.10 file format (its chunk indexes and metadata checksums).
   h5::check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST), "cannot set the file format");
@@ -87,6 +91,8 @@ EpisodeFileWriter::EpisodeFileWriter(const std::filesystem::path& path, const Ep
             "cannot write " + std::string(kFlushedSamplesPath));
 
   h5::check(H5Fstart_swmr_write(file_.get()), "cannot enter SWMR write mode on " + where);
+  std::filesystem::rename(creating, path, ec);
+  if (ec) throw h5::Error("cannot rename " + where + " to " + path.string() + ": " + ec.message());
 }
 
 EpisodeFileWriter::Column& EpisodeFileWriter::add_column(hid_t parent, const std::string& name, hid_t file_type,

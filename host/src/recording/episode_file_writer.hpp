@@ -33,11 +33,14 @@ inline constexpr const char* kFlushedSamplesPath = "/recorder/flushed_samples";
 inline constexpr const char* kFiguresGroup = "/figures";
 // Bumped when the layout changes in a way a reader must know.
 inline constexpr std::int64_t kDatasetFormatVersion = 1;
+inline constexpr const char* kCreatingSuffix = ".creating";
 
 class EpisodeFileWriter {
  public:
   // Creates `path` (which must not exist), every dataset with zero rows and the root attributes, then
-  // enters SWMR write mode. Throws h5::Error naming what failed.
+  // enters SWMR write mode. Until it is in SWMR mode the file is <path>.creating (a kill before that leaves
+  // no unreadable file under the episode's name, only a leftover that `recover` deletes); the rename is
+  // the constructor's last step. Throws h5::Error naming what failed.
   EpisodeFileWriter(const std::filesystem::path& path, const EpisodeLayout& layout);
   ~EpisodeFileWriter() = default;  // closes the file as it is (an unfinished episode stays readable)
   EpisodeFileWriter(const EpisodeFileWriter&) = delete;
