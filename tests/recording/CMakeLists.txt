@@ -30,3 +30,9 @@ target_include_directories(recorder_crash_test PRIVATE ${PROJECT_SOURCE_DIR}/tes
 target_link_libraries(recorder_crash_test PRIVATE airec_host airec_warnings)
 add_test(NAME recorder_crash COMMAND recorder_crash_test $<TARGET_FILE:record_test_episodes> 20261221)
 set_tests_properties(recorder_crash PROPERTIES LABELS unit TIMEOUT 120)
+
+# h5py (Debian's python3-h5py, hence the system interpreter) reads a recorded dataset as ACT's loader does.
+add_test(NAME recorder_act_loader
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/act_loader_test.sh $<TARGET_FILE:record_test_episodes>
+                 ${AIREC_SYSTEM_PYTHON3})
+set_tests_properties(recorder_act_loader PROPERTIES LABELS unit)

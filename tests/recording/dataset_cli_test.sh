@@ -69,4 +69,17 @@ check after-recover-lengths 1 'episode_2.hdf5: has [0-9]+ samples, its episode_s
 check recover-discard 0 'discarded' -- "$AIREC" dataset recover "$tmp/crash2" --discard
 check after-discard-valid 0 '^valid: ' -- "$AIREC" dataset check "$tmp/crash2"
 
+# Killed while the recorder's save reopens the finished file (outside SWMR mode) for its closing attributes:
+# the file is marked as open for writing and no reader may open it; recover clears the mark and keeps it.
+mark=$tmp/mark
+"$RECORD" "$mark" 2 20 >/dev/null
+mv "$mark/episode_1.hdf5" "$mark/episode_1.hdf5.partial"
+"$PY" -c "
+import h5py, os, signal, sys
+f = h5py.File(sys.argv[1], 'r+'); f['figures'].attrs['late_figure'] = 1.0; f.flush()
+os.kill(os.getpid(), signal.SIGKILL)" "$mark/episode_1.hdf5.partial" 2>/dev/null
+check marked-reported 1 'episode_1.hdf5.partial: an interrupted episode' -- "$AIREC" dataset check "$mark"
+check marked-recovered 0 'kept 20 flushed samples as episode_1.hdf5$' -- "$AIREC" dataset recover "$mark"
+check marked-valid 0 '^valid: ' -- "$AIREC" dataset check "$mark"
+
 finish
