@@ -13,3 +13,7 @@ target_link_libraries(airec_dxl_bench PRIVATE airec_core benchmark::benchmark ai
 add_executable(airec_bridge_bench bridge_bench.cpp)
 target_include_directories(airec_bridge_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_link_libraries(airec_bridge_bench PRIVATE airec_host airec_sim_hal benchmark::benchmark airec_warnings)
+
+# The recorder at 50 Hz with three 480x640 cameras, in real time (a figure, not a test: scripts/bench.sh).
+add_executable(airec_recorder_bench recorder_bench.cpp)
+target_link_libraries(airec_recorder_bench PRIVATE airec_host airec_warnings)
