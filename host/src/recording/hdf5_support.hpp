@@ -1,5 +1,5 @@
 // The few pieces of HDF5's C API (Debian's libhdf5-dev 1.10) the recorder and `airec dataset` share: an owning
-// handle, errors as exceptions that name the object, attributes by name. Only recording/*.cpp include it.
+// handle, errors as exceptions that name the object, attributes by name. For host/src/recording and its tests.
 #pragma once
 
 #include <hdf5.h>

@@ -163,6 +163,26 @@ TEST_F(RecorderTest, SaveIsRefusedWhileShortAndDiscardDeletesThePartial) {
   EXPECT_EQ(rec.try_acquire(), nullptr);
 }
 
+TEST_F(RecorderTest, AnAbandonedSampleIsNotWrittenAndDoesNotCount) {
+  EpisodeRecorder rec(dir_, RecorderOptions{.slot_count = 4});
+  rec.start_episode(airec::test::robot_like_layout(5, 4, 4));
+  RecordingSample* half_filled = rec.try_acquire();
+  ASSERT_NE(half_filled, nullptr);
+  airec::test::fill_sample(*half_filled, 99);
+  rec.abandon(half_filled);
+  EXPECT_EQ(produce_all(rec), 5);
+  const SaveResult saved = rec.save_episode();
+  ASSERT_TRUE(saved.ok) << saved.message;
+  EpisodeFileReader reader(saved.path);
+  ASSERT_EQ(reader.rows(), 5);
+  SamplePool buffer(reader.layout(), 1);
+  RecordingSample* s = buffer.try_acquire();
+  for (std::int64_t row = 0; row < 5; ++row) {
+    reader.read_sample(row, *s);
+    EXPECT_EQ(airec::test::sample_mismatch(*s, row), "");
+  }
+}
+
 TEST_F(RecorderTest, IndicesAreConsecutiveAndSkipAPartial) {
   EpisodeRecorder rec(dir_, RecorderOptions{.slot_count = 4});
   EpisodeLayout layout = airec::test::robot_like_layout(3, 4, 4);
