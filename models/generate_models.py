@@ -1,12 +1,14 @@
 #!/usr/bin/env python3
-"""Generate the APPROXIMATE AIREC-Basic arm models (leader and follower), URDF and MJCF.
+"""Generate the APPROXIMATE AIREC-Basic models: the arms (leader and follower), URDF and MJCF, and the robot.
 
-This script is the single source of every number in
-    models/leader_arm.urdf   models/leader_arm.xml
-    models/follower_arm.urdf models/follower_arm.xml
+This script (with follower_robot.py for the whole robot) is the single source of every number in
+    models/leader_arm.urdf       models/leader_arm.xml         (the left leader; side-agnostic before 2026-12)
+    models/leader_arm_right.urdf models/leader_arm_right.xml   (the same arm mirrored)
+    models/follower_arm.urdf     models/follower_arm.xml
+    models/follower_robot.xml    (the whole follower: torso, two arms, grippers, head, cameras, table, box)
 Do not edit the generated files by hand; edit the tables below and rerun:
 
-    python3 models/generate_models.py           # (re)write the four files
+    python3 models/generate_models.py           # (re)write the files
     python3 models/generate_models.py --check   # exit 1 if a file is stale
 
 Python 3 standard library only. Output is deterministic. Every number is printed with repr()
@@ -283,6 +285,31 @@ def build(arm):
     return bodies
 
 
+def mirror_bodies(bodies):
+    """A right arm from a left one: reflect the left through the x-z plane (y -> -y).
+
+    Positions and centres of mass flip y. A hinge axis is a pseudovector: the reflected axis is -M a, so the
+    y (pitch) axes stay and the x (roll) and z (yaw) axes flip; the same joint angle then gives the mirror
+    image posture and the same limits apply. A slide axis is a vector (M a). Inertias are diagonal: unchanged.
+    """
+    def my(t):
+        return (t[0], -t[1], t[2])
+
+    out = []
+    for b in bodies:
+        c = dict(b)
+        c["com"] = my(b["com"])
+        c["geoms"] = [(g[0], my(g[1])) + tuple(g[2:]) for g in b["geoms"]]
+        if b["joint"] is not None:
+            j = dict(b["joint"])
+            j["origin"] = my(j["origin"])
+            a = j["axis"]
+            j["axis"] = (-a[0], a[1], -a[2]) if j["type"] == "revolute" else my(a)
+            c["joint"] = j
+        out.append(c)
+    return out
+
+
 # --------------------------------------------------------------------------------------------
 # URDF writer.
 # --------------------------------------------------------------------------------------------
@@ -439,6 +466,14 @@ def outputs():
         bodies = build(arm)
         out[os.path.join(here, stem + ".urdf")] = write_urdf(arm, bodies)
         out[os.path.join(here, stem + ".xml")] = write_mjcf(arm, bodies)
+    # The right leader: the same arm mirrored (leader_arm.* is the left one), so each MujocoArmPlant loads one
+    # arm with the same actuator names and the same joint angles give mirror-image postures.
+    right = dict(LEADER, model="airec_leader_arm_right")
+    bodies = mirror_bodies(build(LEADER))
+    out[os.path.join(here, "leader_arm_right.urdf")] = write_urdf(right, bodies)
+    out[os.path.join(here, "leader_arm_right.xml")] = write_mjcf(right, bodies)
+    import follower_robot  # the whole follower robot; imports this module, so not at the top
+    out[os.path.join(here, "follower_robot.xml")] = follower_robot.write_robot_mjcf()
     return out
 
 

@@ -81,6 +81,7 @@ struct ArmCase {
   int gripper_type;           // mjJNT_HINGE / mjJNT_SLIDE
   int actuators;              // MJCF actuator count
   double min_mass, max_mass;  // plausible total mass, kg
+  const char* stem = nullptr;  // file name without extension; default "<arm>_arm"
 };
 
 void PrintTo(const ArmCase& c, std::ostream* os) {
@@ -90,7 +91,7 @@ void PrintTo(const ArmCase& c, std::ostream* os) {
 class ArmModels : public ::testing::TestWithParam<ArmCase> {
  protected:
   void SetUp() override {
-    const std::string stem = std::string(GetParam().arm) + "_arm";
+    const std::string stem = GetParam().stem ? GetParam().stem : std::string(GetParam().arm) + "_arm";
     mjcf_ = Load(ModelPath(stem + ".xml"));
     urdf_ = Load(ModelPath(stem + ".urdf"));
     ASSERT_TRUE(mjcf_.model) << stem << ".xml: " << mjcf_.message;
@@ -129,9 +130,9 @@ TEST_P(ArmModels, JointCountOrderNamesAndRanges) {
       EXPECT_EQ(m->jnt_dofadr[j], j);
       EXPECT_EQ(m->jnt_limited[j], 1);
       EXPECT_LT(m->jnt_range[2 * j], m->jnt_range[2 * j + 1]);
-      // one unit axis along a principal axis
+      // one unit axis along a principal axis (negative on a mirrored right arm's roll and yaw joints)
       int ones = 0;
-      for (int k = 0; k < 3; ++k) ones += m->jnt_axis[3 * j + k] == 1.0;
+      for (int k = 0; k < 3; ++k) ones += std::abs(m->jnt_axis[3 * j + k]) == 1.0;
       EXPECT_EQ(ones, 1);
       EXPECT_DOUBLE_EQ(mju_norm3(m->jnt_axis + 3 * j), 1.0);
     }
@@ -305,7 +306,9 @@ TEST_P(ArmModels, SimulatorSettingsAndActuators) {
 
 INSTANTIATE_TEST_SUITE_P(Arms, ArmModels,
                          ::testing::Values(ArmCase{"leader", "gripper_trigger", mjJNT_HINGE, 9, 0.8, 1.3},
-                                           ArmCase{"follower", "gripper_finger", mjJNT_SLIDE, 10, 2.5, 4.0}),
+                                           ArmCase{"follower", "gripper_finger", mjJNT_SLIDE, 10, 2.5, 4.0},
+                                           ArmCase{"leader_right", "gripper_trigger", mjJNT_HINGE, 9, 0.8, 1.3,
+                                                   "leader_arm_right"}),
                          [](const ::testing::TestParamInfo<ArmCase>& param_info) {
                            return std::string(param_info.param.arm);
                          });
