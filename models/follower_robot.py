@@ -147,7 +147,8 @@ def emit_arm(L, side, bodies, depth):
             tcp = gm.FOLLOWER["tcp"]
             if side == "right":
                 tcp = (tcp[0], -tcp[1], tcp[2])
-            L.append(f'{ind}  <site name="{side}_ee_site" pos="{v(tcp)}" size="0.005" rgba="1 0 0 1"/>')
+            L.append(f'{ind}  <site name="{side}_ee_site" pos="{v(tcp)}" size="0.005" rgba="1 0 0 1"'
+                     ' group="3"/>')  # group 3: hidden in camera images
             cam = WRIST_CAMERA_POS_M
             # looks along -z of the hand (down the fingers), image up = +x of the hand
             L.append(f'{ind}  <camera name="{side}_wrist" pos="{v(cam)}" xyaxes="0 -1 0 1 0 0"'
@@ -214,7 +215,7 @@ def write_robot_mjcf():
          "  <asset>",
          '    <texture name="grid" type="2d" builtin="checker" width="256" height="256"'
          ' rgb1="0.5 0.52 0.55" rgb2="0.62 0.64 0.67"/>',
-         '    <material name="floor" texture="grid" texrepeat="8 8"/>',
+         '    <material name="floor" texture="grid" texrepeat="40 40"/>',
          "  </asset>",
          "  <default>",
          "    <!-- geoms never add mass; arm geoms collide with the world (table, object) but not with each other",
@@ -223,7 +224,7 @@ def write_robot_mjcf():
          "  </default>",
          "  <worldbody>",
          '    <light name="ceiling" pos="0.3 0 2.5" dir="0 0 -1" directional="true" diffuse="0.7 0.7 0.7"/>',
-         f'    <geom name="floor" type="plane" size="3 3 0.05" material="floor" contype="0" conaffinity="2"/>']
+         f'    <geom name="floor" type="plane" size="20 20 0.05" material="floor" contype="0" conaffinity="2"/>']
     bz = BASE_HALF_M[2]
     L.append('    <body name="base_link" pos="0 0 0">  <!-- fixed base (the wheels do not move yet) -->')
     L.append(f'      <geom name="base_geom" type="box" pos="0 0 {n(bz)}" size="{v(BASE_HALF_M)}"'

@@ -8,7 +8,7 @@
   </visual>
   <asset>
     <texture name="grid" type="2d" builtin="checker" width="256" height="256" rgb1="0.5 0.52 0.55" rgb2="0.62 0.64 0.67"/>
-    <material name="floor" texture="grid" texrepeat="8 8"/>
+    <material name="floor" texture="grid" texrepeat="40 40"/>
   </asset>
   <default>
     <!-- geoms never add mass; arm geoms collide with the world (table, object) but not with each other
@@ -17,7 +17,7 @@
   </default>
   <worldbody>
     <light name="ceiling" pos="0.3 0 2.5" dir="0 0 -1" directional="true" diffuse="0.7 0.7 0.7"/>
-    <geom name="floor" type="plane" size="3 3 0.05" material="floor" contype="0" conaffinity="2"/>
+    <geom name="floor" type="plane" size="20 20 0.05" material="floor" contype="0" conaffinity="2"/>
     <body name="base_link" pos="0 0 0">  <!-- fixed base (the wheels do not move yet) -->
       <geom name="base_geom" type="box" pos="0 0 0.175" size="0.175 0.21 0.175" rgba="0.85 0.85 0.88 1.0" contype="0" conaffinity="2"/>
       <geom name="column_geom" type="box" pos="0 0 0.55" size="0.06 0.08 0.2" rgba="0.85 0.85 0.88 1.0" contype="0" conaffinity="2"/>
@@ -60,7 +60,7 @@
                           <inertial pos="-0.002 0.003 -0.05" mass="0.292" diaginertia="0.000399066667 0.000362566667 0.000274966667"/>
                           <joint name="left_joint8" type="hinge" axis="0.0 0.0 1.0" limited="true" range="-2.8 2.8" damping="0.05" frictionloss="0.08" armature="0.01125"/>
                           <geom name="left_link8_geom0" type="box" pos="0.0 0.0 -0.045" size="0.035 0.04 0.045" rgba="0.75 0.75 0.78 1.0"/>
-                          <site name="left_ee_site" pos="0.0 0.0 -0.13" size="0.005" rgba="1 0 0 1"/>
+                          <site name="left_ee_site" pos="0.0 0.0 -0.13" size="0.005" rgba="1 0 0 1" group="3"/>
                           <camera name="left_wrist" pos="0.03 0.0 -0.092" xyaxes="0 -1 0 1 0 0" fovy="100.0"/>
                           <body name="left_gripper_finger_link" pos="0.0 -0.025 -0.09">
                             <inertial pos="0.001 -0.002 -0.03" mass="0.04" diaginertia="1.23333333e-05 1.33333333e-05 1.66666667e-06"/>
@@ -116,7 +116,7 @@
                           <inertial pos="-0.002 -0.003 -0.05" mass="0.292" diaginertia="0.000399066667 0.000362566667 0.000274966667"/>
                           <joint name="right_joint8" type="hinge" axis="0.0 0.0 -1.0" limited="true" range="-2.8 2.8" damping="0.05" frictionloss="0.08" armature="0.01125"/>
                           <geom name="right_link8_geom0" type="box" pos="0.0 0.0 -0.045" size="0.035 0.04 0.045" rgba="0.75 0.75 0.78 1.0"/>
-                          <site name="right_ee_site" pos="0.0 0.0 -0.13" size="0.005" rgba="1 0 0 1"/>
+                          <site name="right_ee_site" pos="0.0 0.0 -0.13" size="0.005" rgba="1 0 0 1" group="3"/>
                           <camera name="right_wrist" pos="0.03 0.0 -0.092" xyaxes="0 -1 0 1 0 0" fovy="100.0"/>
                           <body name="right_gripper_finger_link" pos="0.0 0.025 -0.09">
                             <inertial pos="0.001 0.002 -0.03" mass="0.04" diaginertia="1.23333333e-05 1.33333333e-05 1.66666667e-06"/>

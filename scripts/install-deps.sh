@@ -11,6 +11,8 @@ packages=(
   libeigen3-dev liburdfdom-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   # independent gravity references used only by tests; MuJoCo is also the simulator's physics
   liborocos-kdl-dev libmujoco-dev
+  # MuJoCo renders the simulated cameras offscreen through OSMesa (sim_hal/src/camera_renderer.cpp)
+  libosmesa6-dev
   # MuJoCo's CMake package names libqhull_r's include directory
   libqhull-dev
   # fuzzing (libFuzzer comes with clang's runtime)

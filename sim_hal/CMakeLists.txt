@@ -5,4 +5,8 @@ add_library(airec_sim_hal STATIC ${airec_sim_hal_sources} include/airec/sim/arm_
 set_target_properties(airec_sim_hal PROPERTIES LINKER_LANGUAGE CXX)
 target_include_directories(airec_sim_hal PUBLIC include)
 target_link_libraries(airec_sim_hal PUBLIC airec_core airec_hal mujoco::mujoco PRIVATE airec_warnings)
+# Offscreen camera rendering (camera_renderer.cpp): Debian's MuJoCo 2.2.2 renders through an OSMesa context.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+target_link_libraries(airec_sim_hal PRIVATE PkgConfig::OSMESA)
 target_compile_definitions(airec_sim_hal PUBLIC AIREC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
