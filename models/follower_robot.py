@@ -278,7 +278,7 @@ def write_robot_mjcf():
         L.append(f'      <geom name="table_leg{k}" type="box" pos="{n(px)} {n(py)} {n(leg_h)}"'
                  f' size="0.02 0.02 {n(leg_h)}" rgba="{rgba("table")}"/>')
     L.append("    </body>")
-    obj_z = top + OBJECT_HALF_M[2]
+    obj_z = round(top + OBJECT_HALF_M[2], 4)
     L.append(f'    <body name="object" pos="{n(round(tcp_x, 4))} {n(SHOULDER_Y_M)} {n(obj_z)}">')
     L.append('      <freejoint name="object_free"/>')
     L.append(f'      <inertial pos="0 0 0" mass="{n(OBJECT_MASS_KG)}"'

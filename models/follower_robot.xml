@@ -158,7 +158,7 @@
       <geom name="table_leg2" type="box" pos="-0.22 0.42000000000000004 0.11905" size="0.02 0.02 0.11905" rgba="0.55 0.35 0.18 1.0"/>
       <geom name="table_leg3" type="box" pos="-0.22 -0.42000000000000004 0.11905" size="0.02 0.02 0.11905" rgba="0.55 0.35 0.18 1.0"/>
     </body>
-    <body name="object" pos="0.4222 0.17 0.29810000000000003">
+    <body name="object" pos="0.4222 0.17 0.2981">
       <freejoint name="object_free"/>
       <inertial pos="0 0 0" mass="0.1" diaginertia="3.75e-05 4.33333333e-05 2.08333333e-05"/>
       <geom name="object_geom" type="box" size="0.02 0.015 0.03" rgba="0.85 0.1 0.1 1.0" contype="3" conaffinity="3" condim="4" friction="1.2 0.02 0.001" solref="0.004 1" solimp="0.95 0.99 0.001"/>
@@ -197,6 +197,6 @@
   </actuator>
   <keyframe>
     <!-- left hand open around the box, head looking at the table -->
-    <key name="pregrasp" qpos="0.0 -0.6 0.0 0.0 -0.97 0.0 1.57 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.85 0.4222 0.17 0.29810000000000003 1.0 0.0 0.0 0.0"/>
+    <key name="pregrasp" qpos="0.0 -0.6 0.0 0.0 -0.97 0.0 1.57 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.0 0.85 0.4222 0.17 0.2981 1.0 0.0 0.0 0.0"/>
   </keyframe>
 </mujoco>
