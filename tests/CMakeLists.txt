@@ -31,7 +31,11 @@ if(airec_sim_test_sources)
   add_executable(airec_sim_tests ${airec_sim_test_sources})
   target_include_directories(airec_sim_tests PRIVATE support)
   target_link_libraries(airec_sim_tests PRIVATE airec_sim_hal airec_host GTest::gtest_main airec_warnings)
-  gtest_discover_tests(airec_sim_tests PROPERTIES LABELS sim DISCOVERY_TIMEOUT 60)
+  # The camera renderer's OSMesa leaks a little inside Mesa; the suppressions name libOSMesa only.
+  gtest_discover_tests(airec_sim_tests
+                       PROPERTIES LABELS sim
+                                  ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/sim/lsan_mesa.supp"
+                       DISCOVERY_TIMEOUT 60)
 endif()
 file(GLOB airec_hil_test_sources CONFIGURE_DEPENDS hil/*_test.cpp)
 if(airec_hil_test_sources)

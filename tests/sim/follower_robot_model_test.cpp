@@ -1,6 +1,6 @@
 // The follower robot's MJCF (models/follower_robot.xml): it loads, names its joints, actuators and cameras as the
 // Dynamixel follower will address them, every servo moves its joint to a position target, and the left gripper
-// holds the box while the arm lifts it. The position servo here is a PD on the joint in the test (the next step
+// holds the box while the arm lifts it. The position servo here is a PID on the joint in the test (the next step
 // puts sim_hal's servos in position mode on the same <motor> actuators).
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
