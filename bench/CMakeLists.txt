@@ -17,3 +17,8 @@ target_link_libraries(airec_bridge_bench PRIVATE airec_host airec_sim_hal benchm
 # The recorder at 50 Hz with three 480x640 cameras, in real time (a figure, not a test: scripts/bench.sh).
 add_executable(airec_recorder_bench recorder_bench.cpp)
 target_link_libraries(airec_recorder_bench PRIVATE airec_host airec_warnings)
+
+# Offscreen camera rendering (sim_hal CameraRenderer) on the follower robot: ms per image (scripts/bench.sh).
+add_executable(airec_camera_bench camera_bench.cpp)
+target_link_libraries(airec_camera_bench PRIVATE airec_sim_hal benchmark::benchmark airec_warnings)
+

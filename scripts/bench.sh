@@ -11,6 +11,8 @@ echo "== Dynamixel codec (Google Benchmark, 5 repetitions)"
 "$build/bench/airec_dxl_bench" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true || status=1
 echo "== bridge (pipeline cost per frame: Google Benchmark, 5 repetitions; then the in-process relay: threads, wall clock)"
 "$build/bench/airec_bridge_bench" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true || status=1
+echo "== camera rendering: the follower robot's head and wrist cameras, OSMesa (Google Benchmark, 5 repetitions)"
+"$build/bench/airec_camera_bench" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true || status=1
 echo "== recorder: 10 s at 50 Hz, three 480x640 cameras, to this machine's disk (target: 0 dropped samples)"
 "$build/bench/airec_recorder_bench" 10 || status=1
 echo "== bridge on real SocketCAN in the QEMU VM, against the kernel's cangw on the same traffic (docs/vm-tests.md)"
