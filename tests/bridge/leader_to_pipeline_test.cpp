@@ -281,6 +281,46 @@ TEST(LeaderToPipeline, EveryStateIsAcceptedAndTheJointsAndTheTriggerDriveTheFoll
   EXPECT_LT(last.target_rad[kFollowerChannels - 1], rig.arm_config().mapping.gripper.follower_closed + 1e-9);
 }
 
+// SHC from the bridge to the real leader firmware: the bridge's configured leader_shc = "off" reaches the
+// leader (booted with SHC on) as a ShcCommand through the CAN bus, and the leader's next states report SHC
+// off; the operator's SHC on (a BridgeControl, as the `s` key makes it) turns it back on, and the leader
+// reports that too.
+TEST(LeaderToPipeline, TheBridgesShcCommandSwitchesTheLeaderAndItsStatesReportIt) {
+  host::LeaderSessionOptions o;
+  o.shc_enabled = true;
+  host::bridge::BridgeConfig config = shipped_config();
+  config.leader_shc = host::bridge::LeaderShc::kOff;
+  JoinedRig rig(o, config);
+  rig.session.run_ticks(50);
+  ASSERT_GE(rig.states.size(), 10u);
+  EXPECT_TRUE(rig.states.front().shc_enabled);  // as the leader booted
+  const auto& arm = rig.pipeline.stats().arms[0];
+  EXPECT_EQ(arm.shc_commands, 1u);  // once, when the leader first reported
+  // The command went out after the first state; the leader applies it within two of its ticks.
+  std::size_t first_off = rig.states.size();
+  for (std::size_t i = 0; i < rig.states.size(); ++i)
+    if (!rig.states[i].shc_enabled) {
+      first_off = i;
+      break;
+    }
+  EXPECT_LE(first_off, 3u);
+  for (std::size_t i = first_off; i < rig.states.size(); ++i) ASSERT_FALSE(rig.states[i].shc_enabled) << i;
+  EXPECT_FALSE(arm.leader_shc_enabled);  // the bridge's view of the leader's report
+  EXPECT_EQ(rig.session.app().leader_core().shc().enabled(), false);
+
+  hal::CanFrame on;
+  ASSERT_EQ(link::encode(link::BridgeControl{link::BridgeControlCommand::kShcOn, 0b01}, on),
+            link::LinkStatus::kOk);
+  rig.to_pipeline(Bus::kLeader, on, rig.session.world().now_ns());
+  const std::size_t before = rig.states.size();
+  rig.session.run_ticks(5);
+  ASSERT_GT(rig.states.size(), before);
+  EXPECT_TRUE(rig.states.back().shc_enabled);
+  EXPECT_TRUE(arm.leader_shc_enabled);
+  EXPECT_EQ(arm.shc_commands, 2u);
+  EXPECT_EQ(rig.pipeline.stats().arms[0].engage_refused, 0u);  // an SHC switch is no engage
+}
+
 // The trigger's servo stops answering mid-session: the firmware sends NaN in its slot and flags it, its
 // joints run on (every joint in every state), and once the servo answers again every state is mapped again.
 // What the bridge does with the states without a trigger reading is the bridge's (docs/bridge.md), not

@@ -127,12 +127,13 @@ LinkStatus decode(Arm arm, const CanFrame& f, FollowerState& s) {
   return LinkStatus::kOk;
 }
 
-// BridgeControl, classic 4 bytes: 0 magic 0xB7 | 1 command (1 engage, 2 disengage) | 2 arm mask (bits 0-1) |
-// 3 reserved (0). The magic guards against a stray frame on a high-priority id engaging an arm.
+// BridgeControl, classic 4 bytes: 0 magic 0xB7 | 1 command (1 engage, 2 disengage, 3 SHC on, 4 SHC off) |
+// 2 arm mask (bits 0-1) | 3 reserved (0). The magic guards against a stray frame on a high-priority id
+// engaging an arm.
 LinkStatus encode(const BridgeControl& c, CanFrame& f) {
   start(f, kBridgeControlId, false, kControlLength);
   const auto cmd = static_cast<std::uint8_t>(c.command);
-  if (cmd < 1 || cmd > 2 || c.arm_mask == 0 || (c.arm_mask & ~0b11u)) return LinkStatus::kBadValue;
+  if (cmd < 1 || cmd > 4 || c.arm_mask == 0 || (c.arm_mask & ~0b11u)) return LinkStatus::kBadValue;
   f.data[0] = kControlMagic;
   f.data[1] = cmd;
   f.data[2] = c.arm_mask;
@@ -142,7 +143,7 @@ LinkStatus encode(const BridgeControl& c, CanFrame& f) {
 LinkStatus decode(const CanFrame& f, BridgeControl& c) {
   const LinkStatus s = check(f, kBridgeControlId, false, kControlLength);
   if (s != LinkStatus::kOk) return s;
-  if (f.data[0] != kControlMagic || f.data[1] < 1 || f.data[1] > 2 || f.data[2] == 0 ||
+  if (f.data[0] != kControlMagic || f.data[1] < 1 || f.data[1] > 4 || f.data[2] == 0 ||
       (f.data[2] & ~0b11u) || f.data[3] != 0)
     return LinkStatus::kBadValue;
   c.command = static_cast<BridgeControlCommand>(f.data[1]);

@@ -92,6 +92,7 @@ constexpr KeySchema kArmsKeys[] = {{"left", Shape::kTable, kArmKeys}, {"right", 
 constexpr KeySchema kTopKeys[] = {
     {"period_s"},
     {"engage_on_start"},
+    {"leader_shc"},
     {"stats_period_s"},
     {"leader_bus", Shape::kTable, kBusKeys},
     {"follower", Shape::kTable, kFollowerKeys},
@@ -227,6 +228,13 @@ FollowerKind read_follower_kind(const Section& s) {
   const std::string kind = s.text("kind", "sim");
   if (const FollowerBackend* b = find_follower_backend(kind)) return b->id;
   s.fail("kind", "\"" + kind + "\" is not a follower kind; use " + follower_kinds_list());
+}
+
+LeaderShc read_leader_shc(const Section& s) {
+  const std::string v = s.text("leader_shc", "leave");
+  for (const LeaderShc k : {LeaderShc::kLeave, LeaderShc::kOn, LeaderShc::kOff})
+    if (v == to_string(k)) return k;
+  s.fail("leader_shc", "\"" + v + "\" is not an SHC setting; use \"on\", \"off\" or \"leave\"");
 }
 
 RealtimeConfig read_realtime(const Section& s) {
@@ -584,6 +592,18 @@ ArmBridgeConfig read_arm(const Section& s, link::Arm side, const ArmContext& ctx
 
 }  // namespace
 
+const char* to_string(LeaderShc s) {
+  switch (s) {
+    case LeaderShc::kLeave:
+      return "leave";
+    case LeaderShc::kOn:
+      return "on";
+    case LeaderShc::kOff:
+      return "off";
+  }
+  return "leave";
+}
+
 bool period_in_range(double period_s) {
   return period_s >= kMinPeriod_s && period_s <= kMaxPeriod_s;
 }
@@ -651,6 +671,7 @@ BridgeConfig parse_bridge_config(const std::string& toml_text, const std::string
   // Checked here too, before the checks that depend on the period (stale timeout, watchdog), with its line.
   if (!period_in_range(c.period_s)) top.fail("period_s", period_why(c.period_s));
   c.engage_on_start = top.boolean("engage_on_start", c.engage_on_start);
+  c.leader_shc = read_leader_shc(top);
   c.stats_period_s = top.number("stats_period_s", c.stats_period_s);
   if (!(c.stats_period_s >= c.period_s && c.stats_period_s <= 3600.0))
     top.fail("stats_period_s", num(c.stats_period_s) + " is outside [period_s, 3600] s");

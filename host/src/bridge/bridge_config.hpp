@@ -59,6 +59,11 @@ struct RealtimeConfig {
   bool busy_poll = false;
 };
 
+// What the bridge tells the leaders about SHC when each first reports (top-level key leader_shc): a
+// ShcCommand turning it on or off, or nothing (the leaders keep what they boot with).
+enum class LeaderShc : std::uint8_t { kLeave, kOn, kOff };
+const char* to_string(LeaderShc s);
+
 struct BridgeConfig {
   double period_s = 0.001;  // the pipeline's tick (the leader sends at this rate)
   CanBusConfig leader_bus{};
@@ -68,6 +73,7 @@ struct BridgeConfig {
   RealtimeConfig realtime{};
   double stats_period_s = 1.0;
   bool engage_on_start = false;  // true: start the bumpless ramp as soon as the leader is valid
+  LeaderShc leader_shc = LeaderShc::kLeave;
 };
 
 // A configuration file that cannot be used: which key (dotted path, e.g. "arm.left.joint[3].upper_rad"),

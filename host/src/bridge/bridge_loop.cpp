@@ -104,6 +104,26 @@ void BridgeLoop::add_local_requests() {
       link::encode(link::BridgeControl{link::BridgeControlCommand::kEngage, 0b11}, f) ==
           link::LinkStatus::kOk)
     add(f, false);
+  // The pipeline sends the ShcCommand frames (so a replay of the logged BridgeControl sends them too).
+  const int shc = shc_requested_.exchange(kShcNone);
+  if (shc != kShcNone) {
+    const bool on = shc == kShcToggle ? shc_wanted_on() : shc == kShcOn;
+    const auto command = on ? link::BridgeControlCommand::kShcOn : link::BridgeControlCommand::kShcOff;
+    if (link::encode(link::BridgeControl{command, 0b11}, f) == link::LinkStatus::kOk) add(f, false);
+  }
+}
+
+bool BridgeLoop::shc_wanted_on() const {
+  const PipelineStats& p = pipeline_.stats();
+  for (const link::Arm arm : {link::Arm::kLeft, link::Arm::kRight}) {
+    const ArmPipelineStats& s = p.arms[static_cast<std::size_t>(arm)];
+    if (pipeline_.arm_enabled(arm) && s.shc_requested) return !s.shc_requested_on;
+  }
+  for (const link::Arm arm : {link::Arm::kLeft, link::Arm::kRight}) {
+    const ArmPipelineStats& s = p.arms[static_cast<std::size_t>(arm)];
+    if (pipeline_.arm_enabled(arm) && s.leader_state_known) return !s.leader_shc_enabled;
+  }
+  return true;  // nothing known: SHC starts off on a leader, so the first toggle turns it on
 }
 
 void BridgeLoop::collect() {
@@ -359,6 +379,20 @@ std::string format_report(const LoopReport& r, const std::array<bool, 2>& arms_e
           static_cast<unsigned long long>(dropped.silent), to_string(p.last_health_problem),
           static_cast<unsigned long long>(p.follower_states_old),
           static_cast<unsigned long long>(p.leader_estop_states), static_cast<unsigned long long>(resyncs));
+      out += line;
+    }
+    // SHC as the leader reports it, next to what the bridge asked for (the operator's `s`, leader_shc).
+    if (p.leader_state_known || p.shc_requested) {
+      std::snprintf(line, sizeof line, "shc    %-5s leader %s%s  asked %s  ShcCommands sent %llu\n",
+                    k == 0 ? "left" : "right",
+                    !p.leader_state_known  ? "unknown"
+                    : p.leader_shc_enabled ? "on"
+                                           : "off",
+                    p.leader_shc_transitioning ? " (ramping)" : "",
+                    !p.shc_requested     ? "nothing"
+                    : p.shc_requested_on ? "on"
+                                         : "off",
+                    static_cast<unsigned long long>(p.shc_commands));
       out += line;
     }
     if (p.classic_state_frames) {

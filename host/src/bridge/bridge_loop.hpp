@@ -126,6 +126,10 @@ class BridgeLoop {
   void request_estop_reset() { reset_requested_.store(true); }
   void request_engage() { engage_requested_.store(true); }
   void request_disengage() { disengage_requested_.store(true); }
+  // SHC on or off for every leader, as a BridgeControl SHC on/off input; toggle: the opposite of what the
+  // bridge last asked for (or, before it asked, of what the first reporting leader says).
+  void request_shc(bool on) { shc_requested_.store(on ? kShcOn : kShcOff); }
+  void request_shc_toggle() { shc_requested_.store(kShcToggle); }
 
   // From the reporting thread: the statistics since the last call (latencies and intervals restart; the
   // counters are totals). False if the loop did not answer within timeout_ms.
@@ -167,6 +171,9 @@ class BridgeLoop {
 
   std::atomic<bool> estop_requested_{false}, reset_requested_{false}, engage_requested_{false},
       disengage_requested_{false};
+  static constexpr int kShcNone = 0, kShcOn = 1, kShcOff = 2, kShcToggle = 3;
+  std::atomic<int> shc_requested_{kShcNone};
+  bool shc_wanted_on() const;  // the toggle's answer, from the pipeline's stats
   std::atomic<bool> report_requested_{false};
   std::atomic<bool> report_ready_{false};
   std::mutex report_mutex_;

@@ -172,6 +172,13 @@ void BridgePipeline::on_leader_state(ArmRuntime& a, const hal::CanFrame& frame, 
     s.last_decode_error = status;
     return;
   }
+  s.leader_state_known = true;
+  s.leader_shc_enabled = state.shc_enabled;
+  s.leader_shc_transitioning = state.shc_transitioning;
+  if (!a.shc_settled) {
+    a.shc_settled = true;
+    if (config_.leader_shc != LeaderShc::kLeave) send_shc(a, config_.leader_shc == LeaderShc::kOn);
+  }
   // The leader says it is e-stopped (or fault-stopped), whether or not the bridge saw its Estop frame (it
   // may have latched while the bridge was not running): engage_on_start no longer applies, and a moving arm
   // is disengaged, so that the leader's reset alone never moves the follower.
@@ -277,6 +284,11 @@ void BridgePipeline::on_control(const link::BridgeControl& c, std::uint64_t t_ns
   for (ArmRuntime& a : arms_) {
     if (!a.enabled || !(c.arm_mask & (1u << index(a.arm)))) continue;
     ArmPipelineStats& s = stats_.arms[index(a.arm)];
+    if (c.command == link::BridgeControlCommand::kShcOn || c.command == link::BridgeControlCommand::kShcOff) {
+      a.shc_settled = true;  // the operator's choice stands; the start's setting is not sent after it
+      send_shc(a, c.command == link::BridgeControlCommand::kShcOn);
+      continue;
+    }
     if (c.command == link::BridgeControlCommand::kDisengage) {
       a.safety.disengage();
       a.engage_when_ready = false;
@@ -291,6 +303,19 @@ void BridgePipeline::on_control(const link::BridgeControl& c, std::uint64_t t_ns
       a.safety.engage();
     }
   }
+}
+
+void BridgePipeline::send_shc(ArmRuntime& a, bool on) {
+  ArmPipelineStats& s = stats_.arms[index(a.arm)];
+  // Feed-forward unchanged; every joint's SHC enabled (the protocol's default mask: a per-joint choice is
+  // not a bridge setting).
+  const link::ShcCommand cmd{on, 0xFF, 0xFFFF};
+  hal::CanFrame f;
+  if (link::encode(a.arm, cmd, f) != link::LinkStatus::kOk) return;
+  emit(Bus::kLeader, f);
+  ++s.shc_commands;
+  s.shc_requested = true;
+  s.shc_requested_on = on;
 }
 
 FollowerHealth BridgePipeline::follower_health(const ArmRuntime& a, std::uint64_t t_ns) const {

@@ -12,6 +12,10 @@
 // acceleration limits hold in wall time. With no leader state for 1.5 periods the arm steps without a target
 // (the hold, the ramp's progress, and the staleness watchdog's clock).
 //
+// SHC: when an arm's leader first reports (its first decoded LeaderState), a ShcCommand with
+// config.leader_shc goes to it (nothing for "leave"); a BridgeControl SHC on/off sends one to each leader of
+// its mask at once. The leader's own report (LeaderState flags) is kept in the stats.
+//
 // Nothing is commanded to an arm whose follower pose is unknown (no FollowerState yet): its first command
 // would otherwise be a jump to zero. Engaging such an arm is refused and counted.
 //
@@ -93,6 +97,14 @@ struct ArmPipelineStats {
   // CAN FD LeaderState); the report says "classic CAN leader frames: unsupported, configure the leader for
   // CAN FD".
   std::uint64_t classic_state_frames = 0;
+  // SHC (docs/bridge.md, "SHC"): what the last decoded LeaderState reports, and what the bridge asked for
+  // (config leader_shc when the leader first reported, BridgeControl SHC on/off since) in ShcCommand frames.
+  bool leader_state_known = false;
+  bool leader_shc_enabled = false;
+  bool leader_shc_transitioning = false;
+  bool shc_requested = false;  // a ShcCommand was sent; shc_requested_on says which
+  bool shc_requested_on = false;
+  std::uint64_t shc_commands = 0;
   // Leader clock offset from the time sync (leader_us - host_us), valid once a reply arrived.
   bool clock_offset_known = false;
   std::int64_t leader_minus_host_us = 0;
@@ -218,6 +230,7 @@ class BridgePipeline {
     std::uint64_t last_follower_state_ns = 0;
     int follower_old_run = 0;  // consecutive sequences that looked old (a restarted follower count)
     std::uint16_t follower_old_last = 0;
+    bool shc_settled = false;  // the start's ShcCommand was sent, was not needed, or a control overrode it
   };
   static std::size_t index(link::Arm arm) { return static_cast<std::size_t>(arm); }
 
@@ -227,6 +240,7 @@ class BridgePipeline {
   void on_control(const link::BridgeControl& control, std::uint64_t t_ns);
   FollowerHealth follower_health(const ArmRuntime& a, std::uint64_t t_ns) const;
   static void count(FollowerHealthCounts& counts, FollowerHealth h);
+  void send_shc(ArmRuntime& a, bool on);
   void on_time_sync_reply(ArmRuntime& a, const link::TimeSyncReply& reply, std::uint64_t t_ns);
   // A time jump (advance_to): the bridge was away for skipped_ns. Every clock that judges the leader or the
   // follower by their silence, and the safety stage's step clock, move on by it (SafetyFilter::skip_time).

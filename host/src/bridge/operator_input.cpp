@@ -30,8 +30,8 @@ OperatorKeys::OperatorKeys(BridgeLoop& loop, std::atomic<bool>& quit, bool enabl
   if (!enabled) return;
   keyboard_.emplace();
   if (!keyboard_->active()) return;
-  std::cerr << "airec bridge: keys: e or space = E-STOP, r = reset e-stop, g = engage, d = disengage, q "
-               "= quit\n";
+  std::cerr << "airec bridge: keys: e or space = E-STOP, r = reset e-stop, g = engage, d = disengage, s = "
+               "SHC on/off (the leaders), q = quit\n";
   thread_ = std::thread([this, &loop, &quit] {
     while (!quit.load()) {
       switch (keyboard_->key()) {
@@ -47,6 +47,9 @@ OperatorKeys::OperatorKeys(BridgeLoop& loop, std::atomic<bool>& quit, bool enabl
           break;
         case 'd':
           loop.request_disengage();
+          break;
+        case 's':
+          loop.request_shc_toggle();
           break;
         case 'q':
           quit = true;

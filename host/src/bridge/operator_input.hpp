@@ -1,8 +1,8 @@
 // The operator's inputs to a live bridge (docs/bridge.md, "Operating"): keys on the terminal, without Enter
-// (e or space = e-stop, r = reset e-stop, g = engage, d = disengage, q = quit), and signals (SIGUSR2 =
-// e-stop, SIGUSR1 = report now, SIGINT/SIGTERM = stop). Keys go to the loop's request flags from a thread of
-// their own; signals are taken synchronously (sigtimedwait) by the thread that waits on them, after every
-// thread blocked them.
+// (e or space = e-stop, r = reset e-stop, g = engage, d = disengage, s = SHC on/off on the leaders, q =
+// quit), and signals (SIGUSR2 = e-stop, SIGUSR1 = report now, SIGINT/SIGTERM = stop). Keys go to the loop's
+// request flags from a thread of their own; signals are taken synchronously (sigtimedwait) by the thread that
+// waits on them, after every thread blocked them.
 #pragma once
 
 #include <termios.h>

@@ -573,5 +573,21 @@ TEST(BridgeConfig, EveryExampleKeyMisspeltRemovedOrMistypedIsNamed) {
   EXPECT_GT(removable, 100);  // the defaults are real: most keys may be left out
 }
 
+// leader_shc: what the bridge tells the leaders about SHC when they first report.
+TEST(BridgeConfig, LeaderShcIsOnOffOrLeaveAndAnythingElseIsNamed) {
+  EXPECT_EQ(parse_bridge_config(kMinimal, "t").leader_shc, LeaderShc::kLeave);
+  EXPECT_EQ(parse_bridge_config("leader_shc = \"on\"\n" + kMinimal, "t").leader_shc, LeaderShc::kOn);
+  EXPECT_EQ(parse_bridge_config("leader_shc = \"off\"\n" + kMinimal, "t").leader_shc, LeaderShc::kOff);
+  EXPECT_EQ(parse_bridge_config("leader_shc = \"leave\"\n" + kMinimal, "t").leader_shc, LeaderShc::kLeave);
+  const auto e = expect_error("leader_shc = \"yes\"\n" + kMinimal, "leader_shc",
+                              "\"yes\" is not an SHC setting; use \"on\", \"off\" or \"leave\"");
+  EXPECT_EQ(e.location(), "test.toml:1");
+  expect_error("leader_shc = \"ON\"\n" + kMinimal, "leader_shc", "not an SHC setting");
+  expect_error("leader_shc = true\n" + kMinimal, "leader_shc", "expected a string");
+  expect_error("leader_sch = \"on\"\n" + kMinimal, "leader_sch", "did you mean leader_shc?");
+  EXPECT_EQ(load_bridge_config(kExamplePath).leader_shc,
+            LeaderShc::kLeave);  // the example states the default
+}
+
 }  // namespace
 }  // namespace airec::host::bridge

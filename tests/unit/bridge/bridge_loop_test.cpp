@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -48,6 +49,10 @@ TEST(BridgeLoop, RelaysALiveSessionAndItsRecordingReplaysIdentically) {
   const auto start = std::chrono::steady_clock::now();
   std::uint16_t seq = 0;
   int time_sync_replies = 0;
+  // SHC as each simulated leader applies it: off at boot, then what the last ShcCommand said (the operator's
+  // `s` at 0.4 s: the loop turns it into a BridgeControl, the pipeline into a ShcCommand per leader).
+  std::array<bool, 2> leader_shc_on{false, false};
+  std::array<int, 2> shc_commands_received{0, 0};
   for (int tick = 0; tick < 1200; ++tick) {
     std::this_thread::sleep_until(start + std::chrono::microseconds(1000 * tick));
     const auto host_us = static_cast<std::uint32_t>(loop.now_ns() / 1000);
@@ -57,6 +62,7 @@ TEST(BridgeLoop, RelaysALiveSessionAndItsRecordingReplaysIdentically) {
       s.sequence = seq;
       s.leader_time_us = static_cast<std::uint32_t>(host_us + kLeaderAhead_us);
       s.app_state = link::LeaderAppState::kRunning;
+      s.shc_enabled = leader_shc_on[static_cast<std::size_t>(arm)];
       s.position_rad.fill(static_cast<float>(0.2 + 0.05 * std::sin(tick * 0.01)));
       s.position_rad[8] = 0.5f;
       hal::CanFrame f;
@@ -66,6 +72,11 @@ TEST(BridgeLoop, RelaysALiveSessionAndItsRecordingReplaysIdentically) {
     ReceivedCanFrame rx;
     while (leaders.receive(rx)) {
       for (const Arm arm : {Arm::kLeft, Arm::kRight}) {
+        link::ShcCommand shc;
+        if (link::decode(arm, rx.frame, shc) == link::LinkStatus::kOk) {
+          leader_shc_on[static_cast<std::size_t>(arm)] = shc.enable;
+          ++shc_commands_received[static_cast<std::size_t>(arm)];
+        }
         link::TimeSyncRequest req;
         if (link::decode(arm, rx.frame, req) != link::LinkStatus::kOk) continue;
         hal::CanFrame reply;
@@ -79,6 +90,7 @@ TEST(BridgeLoop, RelaysALiveSessionAndItsRecordingReplaysIdentically) {
         ++time_sync_replies;
       }
     }
+    if (tick == 400) loop.request_shc_toggle();
     if (tick == 800) loop.request_estop();
   }
   LoopReport report;
@@ -96,6 +108,9 @@ TEST(BridgeLoop, RelaysALiveSessionAndItsRecordingReplaysIdentically) {
                 static_cast<double>(p.time_sync_round_trip_us) / 2 + 2000.0);
     EXPECT_GT(p.commands_sent, 900u) << k;  // ~1200 ticks minus start-up, every state stepped
     EXPECT_EQ(p.state, BridgeState::kEstop);
+    EXPECT_EQ(shc_commands_received[k], 1) << k;  // leader_shc = "leave": only the operator's toggle
+    EXPECT_TRUE(p.leader_shc_enabled) << k;       // the leaders' report after the toggle turned SHC on
+    EXPECT_TRUE(p.shc_requested && p.shc_requested_on) << k;
     EXPECT_GT(report.arms[k].bridge_latency.count(), 500u);
     EXPECT_GT(report.arms[k].end_to_end_latency.count(), 500u);
     // Loose: a loaded CI machine, no real-time priority. The benchmark measures this properly.
@@ -107,6 +122,7 @@ TEST(BridgeLoop, RelaysALiveSessionAndItsRecordingReplaysIdentically) {
   const std::string text = format_report(report, {true, true}, "can0", {"simfollower", ""});
   EXPECT_NE(text.find("bridge left"), std::string::npos) << text;
   EXPECT_NE(text.find("e-stop"), std::string::npos) << text;
+  EXPECT_NE(text.find("shc    left  leader on  asked on  ShcCommands sent 1"), std::string::npos) << text;
 
   const auto recorded = recorded_outputs(recorder.frames);
   // A command and a raw-target record per step of each arm, plus the time syncs.

@@ -152,6 +152,16 @@ TEST(FollowerLink, BridgeControlIsGuardedByItsMagic) {
   bad.data[2] = 0b100;
   EXPECT_EQ(decode(bad, c), LinkStatus::kBadValue);
   EXPECT_EQ(encode(BridgeControl{BridgeControlCommand::kEngage, 0}, f), LinkStatus::kBadValue);
+  // SHC on / off (3, 4) are commands too; 5 is not.
+  for (const auto cmd : {BridgeControlCommand::kShcOn, BridgeControlCommand::kShcOff}) {
+    ASSERT_EQ(encode(BridgeControl{cmd, 0b11}, f), LinkStatus::kOk);
+    ASSERT_EQ(decode(f, c), LinkStatus::kOk);
+    EXPECT_EQ(c.command, cmd);
+  }
+  EXPECT_EQ(f.data[1], 4);
+  f.data[1] = 5;
+  EXPECT_EQ(decode(f, c), LinkStatus::kBadValue);
+  EXPECT_EQ(encode(BridgeControl{static_cast<BridgeControlCommand>(5), 0b11}, f), LinkStatus::kBadValue);
 }
 
 TEST(FollowerLink, RawTargetRecordKeepsExactFloatsIncludingNaN) {

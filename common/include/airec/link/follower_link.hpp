@@ -63,7 +63,9 @@ struct FollowerState {
   std::array<double, kFollowerChannels> position_rad{};
 };
 
-enum class BridgeControlCommand : std::uint8_t { kEngage = 1, kDisengage = 2 };
+// kShcOn / kShcOff: the bridge sends a ShcCommand (SHC on / off) to each leader of the mask (docs/bridge.md,
+// "SHC"), so a pedal or the operator's key switches SHC for a recording session as the bridge does.
+enum class BridgeControlCommand : std::uint8_t { kEngage = 1, kDisengage = 2, kShcOn = 3, kShcOff = 4 };
 struct BridgeControl {
   BridgeControlCommand command = BridgeControlCommand::kDisengage;
   std::uint8_t arm_mask = 0b11;  // bit 0 left, bit 1 right
