@@ -10,6 +10,8 @@ add_library(airec_host STATIC
   src/model/urdf_arm_loader.cpp
   src/dxl/dxl_format.cpp
   src/dxl/serial_port.cpp
+  src/sim/servo_chain.cpp
+  src/sim/servo_pty.cpp
   src/calibration/calibration_blob_io.cpp
   src/bridge/safety_filter.cpp
   src/bridge/leader_validator.cpp
@@ -49,6 +51,8 @@ target_link_libraries(airec_host PUBLIC airec_sim_hal)
 target_include_directories(airec_host SYSTEM PUBLIC ${urdfdom_INCLUDE_DIRS})
 # host/src/recording writes the episodes with HDF5's C API.
 target_link_libraries(airec_host PUBLIC hdf5::hdf5)
+# host/src/sim/servo_pty.cpp: openpty.
+target_link_libraries(airec_host PRIVATE util)
 
 # host/src/cli/: one file per subcommand; main.cpp only wires them into CLI11.
 add_executable(airec
@@ -57,6 +61,7 @@ add_executable(airec
   src/cli/dxl_command.cpp
   src/cli/dxl_serial_commands.cpp
   src/cli/sim_command.cpp
+  src/cli/sim_servos_command.cpp
   src/cli/calib_command.cpp
   src/cli/bridge_command.cpp
   src/cli/dataset_command.cpp

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "airec/sim/posture_metrics.hpp"
+#include "cli/sim_servos_command.hpp"
 #include "sim/leader_session.hpp"
 
 namespace airec::host {
@@ -199,6 +200,7 @@ void add_sim_command(CLI::App& app, int& exit_code) {
       ->check(CLI::IsMember({"sync", "fast"}));
   leader->add_flag("--json", o->json, "Machine-readable output");
   leader->callback([o, &exit_code] { exit_code = run_sim_leader(*o); });
+  add_sim_servos_command(*sim_cmd, exit_code);
 }
 
 }  // namespace airec::host

@@ -1,0 +1,73 @@
+// A chain of simulated Dynamixel servos for `airec sim servos`: sim_hal's SimServos on a SimServoBus, on the
+// MuJoCo leader or follower arm (one servo per actuator, as on the robot) or free (each on its own damped
+// inertia: servos on a bench). Bytes in, the chain's answer bytes out, every byte answered by SimServo itself
+// (Protocol 2.0 status packets, CRC, Sync/Fast Sync/Bulk reads) at the time the bus says. No OS code here:
+// the caller owns the clock and the pty (servo_pty.hpp); the chain's virtual time is what it is given.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "airec/sim/arm_plant.hpp"
+#include "airec/sim/servo.hpp"
+#include "airec/sim/servo_bus.hpp"
+#include "airec/sim/world.hpp"
+
+namespace airec::host {
+
+enum class ServoChainArm : std::uint8_t { kNone, kLeader, kFollower };
+
+struct ServoChainOptions {
+  ServoChainArm arm = ServoChainArm::kNone;
+  // Empty: one servo per actuator of the arm (9 on the leader, 10 on the follower), IDs 1..n; 1 servo (ID 1)
+  // with no arm. Otherwise the IDs, servo i on the arm's actuator i.
+  std::vector<std::uint8_t> ids;
+  // Empty: the robot's per actuator (XM540-W150 on the follower's shoulder and elbow, XM430-W350 elsewhere);
+  // with no arm XM430-W350.
+  std::vector<sim::ServoModel> models;
+  std::uint32_t baud_bps = 57'600;      // the factory default; every servo's Baud Rate register
+  std::uint8_t return_delay_2us = 250;  // the factory 500 us
+};
+
+// What the options mean for an arm: its actuators' names and the robot's servo models, in port order.
+std::vector<std::string> chain_actuator_names(ServoChainArm arm);
+std::vector<sim::ServoModel> chain_default_models(ServoChainArm arm);
+const char* to_string(sim::ServoModel model);
+
+class ServoChain {
+ public:
+  // Throws std::invalid_argument for options that cannot be built (more IDs than the arm has actuators, a
+  // repeated or out-of-range ID, a baud rate that is no Dynamixel rate) and sim::PlantLoadError for a model
+  // that does not load.
+  explicit ServoChain(const ServoChainOptions& options);
+  ~ServoChain();
+
+  // Physics and servos up to t_ns (virtual time; a time in the past does nothing).
+  void advance_to(std::uint64_t t_ns) { world_->advance_to(t_ns); }
+  // Bytes from the host, starting now (after their wire time at the bus's rate); whatever the servos answer
+  // is appended to `answer`. Returns the virtual time the last answer byte arrives (now, when none).
+  std::uint64_t exchange(std::span<const std::uint8_t> request, std::vector<std::uint8_t>& answer);
+  // The host side's rate (the client's serial settings): the servos hear only at their own.
+  void set_host_baud(std::uint32_t bps) { bus_->set_baud_rate(bps); }
+  std::uint32_t host_baud() const { return bus_->baud_rate(); }
+
+  std::uint64_t now_ns() const { return world_->now_ns(); }
+  std::size_t servo_count() const { return servos_.size(); }
+  const sim::SimServo& servo(std::size_t i) const { return *servos_[i]; }
+  sim::ServoModel model(std::size_t i) const { return models_[i]; }
+  const std::vector<std::string>& actuator_names() const { return names_; }
+  const sim::SimServoBusStats& bus_stats() const { return bus_->stats(); }
+
+ private:
+  std::unique_ptr<sim::ArmPlant> plant_;
+  std::unique_ptr<sim::World> world_;
+  std::unique_ptr<sim::SimServoBus> bus_;
+  std::vector<std::unique_ptr<sim::SimServo>> servos_;
+  std::vector<sim::ServoModel> models_;
+  std::vector<std::string> names_;
+};
+
+}  // namespace airec::host
