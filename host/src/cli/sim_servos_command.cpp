@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -34,7 +35,7 @@ struct SimServosOptions {
   double duration_s = 0.0;
 };
 
-// "1,2,5" or "1-9" or a mix ("1-3,7"); empty on a syntax error.
+// "1,2,5" or "1-9" or a mix ("1-3,7"); empty, with `error` set, on a syntax error.
 std::vector<std::uint8_t> parse_ids(const std::string& text, std::string& error) {
   std::vector<std::uint8_t> ids;
   std::stringstream in(text);
@@ -43,13 +44,17 @@ std::vector<std::uint8_t> parse_ids(const std::string& text, std::string& error)
     int from = 0, to = 0;
     char dash = 0;
     std::stringstream p(part);
-    if (!(p >> from))
-      return error = "\"" + part + "\" is not an ID or a range a-b", std::vector<std::uint8_t>{};
+    bool ok = static_cast<bool>(p >> from);
     to = from;
-    if (p >> dash && (dash != '-' || !(p >> to)))
-      return error = "\"" + part + "\" is not an ID or a range a-b", std::vector<std::uint8_t>{};
-    if (from < 0 || to > 252 || from > to)
-      return error = "\"" + part + "\": IDs are 0..252, ranges low-high", std::vector<std::uint8_t>{};
+    if (ok && p >> dash) ok = dash == '-' && static_cast<bool>(p >> to);
+    if (!ok) {
+      error = "\"" + part + "\" is not an ID or a range a-b";
+      return {};
+    }
+    if (from < 0 || to > 252 || from > to) {
+      error = "\"" + part + "\": IDs are 0..252, ranges low-high";
+      return {};
+    }
     for (int id = from; id <= to; ++id) ids.push_back(static_cast<std::uint8_t>(id));
   }
   if (ids.empty()) error = "no IDs given";
@@ -62,48 +67,103 @@ bool is_dynamixel_rate(std::uint32_t bps) {
   return false;
 }
 
-int run_sim_servos(const SimServosOptions& o) {
-  if (!o.pty) {
-    std::cerr << "airec sim servos: give --pty (the chain is served on a pseudo-terminal; it is the only way "
-                 "for now)\n";
-    return 2;
-  }
+// The command line's chain, or nothing after saying why (exit 2).
+std::optional<ServoChainOptions> chain_options(const SimServosOptions& o) {
+  auto refuse = [](const std::string& why) {
+    std::cerr << "airec sim servos: " << why << "\n";
+    return std::nullopt;
+  };
+  if (!o.pty)
+    return refuse("give --pty (the chain is served on a pseudo-terminal; it is the only way for now)");
   ServoChainOptions c;
   c.arm = o.arm == "leader"     ? ServoChainArm::kLeader
           : o.arm == "follower" ? ServoChainArm::kFollower
                                 : ServoChainArm::kNone;
-  if (!o.ids.empty() && o.count > 0) {
-    std::cerr << "airec sim servos: give --ids or --count, not both\n";
-    return 2;
-  }
+  if (!o.ids.empty() && o.count > 0) return refuse("give --ids or --count, not both");
   if (!o.ids.empty()) {
     std::string error;
     c.ids = parse_ids(o.ids, error);
-    if (c.ids.empty()) {
-      std::cerr << "airec sim servos: --ids: " << error << "\n";
-      return 2;
-    }
+    if (c.ids.empty()) return refuse("--ids: " + error);
   }
   for (int i = 1; i <= o.count; ++i) c.ids.push_back(static_cast<std::uint8_t>(i));
   if (!o.model.empty())
     c.models.assign(std::max<std::size_t>(c.ids.size(), chain_actuator_names(c.arm).size()),
                     o.model == "XM540-W150" ? sim::ServoModel::kXm540W150 : sim::ServoModel::kXm430W350);
-  if (o.return_delay_us < 0 || o.return_delay_us > 508 || o.return_delay_us % 2) {
-    std::cerr << "airec sim servos: --return-delay-us must be even, 0..508 (the register counts 2 us)\n";
-    return 2;
-  }
+  if (o.return_delay_us < 0 || o.return_delay_us > 508 || o.return_delay_us % 2)
+    return refuse("--return-delay-us must be even, 0..508 (the register counts 2 us)");
   c.return_delay_2us = static_cast<std::uint8_t>(o.return_delay_us / 2);
   c.baud_bps = o.baud;
-  if (!(o.duration_s >= 0.0 && o.duration_s <= 1e6)) {
-    std::cerr << "airec sim servos: --duration must be 0 (until Ctrl-C) or a positive number of seconds\n";
-    return 2;
-  }
+  if (!(o.duration_s >= 0.0 && o.duration_s <= 1e6))
+    return refuse("--duration must be 0 (until Ctrl-C) or a positive number of seconds");
+  return c;
+}
 
-  const bridge::OperatorSignals signals;  // SIGINT / SIGTERM end the session; taken below, never async
+void print_chain(const SimServosOptions& o, const ServoChain& chain, const ServoPty& pty) {
+  // The path first, alone on its line, so a script can read it; then what is there.
+  std::cout << pty.slave_path() << std::endl;
+  std::cerr << "airec sim servos: " << chain.servo_count() << " servo(s) at " << o.baud
+            << " bps, return delay " << o.return_delay_us << " us, on "
+            << (o.arm == "none" ? "free shafts" : "the MuJoCo " + o.arm + " arm") << "; open "
+            << pty.slave_path();
+  if (!pty.link().empty()) std::cerr << " (or " << pty.link() << ")";
+  std::cerr << "\n";
+  for (std::size_t i = 0; i < chain.servo_count(); ++i)
+    std::cerr << "  ID " << static_cast<int>(chain.servo(i).id()) << "  " << to_string(chain.model(i)) << "  "
+              << chain.actuator_names()[i] << "\n";
+  std::cerr << "  (Ctrl-C to stop" << (o.duration_s > 0 ? ", or after --duration" : "") << ")\n";
+}
+
+struct ServeCounts {
+  std::uint64_t reads = 0;  // read()s of the client's bytes, each one transmission on the bus
+  std::uint64_t answer_bytes = 0;
+};
+
+// Until end_ns (CLOCK_MONOTONIC) or SIGINT/SIGTERM: the chain's virtual time follows the wall clock from
+// start_ns; each transmission of the client's is heard at the client's rate and answered when the bus
+// delivers the answer's last byte.
+ServeCounts serve_in_real_time(ServoChain& chain, ServoPty& pty, const bridge::OperatorSignals& signals,
+                               std::uint32_t servo_baud, std::uint64_t start_ns, std::uint64_t end_ns) {
+  HostClock clock;
+  std::vector<std::uint8_t> request(4096), answer;
+  answer.reserve(1 << 16);
+  std::uint32_t warned_baud = 0;
+  ServeCounts counts;
+  // 2 ms: how late the physics may be when a request comes (it catches up before the request is heard), and
+  // how often the signals are looked at.
+  constexpr std::uint64_t kIdlePoll_ns = 2'000'000;
+  while (clock.now_ns() < end_ns && signals.wait(0) != bridge::OperatorSignals::Event::kStop) {
+    const std::size_t n = pty.read(request, kIdlePoll_ns);
+    chain.advance_to(clock.now_ns() - start_ns);
+    if (n == 0) continue;
+    // The client's serial rate is the bus's: servos at another rate hear nothing, as on a real bus. A rate
+    // that is no Dynamixel rate (a custom one termios cannot name, 38400) is taken as the servos' own.
+    const std::uint32_t client = pty.client_baud_bps();
+    const std::uint32_t host_baud = is_dynamixel_rate(client) ? client : servo_baud;
+    if (host_baud != servo_baud && warned_baud != host_baud) {
+      std::cerr << "airec sim servos: the client's port is at " << host_baud << " bps, the servos started at "
+                << servo_baud << ": only servos whose Baud Rate was set to " << host_baud << " hear it\n";
+      warned_baud = host_baud;
+    }
+    chain.set_host_baud(host_baud);
+    answer.clear();
+    const std::uint64_t last_byte_ns = chain.exchange(std::span(request.data(), n), answer);
+    ++counts.reads;
+    if (answer.empty()) continue;
+    sleep_until_monotonic_ns(start_ns + last_byte_ns);
+    pty.write(answer);
+    counts.answer_bytes += answer.size();
+  }
+  return counts;
+}
+
+int run_sim_servos(const SimServosOptions& o) {
+  const std::optional<ServoChainOptions> options = chain_options(o);
+  if (!options) return 2;
+  const bridge::OperatorSignals signals;  // SIGINT / SIGTERM end the session; taken by the loop, never async
   std::unique_ptr<ServoChain> chain;
   std::unique_ptr<ServoPty> pty;
   try {
-    chain = std::make_unique<ServoChain>(c);
+    chain = std::make_unique<ServoChain>(*options);
     pty = std::make_unique<ServoPty>(o.baud, o.link);
   } catch (const std::invalid_argument& e) {
     std::cerr << "airec sim servos: " << e.what() << "\n";
@@ -112,57 +172,14 @@ int run_sim_servos(const SimServosOptions& o) {
     std::cerr << "airec sim servos: " << e.what() << "\n";
     return 1;
   }
-  // The path first, alone on its line, so a script can read it; then what is there.
-  std::cout << pty->slave_path() << std::endl;
-  std::cerr << "airec sim servos: " << chain->servo_count() << " servo(s) at " << o.baud
-            << " bps, return delay " << o.return_delay_us << " us, on "
-            << (o.arm == "none" ? "free shafts" : "the MuJoCo " + o.arm + " arm") << "; open "
-            << pty->slave_path();
-  if (!pty->link().empty()) std::cerr << " (or " << pty->link() << ")";
-  std::cerr << "\n";
-  for (std::size_t i = 0; i < chain->servo_count(); ++i)
-    std::cerr << "  ID " << static_cast<int>(chain->servo(i).id()) << "  " << to_string(chain->model(i))
-              << "  " << chain->actuator_names()[i] << "\n";
-  std::cerr << "  (Ctrl-C to stop" << (o.duration_s > 0 ? ", or after --duration" : "") << ")\n";
-
-  HostClock clock;
-  const std::uint64_t start_ns = clock.now_ns();
+  print_chain(o, *chain, *pty);
+  const std::uint64_t start_ns = HostClock{}.now_ns();
   const std::uint64_t end_ns =
       o.duration_s > 0 ? start_ns + static_cast<std::uint64_t>(std::llround(o.duration_s * 1e9)) : UINT64_MAX;
-  std::vector<std::uint8_t> request(4096), answer;
-  answer.reserve(1 << 16);
-  std::uint32_t warned_baud = 0;
-  std::uint64_t requests = 0, answer_bytes = 0;
-  // 2 ms: how late the physics may be when a request comes (it catches up before the request is heard), and
-  // how often the signals are looked at.
-  constexpr std::uint64_t kIdlePoll_ns = 2'000'000;
-  while (clock.now_ns() < end_ns && signals.wait(0) != bridge::OperatorSignals::Event::kStop) {
-    const std::size_t n = pty->read(request, kIdlePoll_ns);
-    chain->advance_to(clock.now_ns() - start_ns);
-    if (n == 0) continue;
-    // The client's serial rate is the bus's: servos at another rate hear nothing, as on a real bus. A rate
-    // that is no Dynamixel rate (a custom one termios cannot name, 38400) is taken as the servos'.
-    const std::uint32_t host_baud =
-        is_dynamixel_rate(pty->client_baud_bps()) ? pty->client_baud_bps() : o.baud;
-    if (host_baud != o.baud && warned_baud != host_baud) {
-      std::cerr << "airec sim servos: the client's port is at " << host_baud << " bps, the servos at "
-                << o.baud << ": they do not hear it (set the client to " << o.baud
-                << " or restart with --baud " << host_baud << ")\n";
-      warned_baud = host_baud;
-    }
-    chain->set_host_baud(host_baud);
-    answer.clear();
-    const std::uint64_t last_byte_ns = chain->exchange(std::span(request.data(), n), answer);
-    ++requests;
-    if (answer.empty()) continue;
-    sleep_until_monotonic_ns(start_ns + last_byte_ns);
-    pty->write(answer);
-    answer_bytes += answer.size();
-  }
-  const auto& s = chain->bus_stats();
-  std::cerr << "airec sim servos: " << requests << " reads from the client, " << s.requests
-            << " instruction packets, " << answer_bytes << " answer bytes, "
-            << static_cast<double>(chain->now_ns()) * 1e-9 << " s simulated\n";
+  const ServeCounts counts = serve_in_real_time(*chain, *pty, signals, o.baud, start_ns, end_ns);
+  std::cerr << "airec sim servos: " << counts.reads << " transmissions from the client, "
+            << chain->bus_stats().requests << " instruction packets, " << counts.answer_bytes
+            << " answer bytes, " << static_cast<double>(chain->now_ns()) * 1e-9 << " s simulated\n";
   return 0;
 }
 
