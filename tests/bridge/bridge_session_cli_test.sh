@@ -5,7 +5,8 @@
 #  - --engage sessions replay identically WITHOUT --engage on the replay's command line (the log's session record
 #    carries engage_on_start), each session having really engaged (issue 9 item 15);
 #  - --log never overwrites: a fixed path run twice keeps both sessions and says where the second went (item 16);
-#  - q on a terminal, SIGINT and SIGTERM all print the exit report (item 18).
+#  - q on a terminal, SIGINT and SIGTERM all print the exit report (item 18); s before q toggles SHC on both
+#    leaders (a ShcCommand each, in the report's shc lines).
 # Usage: bridge_session_cli_test.sh AIREC FAKE_SLCAN_LEADERS PYTHON3 SOURCE_DIR [SESSIONS]
 set -uo pipefail
 airec=$1 fake=$2 python=$3 src=$4 sessions=${5:-6}
@@ -80,7 +81,8 @@ done
 
 # ---- Item 18: every way of stopping prints the exit report (stats_period_s = 3600: no periodic one).
 report_re='^bridge left +[a-z ]+ cmd .*estops [0-9]+'
-check "q on a terminal: the exit report" 0 "q sent; exit 0; report after q: yes" -- "$python" - "$airec" "$work/live.toml" <<'PY'
+check "s then q on a terminal: the exit report, with the SHC toggle" 0 \
+  "q sent; exit 0; report after q: yes; s sent SHC on to both leaders: yes" -- "$python" - "$airec" "$work/live.toml" <<'PY'
 import os, pty, select, sys, time, re
 airec, config = sys.argv[1], sys.argv[2]
 pid, fd = pty.fork()
@@ -89,6 +91,8 @@ if pid == 0:
 out, sent_at, deadline = b"", None, time.time() + 20
 while time.time() < deadline:
     if sent_at is None and b"q = quit" in out and b"running" in out:
+        time.sleep(0.3)
+        os.write(fd, b"s")  # SHC toggle: a ShcCommand to each leader, in the exit report's shc lines
         time.sleep(0.3)
         os.write(fd, b"q")
         sent_at = len(out)
@@ -106,9 +110,12 @@ text = out.decode(errors="replace").replace("\r\n", "\n")
 after = out[sent_at:].decode(errors="replace").replace("\r\n", "\n") if sent_at is not None else ""
 print(text)
 ok = re.search(r"^bridge left +[a-z ]+ cmd .*estops [0-9]+", after, re.M) is not None
-print("q %s; exit %d; report after q: %s" % ("sent" if sent_at is not None else "never sent",
-      os.waitstatus_to_exitcode(status), "yes" if ok else "no"))
-sys.exit(0 if ok and os.waitstatus_to_exitcode(status) == 0 else 1)
+shc = all(re.search(r"^shc +%s +leader \w+  asked on  ShcCommands sent 1$" % arm, after, re.M)
+          for arm in ("left", "right"))
+print("q %s; exit %d; report after q: %s; s sent SHC on to both leaders: %s" % (
+      "sent" if sent_at is not None else "never sent", os.waitstatus_to_exitcode(status),
+      "yes" if ok else "no", "yes" if shc else "no"))
+sys.exit(0 if ok and shc and os.waitstatus_to_exitcode(status) == 0 else 1)
 PY
 for sig in INT TERM; do
   "$airec" bridge --config "$work/live.toml" --no-keyboard >"$work/sig.out" 2>&1 &
