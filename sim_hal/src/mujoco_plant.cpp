@@ -56,9 +56,13 @@ MujocoArmPlant::MujocoArmPlant(const MujocoPlantConfig& config) {
   // "Simulation pipeline"); Euler and implicit integrate the same as mj_step.
   if (m->opt.integrator == mjINT_RK4) refuse("the RK4 integrator cannot be split into mj_step1/mj_step2");
   for (int j = 0; j < m->njnt; ++j) {
-    // Hinges and slides keep qpos and qvel aligned (one coordinate per joint), which the accessors rely on.
-    if (m->jnt_type[j] != mjJNT_HINGE && m->jnt_type[j] != mjJNT_SLIDE)
-      refuse("joint '" + label(m, mjOBJ_JOINT, j) + "' is not a hinge or slide joint");
+    // The accessors index qpos by a joint's dof (dof_of_joint), so every hinge and slide must have its qpos
+    // where its dof is. Free and ball joints (a scene's loose objects: 7 or 4 coordinates, 6 or 3 dofs) keep
+    // that true only after every hinge and slide, i.e. defined last in the MJCF.
+    const bool one_coordinate = m->jnt_type[j] == mjJNT_HINGE || m->jnt_type[j] == mjJNT_SLIDE;
+    if (one_coordinate && m->jnt_qposadr[j] != m->jnt_dofadr[j])
+      refuse("joint '" + label(m, mjOBJ_JOINT, j) +
+             "' comes after a free or ball joint; define loose objects after every hinge and slide joint");
   }
   site_ = mj_name2id(m, mjOBJ_SITE, config.end_effector_site.c_str());
   if (site_ < 0) refuse("no site named '" + config.end_effector_site + "'");
@@ -72,9 +76,12 @@ MujocoArmPlant::MujocoArmPlant(const MujocoPlantConfig& config) {
                        m->actuator_gainprm[a * mjNGAIN] == 1.0 && m->actuator_biastype[a] == mjBIAS_NONE;
     if (!motor) refuse("actuator '" + name + "' is not a <motor> (ctrl must be the torque)");
     if (m->actuator_trntype[a] != mjTRN_JOINT) refuse("actuator '" + name + "' does not drive a joint");
+    const int joint = m->actuator_trnid[2 * a];
+    if (m->jnt_type[joint] != mjJNT_HINGE && m->jnt_type[joint] != mjJNT_SLIDE)
+      refuse("actuator '" + name + "' drives joint '" + label(m, mjOBJ_JOINT, joint) +
+             "', which is not a hinge or slide joint");
     PortBinding b;
     b.actuator = a;
-    const int joint = m->actuator_trnid[2 * a];
     b.qpos = m->jnt_qposadr[joint];
     b.dof = m->jnt_dofadr[joint];
     b.gear = m->actuator_gear[6 * a];

@@ -136,6 +136,59 @@ TEST(MujocoPlant, LoadErrorsSayWhichFileAndWhy) {
   EXPECT_NE(not_motor.find("not a <motor>"), std::string::npos) << not_motor;
 }
 
+// A scene's loose object (a free joint) is allowed after the robot's joints: the follower robot with its box.
+// The ports read their joints through qpos at the joint's dof, so that index must still hold for every
+// hinge and slide; the box falls under gravity while the arm's ports see their own joints.
+TEST(MujocoPlant, LoadsTheFollowerRobotSceneWithItsLooseObject) {
+  MujocoPlantConfig c;
+  c.mjcf_path = std::string(AIREC_MODELS_DIR) + "/follower_robot.xml";
+  c.actuator_names = {"torso_lift", "left_joint1_a", "left_joint1_b", "left_joint2", "head_pan"};
+  c.end_effector_site = "left_ee_site";
+  MujocoArmPlant plant(c);
+  ASSERT_EQ(plant.motors().size(), 5u);
+  const int object_dofs = 6;  // the box's free joint: 7 coordinates, 6 dofs
+  EXPECT_EQ(plant.joint_positions_rad().size(), static_cast<std::size_t>(plant.dof_count()) + 1);
+  plant.set_posture({{"left_joint2", 0.3}, {"head_pan", -0.2}, {"torso_lift", 0.1}});
+  EXPECT_DOUBLE_EQ(plant.motors()[3].position_rad, 0.3);
+  EXPECT_DOUBLE_EQ(plant.motors()[4].position_rad, -0.2);
+  EXPECT_DOUBLE_EQ(plant.motors()[0].position_rad, 0.1);
+  EXPECT_DOUBLE_EQ(plant.motors()[1].position_rad, -plant.motors()[2].position_rad) << "the tandem pair";
+  for (const char* joint : {"left_joint2", "head_pan", "torso_lift"})
+    EXPECT_LT(plant.dof_of_joint(joint), plant.dof_count() - object_dofs) << joint << ": before the object";
+  EXPECT_DOUBLE_EQ(plant.joint_positions_rad()[static_cast<std::size_t>(plant.dof_of_joint("left_joint2"))],
+                   0.3);
+  for (int i = 0; i < 50; ++i) plant.step();  // the box settles on the table; nothing blows up
+  for (const double q : plant.joint_positions_rad()) EXPECT_TRUE(std::isfinite(q));
+}
+
+TEST(MujocoPlant, RefusesAHingeAfterAFreeJointAndAMotorOnAFreeJoint) {
+  const std::string object_first = write_temp_file(
+      "airec_object_first.xml",
+      "<mujoco><worldbody><body name='box'><freejoint name='box_free'/><geom size='0.1'/></body>"
+      "<body><joint name='j' type='hinge'/><geom size='0.1'/><site name='ee_site'/></body></worldbody>"
+      "<actuator><motor name='j' joint='j'/></actuator></mujoco>");
+  const std::string misaligned = load_error_message([&] {
+    MujocoPlantConfig c;
+    c.mjcf_path = object_first;
+    c.actuator_names = {"j"};
+    return c;
+  });
+  EXPECT_NE(misaligned.find("'j' comes after a free or ball joint"), std::string::npos) << misaligned;
+
+  const std::string motor_on_free = write_temp_file(
+      "airec_motor_on_free.xml",
+      "<mujoco><worldbody><body><joint name='j' type='hinge'/><geom size='0.1'/><site name='ee_site'/></body>"
+      "<body name='box'><freejoint name='box_free'/><geom size='0.1'/></body></worldbody>"
+      "<actuator><motor name='push' joint='box_free'/></actuator></mujoco>");
+  const std::string loose_motor = load_error_message([&] {
+    MujocoPlantConfig c;
+    c.mjcf_path = motor_on_free;
+    c.actuator_names = {"push"};
+    return c;
+  });
+  EXPECT_NE(loose_motor.find("not a hinge or slide joint"), std::string::npos) << loose_motor;
+}
+
 TEST(MujocoPlant, SetPostureRefusesUnknownJointsAndUnreachableAngles) {
   MujocoArmPlant plant;
   EXPECT_THROW(plant.set_posture({{"elbow", 0.1}}), std::invalid_argument);
