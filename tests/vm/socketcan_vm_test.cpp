@@ -314,7 +314,7 @@ TEST(SocketCanVm, PollerWakesOnAFrameAndTimesOutWithoutOne) {
   const std::int64_t waited_ns = monotonic_ns() - start;
   later.join();
   ASSERT_EQ(ready, 1);
-  EXPECT_EQ(poller.ready(0).address(), static_cast<const void*>(listener.get()));
+  EXPECT_EQ(poller.ready(0), listener->readable_fd());
   EXPECT_GE(waited_ns, 40'000'000);
   EXPECT_LT(waited_ns, 2'000'000'000);
   ReceivedCanFrame rx;

@@ -30,14 +30,14 @@ CanPoller::~CanPoller() {
 }
 
 void CanPoller::add(AnyCanPort channel) {
-  add_fd(channel.readable_fd(), channel.name(), channel);
+  add_fd(channel.readable_fd(), channel.name());
 }
 
 void CanPoller::add(FollowerSink& sink) {
-  add_fd(sink.readable_fd(), sink.name(), std::nullopt);
+  add_fd(sink.readable_fd(), sink.name());
 }
 
-void CanPoller::add_fd(int fd, const std::string& name, std::optional<AnyCanPort> channel) {
+void CanPoller::add_fd(int fd, const std::string& name) {
   if (fd < 0) {
     throw std::invalid_argument("CanPoller: channel " + name +
                                 " has no file descriptor to wait on; poll it with receive() instead");
@@ -47,11 +47,11 @@ void CanPoller::add_fd(int fd, const std::string& name, std::optional<AnyCanPort
   }
   epoll_event event{};
   event.events = EPOLLIN;
-  event.data.u32 = static_cast<std::uint32_t>(count_);
+  event.data.fd = fd;
   if (::epoll_ctl(epoll_fd_, EPOLL_CTL_ADD, fd, &event) != 0) {
     throw std::runtime_error("CanPoller: cannot wait on " + name + ": " + std::strerror(errno));
   }
-  channels_[count_++] = channel;
+  ++count_;
 }
 
 int CanPoller::wait(std::int64_t timeout_ns) {

@@ -8,7 +8,6 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
-#include <optional>
 
 #include "bridge/any_can_port.hpp"
 #include "bridge/follower_sink.hpp"
@@ -27,23 +26,23 @@ class CanPoller {
   // Throws std::invalid_argument for a channel without a readable_fd() (those are polled, not waited on) or
   // when kMaxChannels are already added, std::runtime_error if epoll refuses the descriptor.
   void add(AnyCanPort channel);
-  // A follower sink's descriptor, on the same terms. ready() does not name it (the loop only waits).
+  // A follower sink's descriptor, on the same terms.
   void add(FollowerSink& sink);
 
   // Returns how many channels are readable (0: `timeout_ns` passed without a frame; a timeout <= 0 only
   // looks). A signal (EINTR) does not cut the wait short: it resumes with what is left of the timeout. Throws
   // std::runtime_error on any other epoll failure (a programming error, not a runtime condition).
   int wait(std::int64_t timeout_ns);
-  // The i-th readable channel of the last wait(), i < its return value.
-  AnyCanPort ready(int i) const { return *channels_[events_[static_cast<std::size_t>(i)].data.u32]; }
+  // The descriptor (readable_fd()) of the i-th readable channel of the last wait(), i < its return value.
+  // The loop itself only waits, then receives from every channel.
+  int ready(int i) const { return events_[static_cast<std::size_t>(i)].data.fd; }
 
   std::size_t size() const { return count_; }
 
  private:
-  void add_fd(int fd, const std::string& name, std::optional<AnyCanPort> channel);
+  void add_fd(int fd, const std::string& name);
   int epoll_fd_ = -1;
   std::size_t count_ = 0;
-  std::array<std::optional<AnyCanPort>, kMaxChannels> channels_{};
   std::array<epoll_event, kMaxChannels> events_{};
 };
 

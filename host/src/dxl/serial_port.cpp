@@ -25,64 +25,46 @@ std::uint64_t HostClock::now_ns() {
 }
 
 namespace {
+// Every rate the host's serial code takes, as termios names it; the Dynamixel rates first.
+struct TermiosRate {
+  std::uint32_t baud_bps;
+  speed_t speed;
+};
+constexpr TermiosRate kTermiosRates[] = {
+    {9600, B9600},       {57600, B57600},     {115200, B115200},   {1000000, B1000000}, {2000000, B2000000},
+    {3000000, B3000000}, {4000000, B4000000}, {19200, B19200},     {38400, B38400},     {230400, B230400},
+    {460800, B460800},   {500000, B500000},   {921600, B921600}};
+// The rates the servos (XM430/XM540 Baud Rate register) can be set to: the first seven above.
+constexpr std::size_t kDynamixelRateCount = 7;
+
 bool baud_constant(std::uint32_t baud, speed_t& out) {
-  switch (baud) {
-    case 9600:
-      out = B9600;
+  for (std::size_t i = 0; i < kDynamixelRateCount; ++i)
+    if (kTermiosRates[i].baud_bps == baud) {
+      out = kTermiosRates[i].speed;
       return true;
-    case 57600:
-      out = B57600;
-      return true;
-    case 115200:
-      out = B115200;
-      return true;
-    case 1000000:
-      out = B1000000;
-      return true;
-    case 2000000:
-      out = B2000000;
-      return true;
-    case 3000000:
-      out = B3000000;
-      return true;
-    case 4000000:
-      out = B4000000;
-      return true;
-    default:
-      return false;
-  }
-}
-// The wider set open_raw_serial_fd() accepts.
-bool any_baud_constant(std::uint32_t baud, speed_t& out) {
-  if (baud_constant(baud, out)) return true;
-  switch (baud) {
-    case 19200:
-      out = B19200;
-      return true;
-    case 38400:
-      out = B38400;
-      return true;
-    case 230400:
-      out = B230400;
-      return true;
-    case 460800:
-      out = B460800;
-      return true;
-    case 500000:
-      out = B500000;
-      return true;
-    case 921600:
-      out = B921600;
-      return true;
-    default:
-      return false;
-  }
+    }
+  return false;
 }
 }  // namespace
 
+bool termios_speed_of(std::uint32_t baud_bps, speed_t& out) {
+  for (const TermiosRate& r : kTermiosRates)
+    if (r.baud_bps == baud_bps) {
+      out = r.speed;
+      return true;
+    }
+  return false;
+}
+
+std::uint32_t baud_of_termios_speed(speed_t speed) {
+  for (const TermiosRate& r : kTermiosRates)
+    if (r.speed == speed) return r.baud_bps;
+  return 0;
+}
+
 int open_raw_serial_fd(const std::string& device, std::uint32_t baud, std::string& error) {
   speed_t speed{};
-  if (!any_baud_constant(baud, speed)) {
+  if (!termios_speed_of(baud, speed)) {
     error =
         device + ": serial rate " + std::to_string(baud) +
         " is not one of 9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 921600, 1000000, 2000000, "

@@ -1,7 +1,10 @@
 // A serial port for a Dynamixel bus adapter (U2D2, FTDI USB-RS485/TTL, a UART on the robot's computer), as a
 // hal::ServoBus: raw 8N1, half-duplex (the adapter switches direction), deadlines on CLOCK_MONOTONIC.
-// All termios code of the project lives in serial_port.cpp.
+// The host's serial termios code lives in serial_port.cpp (its rate table too, shared with the simulated
+// servos' pseudo-terminal, host/src/sim/servo_pty.cpp).
 #pragma once
+
+#include <termios.h>
 
 #include <cstddef>
 #include <cstdint>
@@ -49,6 +52,11 @@ class SerialPort {
 // 38400, 230400, 460800, 500000, 921600 (USB CDC adapters ignore the rate). Returns -1 with `error` set,
 // naming the device and the reason.
 int open_raw_serial_fd(const std::string& device, std::uint32_t baud, std::string& error);
+
+// The termios speed of a rate open_raw_serial_fd() takes (false for any other), and back (0 for a speed not
+// among them): one table for the host's serial code (the simulated servos' pseudo-terminal uses it too).
+bool termios_speed_of(std::uint32_t baud_bps, speed_t& out);
+std::uint32_t baud_of_termios_speed(speed_t speed);
 
 // FTDI-based USB adapters hold received bytes up to their latency timer (16 ms by default) before passing
 // them on, which makes a 1 kHz loop impossible. Returns a warning with the fix if the device's timer is not 1

@@ -1,5 +1,7 @@
 #include "sim/servo_pty.hpp"
 
+#include "dxl/serial_port.hpp"
+
 #include <fcntl.h>
 #include <poll.h>
 #include <pty.h>
@@ -15,15 +17,6 @@
 namespace airec::host {
 namespace {
 
-struct Rate {
-  speed_t code;
-  std::uint32_t bps;
-};
-constexpr Rate kRates[] = {{B9600, 9600},      {B19200, 19200},     {B38400, 38400},     {B57600, 57600},
-                           {B115200, 115200},  {B230400, 230400},   {B460800, 460800},   {B500000, 500000},
-                           {B921600, 921600},  {B1000000, 1000000}, {B2000000, 2000000}, {B3000000, 3000000},
-                           {B4000000, 4000000}};
-
 std::runtime_error os_error(const std::string& what) {
   return std::runtime_error(what + ": " + std::strerror(errno));
 }
@@ -34,8 +27,7 @@ ServoPty::ServoPty(std::uint32_t baud_bps, const std::string& link) {
   termios raw{};
   cfmakeraw(&raw);
   raw.c_cflag |= CLOCAL | CREAD;
-  for (const Rate& r : kRates)
-    if (r.bps == baud_bps) cfsetspeed(&raw, r.code);
+  if (speed_t speed{}; termios_speed_of(baud_bps, speed)) cfsetspeed(&raw, speed);
   char name[128] = {};
   if (openpty(&master_, &slave_, name, &raw, nullptr) != 0) throw os_error("cannot open a pseudo-terminal");
   slave_path_ = name;
@@ -98,10 +90,7 @@ void ServoPty::write(std::span<const std::uint8_t> bytes) {
 std::uint32_t ServoPty::client_baud_bps() const {
   termios t{};
   if (tcgetattr(slave_, &t) != 0) return 0;
-  const speed_t s = cfgetospeed(&t);
-  for (const Rate& r : kRates)
-    if (r.code == s) return r.bps;
-  return 0;
+  return baud_of_termios_speed(cfgetospeed(&t));
 }
 
 void sleep_until_monotonic_ns(std::uint64_t t_ns) {

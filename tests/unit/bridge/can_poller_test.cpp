@@ -80,7 +80,8 @@ TEST(CanPoller, ReturnsTheChannelThatBecameReadable) {
   const std::int64_t start = now_ns();
   ASSERT_EQ(poller.wait(1'000'000'000), 1);
   EXPECT_LT(now_ns() - start, 100'000'000);
-  EXPECT_EQ(poller.ready(0).address(), static_cast<const void*>(&b));
+  EXPECT_EQ(poller.ready(0), b.readable_fd());
+  EXPECT_NE(a.readable_fd(), b.readable_fd());
   a.signal();
   EXPECT_EQ(poller.wait(0), 2);
 }
