@@ -1,8 +1,8 @@
 // Offscreen rendering of the follower robot's cameras (sim_hal CameraRenderer, OSMesa): time per image at the
 // recorder's default 240 x 320 and at 480 x 640, for the head camera (the table, the arms) and a wrist camera
-// (close to the box). A figure, not a target: camera runs of `airec sim teleop` cost this per image and camera.
-// Wall time: Mesa's llvmpipe rasterises on threads of its own, so the calling thread's CPU time (about 2 ms
-// of a 10 ms image here, 2026-12-21) is not the cost.
+// (close to the box). A figure, not a target: camera runs of `airec sim teleop` cost this per image and
+// camera. Wall time: Mesa's llvmpipe rasterises on threads of its own, so the calling thread's CPU time
+// (about 2 ms of a 10 ms image here, 2026-12-21) is not the cost.
 #include <benchmark/benchmark.h>
 #include <mujoco/mujoco.h>
 
@@ -34,8 +34,8 @@ struct Scene {
 
 void BM_RenderCamera(benchmark::State& state, const char* camera) {
   static Scene scene;
-  airec::sim::CameraRenderer renderer(
-      *scene.model, {static_cast<int>(state.range(0)), static_cast<int>(state.range(1))});
+  airec::sim::CameraRenderer renderer(*scene.model,
+                                      {static_cast<int>(state.range(0)), static_cast<int>(state.range(1))});
   std::vector<std::uint8_t> rgb(renderer.image_bytes());
   renderer.render(*scene.data, camera, rgb);  // the context's first image compiles Mesa's shaders
   for (auto _ : state) {

@@ -38,10 +38,13 @@ double percentile(std::vector<double> v, double p) {
 
 int main(int argc, char** argv) {
   const double seconds = argc > 1 ? std::atof(argv[1]) : 10.0;
-  const fs::path dir = argc > 2 ? fs::path(argv[2]) : fs::temp_directory_path() / ("airec_recorder_bench_" + std::to_string(::getpid()));
+  const fs::path dir =
+      argc > 2 ? fs::path(argv[2])
+               : fs::temp_directory_path() / ("airec_recorder_bench_" + std::to_string(::getpid()));
   EpisodeLayout layout;
   for (const char* side : {"left", "right"}) {
-    for (int j = 1; j <= 8; ++j) layout.joint_names.push_back(std::string(side) + "_joint" + std::to_string(j));
+    for (int j = 1; j <= 8; ++j)
+      layout.joint_names.push_back(std::string(side) + "_joint" + std::to_string(j));
     layout.joint_names.push_back(std::string(side) + "_gripper");
   }
   for (const char* n : {"torso_lift", "head_pan", "head_tilt"}) layout.joint_names.push_back(n);
@@ -70,7 +73,8 @@ int main(int argc, char** argv) {
     ++offers;
     if (RecordingSample* s = rec.try_acquire()) {
       s->timestamp_ns = t0;
-      for (std::size_t i = 0; i < s->qpos.size(); ++i) s->qpos[i] = s->action[i] = s->action_raw[i] = 0.001 * static_cast<double>(offers);
+      for (std::size_t i = 0; i < s->qpos.size(); ++i)
+        s->qpos[i] = s->action[i] = s->action_raw[i] = 0.001 * static_cast<double>(offers);
       for (std::size_t c = 0; c < s->images.size(); ++c) {
         frame[static_cast<std::size_t>(offers) % frame.size()] ^= 0x5A;
         std::memcpy(s->images[c].data(), frame.data(), frame.size());
@@ -91,15 +95,18 @@ int main(int argc, char** argv) {
   const double size_mb = saved.ok ? static_cast<double>(fs::file_size(saved.path, ec)) / 1e6 : 0.0;
   const double backlog = static_cast<double>(c.committed - c.written);
 
-  std::printf("recorder: %lld samples at %.0f Hz with 3 cameras 480x640 (%.2f MB a sample), %.1f s, %zu slots\n",
-              static_cast<long long>(c.committed), layout.rate_Hz,
-              static_cast<double>(3 * layout.cameras[0].image_bytes()) / 1e6, record_s, rec.slot_count());
+  std::printf(
+      "recorder: %lld samples at %.0f Hz with 3 cameras 480x640 (%.2f MB a sample), %.1f s, %zu slots\n",
+      static_cast<long long>(c.committed), layout.rate_Hz,
+      static_cast<double>(3 * layout.cameras[0].image_bytes()) / 1e6, record_s, rec.slot_count());
   std::printf("  dropped samples       %lld   (target 0)\n", static_cast<long long>(c.dropped));
-  std::printf("  producer per sample   p50 %.0f us, p99 %.0f us, max %.0f us (acquire + 2.76 MB copy + commit)\n",
-              percentile(produce_us, 0.5), percentile(produce_us, 0.99), percentile(produce_us, 1.0));
+  std::printf(
+      "  producer per sample   p50 %.0f us, p99 %.0f us, max %.0f us (acquire + 2.76 MB copy + commit)\n",
+      percentile(produce_us, 0.5), percentile(produce_us, 0.99), percentile(produce_us, 1.0));
   std::printf("  late producer ticks   %lld\n", static_cast<long long>(late_ticks));
-  std::printf("  writer backlog        max %lld of %zu slots, %.0f at the end; save (drain, fsync, rename) %.0f ms\n",
-              static_cast<long long>(max_backlog), rec.slot_count(), backlog, save_ms);
+  std::printf(
+      "  writer backlog        max %lld of %zu slots, %.0f at the end; save (drain, fsync, rename) %.0f ms\n",
+      static_cast<long long>(max_backlog), rec.slot_count(), backlog, save_ms);
   std::printf("  file                  %.0f MB, %.0f MB/s sustained; %s\n", size_mb, size_mb / record_s,
               saved.ok ? saved.path.c_str() : saved.message.c_str());
   fs::remove_all(dir);

@@ -21,11 +21,11 @@
 
 #include "airec/core/calibration_blob.hpp"
 #include "airec/core/leader_core.hpp"
-#include "board.hpp"
 #include "app/boot.hpp"
+#include "app/leader_app.hpp"
+#include "board.hpp"
 #include "checks.hpp"
 #include "in_image_plant.hpp"
-#include "app/leader_app.hpp"
 #include "leader_arm_table.hpp"  // only the host-computed reference posture and torques
 #include "leader_calibration_blob.hpp"
 #include "semihosting.hpp"

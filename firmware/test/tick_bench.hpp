@@ -32,8 +32,8 @@
 #include "app/bench_markers.hpp"
 #include "app/dxl_joint_bus.hpp"
 #include "app/host_link.hpp"
-#include "in_image_plant.hpp"
 #include "app/leader_app.hpp"
+#include "in_image_plant.hpp"
 #include "leader_arm_table.hpp"
 
 namespace airec::firmware::test {

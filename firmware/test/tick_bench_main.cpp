@@ -8,8 +8,8 @@
 #include <cmath>
 #include <cstdint>
 
-#include "board.hpp"
 #include "app/boot.hpp"
+#include "board.hpp"
 #include "checks.hpp"
 #include "in_image_plant.hpp"
 #include "leader_arm_table.hpp"

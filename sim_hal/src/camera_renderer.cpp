@@ -13,9 +13,9 @@ namespace airec::sim {
 
 namespace {
 
-// OSMesa's own (window) framebuffer is never read: MuJoCo draws into its offscreen FBO. OSMesaMakeCurrent needs
-// one; like MuJoCo's sample record.cc we make it as large as the offscreen buffer (2.4 MB at 640 x 480) rather
-// than rely on a smaller one we have not tried.
+// OSMesa's own (window) framebuffer is never read: MuJoCo draws into its offscreen FBO. OSMesaMakeCurrent
+// needs one; like MuJoCo's sample record.cc we make it as large as the offscreen buffer (2.4 MB at 640 x 480)
+// rather than rely on a smaller one we have not tried.
 constexpr GLint kDepthBits = 24;
 constexpr GLint kStencilBits = 8;
 // Room for the robot's geoms plus decor; mjv_updateScene drops (and warns about) what does not fit.
@@ -42,7 +42,8 @@ struct CameraRenderer::Gl {
   ~Gl() {
     if (context) {
       // mjr_freeContext deletes GL objects: the context must be current.
-      if (gpu_made && OSMesaMakeCurrent(context, window.data(), GL_UNSIGNED_BYTE, window_width, window_height))
+      if (gpu_made &&
+          OSMesaMakeCurrent(context, window.data(), GL_UNSIGNED_BYTE, window_width, window_height))
         mjr_freeContext(&gpu);
       OSMesaDestroyContext(context);
     }
@@ -59,11 +60,13 @@ CameraRenderer::CameraRenderer(const mjModel& model, ImageSize size)
   if (size.width_px > off_w || size.height_px > off_h)
     throw std::invalid_argument("CameraRenderer: image size " + std::to_string(size.height_px) + " x " +
                                 std::to_string(size.width_px) +
-                                " (H x W) exceeds the model's offscreen buffer " + std::to_string(off_h) + " x " +
-                                std::to_string(off_w) + " (set <visual><global offwidth offheight> in the MJCF)");
+                                " (H x W) exceeds the model's offscreen buffer " + std::to_string(off_h) +
+                                " x " + std::to_string(off_w) +
+                                " (set <visual><global offwidth offheight> in the MJCF)");
   Gl& gl = *gl_;
   gl.context = OSMesaCreateContextExt(OSMESA_RGBA, kDepthBits, kStencilBits, 0, nullptr);
-  if (!gl.context) throw std::runtime_error("CameraRenderer: OSMesaCreateContextExt failed (is Mesa installed?)");
+  if (!gl.context)
+    throw std::runtime_error("CameraRenderer: OSMesaCreateContextExt failed (is Mesa installed?)");
   gl.window_width = off_w;
   gl.window_height = off_h;
   gl.window.resize(static_cast<std::size_t>(off_w) * static_cast<std::size_t>(off_h) * 4u);
@@ -83,7 +86,8 @@ CameraRenderer::CameraRenderer(const mjModel& model, ImageSize size)
   if (gl.gpu.currentBuffer != mjFB_OFFSCREEN)
     throw std::runtime_error("CameraRenderer: MuJoCo has no offscreen framebuffer in this GL context");
   if (gl.gpu.offWidth < size.width_px || gl.gpu.offHeight < size.height_px)
-    throw std::runtime_error("CameraRenderer: MuJoCo made a smaller offscreen buffer than the model asks for");
+    throw std::runtime_error(
+        "CameraRenderer: MuJoCo made a smaller offscreen buffer than the model asks for");
   mjv_defaultOption(&gl.option);
   mjv_defaultCamera(&gl.camera);
   gl.camera.type = mjCAMERA_FIXED;
@@ -96,7 +100,9 @@ CameraRenderer& CameraRenderer::operator=(CameraRenderer&&) noexcept = default;
 
 int CameraRenderer::camera_id(std::string_view camera) const {
   const int id = mj_name2id(model_, mjOBJ_CAMERA, std::string(camera).c_str());
-  if (id < 0) throw std::invalid_argument("CameraRenderer: the model has no camera named '" + std::string(camera) + "'");
+  if (id < 0)
+    throw std::invalid_argument("CameraRenderer: the model has no camera named '" + std::string(camera) +
+                                "'");
   return id;
 }
 
@@ -106,8 +112,8 @@ void CameraRenderer::render(const mjData& data, std::string_view camera, std::sp
 
 void CameraRenderer::render(const mjData& data, int camera_id, std::span<std::uint8_t> rgb_out) {
   if (camera_id < 0 || camera_id >= model_->ncam)
-    throw std::invalid_argument("CameraRenderer: camera id " + std::to_string(camera_id) + " is not in the model (" +
-                                std::to_string(model_->ncam) + " cameras)");
+    throw std::invalid_argument("CameraRenderer: camera id " + std::to_string(camera_id) +
+                                " is not in the model (" + std::to_string(model_->ncam) + " cameras)");
   if (rgb_out.size() != image_bytes())
     throw std::invalid_argument("CameraRenderer: the image buffer holds " + std::to_string(rgb_out.size()) +
                                 " bytes, a " + std::to_string(size_.height_px) + " x " +

@@ -19,10 +19,10 @@
 #include "bridge/bridge_pipeline.hpp"
 #include "bridge/candump_log.hpp"
 #include "bridge/dynamixel_follower.hpp"
-#include "can_bus_pair.hpp"
 #include "bridge/sim_follower.hpp"
 #include "bridge/slcan_channel.hpp"
 #include "bridge_test_config.hpp"
+#include "can_bus_pair.hpp"
 
 namespace {
 

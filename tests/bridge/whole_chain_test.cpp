@@ -1,11 +1,11 @@
 // The whole chain in one process, on one virtual clock: the leader application of firmware/app (its one boot
-// and run sequence, LeaderMain: LeaderApp + DxlJointBus + HostLink, as host::LeaderSession runs it: sim_hal's XM430 servos answering real Dynamixel
-// bytes on the MuJoCo leader arm, held and moved by sim_hal's simulated operator) → its CAN frames on the
-// leader bus → the real bridge pipeline (config/bridge.toml through the real parser) → the follower bus →
-// the simulated follower (host::bridge::SimFollowerSink, sim_hal's follower controller), whose FollowerStates
-// go back to the pipeline.
-// Both buses carry frames with their CAN FD bit time, one frame on a bus at a time, the lowest identifier
-// first when several wait (arbitration), none preempted.
+// and run sequence, LeaderMain: LeaderApp + DxlJointBus + HostLink, as host::LeaderSession runs it: sim_hal's
+// XM430 servos answering real Dynamixel bytes on the MuJoCo leader arm, held and moved by sim_hal's simulated
+// operator) → its CAN frames on the leader bus → the real bridge pipeline (config/bridge.toml through the
+// real parser) → the follower bus → the simulated follower (host::bridge::SimFollowerSink, sim_hal's follower
+// controller), whose FollowerStates go back to the pipeline. Both buses carry frames with their CAN FD bit
+// time, one frame on a bus at a time, the lowest identifier first when several wait (arbitration), none
+// preempted.
 //
 // All the wiring is in WholeChain below; the three tests speak only through its methods (step_ms,
 // leader_joint_rad, follower_pose_rad, follower_target_rad, raise_estop, mute_leader, ...), so that the
@@ -110,8 +110,6 @@ class TimedCanWire {
 host::bridge::BridgeConfig shipped_config() {
   return host::bridge::load_bridge_config(AIREC_SOURCE_DIR "/config/bridge.toml");
 }
-
-
 
 // ---------------------------------------------------------------------------------------------------------
 // The rig. Time: the leader session's world clock. Its ticks start every 1 ms; between them every event of

@@ -76,11 +76,11 @@ void BodyInertia(const mjModel* m, int b, double out[9]) {
 }
 
 struct ArmCase {
-  const char* arm;            // "leader" / "follower"
-  const char* gripper;        // gripper joint name
-  int gripper_type;           // mjJNT_HINGE / mjJNT_SLIDE
-  int actuators;              // MJCF actuator count
-  double min_mass, max_mass;  // plausible total mass, kg
+  const char* arm;             // "leader" / "follower"
+  const char* gripper;         // gripper joint name
+  int gripper_type;            // mjJNT_HINGE / mjJNT_SLIDE
+  int actuators;               // MJCF actuator count
+  double min_mass, max_mass;   // plausible total mass, kg
   const char* stem = nullptr;  // file name without extension; default "<arm>_arm"
 };
 
@@ -307,8 +307,8 @@ TEST_P(ArmModels, SimulatorSettingsAndActuators) {
 INSTANTIATE_TEST_SUITE_P(Arms, ArmModels,
                          ::testing::Values(ArmCase{"leader", "gripper_trigger", mjJNT_HINGE, 9, 0.8, 1.3},
                                            ArmCase{"follower", "gripper_finger", mjJNT_SLIDE, 10, 2.5, 4.0},
-                                           ArmCase{"leader_right", "gripper_trigger", mjJNT_HINGE, 9, 0.8, 1.3,
-                                                   "leader_arm_right"}),
+                                           ArmCase{"leader_right", "gripper_trigger", mjJNT_HINGE, 9, 0.8,
+                                                   1.3, "leader_arm_right"}),
                          [](const ::testing::TestParamInfo<ArmCase>& param_info) {
                            return std::string(param_info.param.arm);
                          });

@@ -23,8 +23,8 @@
 #include "app/boot.hpp"
 #include "app/host_link.hpp"
 #include "app/leader_app.hpp"
-#include "leader_calibration_blob.hpp"
 #include "app/servo_torque_off.hpp"
+#include "leader_calibration_blob.hpp"
 
 namespace airec::firmware {
 namespace {

@@ -39,7 +39,8 @@ class SerialPortBackend {
   static constexpr std::array<const char*, 2> kFailures{"closed port", "adapter unplugged (the pty hung up)"};
 
   explicit SerialPortBackend(std::uint32_t baud_bps)
-      : peer_(host::testing::PtyServoConfig{{kPeerIds.begin(), kPeerIds.end()}, kPeerModelNumber, kPeerFirmware}) {
+      : peer_(host::testing::PtyServoConfig{
+            {kPeerIds.begin(), kPeerIds.end()}, kPeerModelNumber, kPeerFirmware}) {
     if (peer_.path().empty()) {
       why_not_ = "openpty failed";
     } else if (!port_.open(peer_.path(), baud_bps)) {

@@ -5,7 +5,8 @@
 //     INSTANTIATE_TYPED_TEST_SUITE_P(ServoBusOnMyBackend, ServoBusContract, MyBackend);
 // (ctest names its tests ServoBusOn<backend>.<promise><backend type>: ctest -R ServoBusOn runs them all).
 //
-// The promises (hal/include/airec/hal/servo_bus.hpp; the table in docs/dynamixel.md, "The ServoBus contract"):
+// The promises (hal/include/airec/hal/servo_bus.hpp; the table in docs/dynamixel.md, "The ServoBus
+// contract"):
 //   1. send(tx) puts exactly tx on the line; what receive() then returns is exactly the peer's bytes, in the
 //      order they came, nothing added.
 //   2. receive(rx, deadline) writes at most rx.size() bytes and returns as soon as rx is full; it returns
@@ -59,7 +60,7 @@ concept ServoBusBackend = requires(B& b, const B& cb, std::size_t n, std::size_t
   // Made with a baud rate, its peer listening at that rate: B(baud_bps).
   requires std::constructible_from<B, std::uint32_t>;
   { b.bus() } -> std::same_as<typename B::Bus&>;
-  { b.ready() } -> std::same_as<bool>;          // the bus is open and the peer in place
+  { b.ready() } -> std::same_as<bool>;  // the bus is open and the peer in place
   { cb.why_not() } -> std::convertible_to<std::string>;
   { b.now_ns() } -> std::same_as<std::uint64_t>;  // the clock the deadlines are in
   // The peer's next answers come only after a wait of kShortWait_ns from the request's end (held back)...
@@ -343,9 +344,10 @@ TYPED_TEST_P(ServoBusContract, FailedBusRefusesToSend) {
 }
 
 REGISTER_TYPED_TEST_SUITE_P(ServoBusContract, ReplyIsExactlyThePeersBytesInOrder,
-                            ReceiveFillsAtMostTheBufferAndReturnsWhenFull, ReceiveReturnsShortOnlyAtTheDeadline,
-                            PastDeadlineReturnsWhatHasArrivedAtOnce, PastDeadlineOnAQuietLineReturnsNothingAtOnce,
-                            SilentPeerCostsTheDeadlineAndNoMore, BytesAfterTheDeadlineWaitForTheNextReceive,
+                            ReceiveFillsAtMostTheBufferAndReturnsWhenFull,
+                            ReceiveReturnsShortOnlyAtTheDeadline, PastDeadlineReturnsWhatHasArrivedAtOnce,
+                            PastDeadlineOnAQuietLineReturnsNothingAtOnce, SilentPeerCostsTheDeadlineAndNoMore,
+                            BytesAfterTheDeadlineWaitForTheNextReceive,
                             LateBytesAndTheNextSendAsTheBackendSays, OwnTransmissionIsNotTakenForAReply,
                             SendReturnsOnceTheLastByteHasLeft, BaudRateIsTheConfiguredRate,
                             FailedBusRefusesToSend);

@@ -40,7 +40,8 @@ class SimServoBusBackend {
   static constexpr bool kSendDropsStaleInput = false;  // flush_input() is the caller's (docs/sim_hal.md)
   static constexpr bool kWireTimeObservable = true;
   static constexpr bool kPassesLineEcho = false;  // the bus models no adapter, so no echo
-  static constexpr std::array<const char*, 1> kFailures{"no line rate (baud 0): the transmitter cannot clock"};
+  static constexpr std::array<const char*, 1> kFailures{
+      "no line rate (baud 0): the transmitter cannot clock"};
 
   explicit SimServoBusBackend(std::uint32_t baud_bps)
       : plant_(kPeerIds.size(), 0.01, 0.5), world_(plant_), bus_(world_, sim::SimServoBusConfig{baud_bps}) {

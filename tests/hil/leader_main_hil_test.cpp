@@ -101,10 +101,11 @@ TEST(LeaderMainHil, ARefusedBlobBootsToTheSafeStateAndTurnsEveryServosTorqueOff)
   EXPECT_EQ(rig.leader.boot_report().torque_off_confirmed, 0x1FFu);
   EXPECT_EQ(rig.leader.boot_report().servo_setups, 0u);  // no servo is set up on a refused blob
 
-  // The servos are at their factory Return Delay (500 us: nothing set them up) while the read waits for Return
-  // Delay 0, so the first reads fail and their kicks are withheld, as on a dead bus; after 11 the application
-  // latches its no-servos state, which keeps kicking (firmware_DeadBus.SafeStateWithADeadBusKeepsKickingToo).
-  // 11 ms without a kick is far inside the real board's 50 ms IWDG.
+  // The servos are at their factory Return Delay (500 us: nothing set them up) while the read waits for
+  // Return Delay 0, so the first reads fail and their kicks are withheld, as on a dead bus; after 11 the
+  // application latches its no-servos state, which keeps kicking
+  // (firmware_DeadBus.SafeStateWithADeadBusKeepsKickingToo). 11 ms without a kick is far inside the real
+  // board's 50 ms IWDG.
   ASSERT_NO_FATAL_FAILURE(rig.run_periods(20));
   const std::uint64_t kicks_before = rig.board.watchdog().kicks;
   ASSERT_NO_FATAL_FAILURE(rig.run_periods(50));

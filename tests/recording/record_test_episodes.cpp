@@ -15,7 +15,8 @@
 int main(int argc, char** argv) {
   using namespace airec::host::recording;
   if (argc < 4) {
-    std::fprintf(stderr, "usage: %s DIR EPISODES STEPS [PERIOD_US] [FLUSH_EVERY] [IMAGE_H IMAGE_W]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s DIR EPISODES STEPS [PERIOD_US] [FLUSH_EVERY] [IMAGE_H IMAGE_W]\n",
+                 argv[0]);
     return 2;
   }
   const int episodes = std::atoi(argv[2]);

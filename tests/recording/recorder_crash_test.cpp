@@ -59,7 +59,8 @@ std::int64_t verify_episode(const fs::path& path) {
 pid_t start_recorder(const char* program, const fs::path& dir) {
   const pid_t pid = ::fork();
   if (pid == 0) {
-    if (FILE* null = std::fopen("/dev/null", "w")) ::dup2(::fileno(null), STDOUT_FILENO);  // its "saved" lines
+    if (FILE* null = std::fopen("/dev/null", "w"))
+      ::dup2(::fileno(null), STDOUT_FILENO);  // its "saved" lines
     // Many episodes of kSteps samples at ~1 kHz, flushed every 10 samples; killed long before the end.
     ::execl(program, program, dir.c_str(), "1000", std::to_string(kSteps).c_str(), "1000", "10",
             static_cast<char*>(nullptr));
@@ -92,7 +93,8 @@ int main(int argc, char** argv) {
     ::kill(pid, SIGKILL);
     int status = 0;
     ::waitpid(pid, &status, 0);
-    const std::string trial = "kill " + std::to_string(kill_no) + " after " + std::to_string(delay_us / 1000) + " ms";
+    const std::string trial =
+        "kill " + std::to_string(kill_no) + " after " + std::to_string(delay_us / 1000) + " ms";
 
     const DatasetCheck check = check_dataset(dir);
     // Complete episodes: the earlier ones untouched, the new ones whole.
@@ -101,10 +103,11 @@ int main(int argc, char** argv) {
       const std::int64_t rows = verify_episode(e.path);
       const auto known = expected_rows.find(index);
       if (known != expected_rows.end() && known->second != rows)
-        fail(trial + ": " + e.path.filename().string() + " had " + std::to_string(known->second) + " rows, now " +
-             std::to_string(rows));
+        fail(trial + ": " + e.path.filename().string() + " had " + std::to_string(known->second) +
+             " rows, now " + std::to_string(rows));
       if (known == expected_rows.end()) {
-        if (rows != kSteps) fail(trial + ": new " + e.path.filename().string() + " has " + std::to_string(rows) + " rows");
+        if (rows != kSteps)
+          fail(trial + ": new " + e.path.filename().string() + " has " + std::to_string(rows) + " rows");
         expected_rows[index] = rows;
       }
     }
@@ -133,7 +136,8 @@ int main(int argc, char** argv) {
         fail(trial + ": recover kept " + std::to_string(o.kept_samples) + " samples, not a flush boundary");
       if (o.kept.empty()) continue;  // nothing was flushed: discarded
       const std::int64_t rows = verify_episode(o.kept);
-      if (rows != o.kept_samples) fail(trial + ": the recovered episode reads " + std::to_string(rows) + " rows");
+      if (rows != o.kept_samples)
+        fail(trial + ": the recovered episode reads " + std::to_string(rows) + " rows");
       expected_rows[std::stoi(o.kept.stem().string().substr(8))] = rows;
       recovered_samples += static_cast<int>(rows);
     }
@@ -141,18 +145,20 @@ int main(int argc, char** argv) {
     if (!after.partials.empty()) fail(trial + ": a .partial is left after recover");
     if (after.episodes.size() != expected_rows.size()) fail(trial + ": episode count changed after recover");
     std::printf("%s: %zu complete episode(s), %s\n", trial.c_str(), check.episodes.size(),
-                outcomes.empty()                ? "no partial"
-                : outcomes.front().kept.empty() ? "partial with nothing flushed, discarded"
-                                                : ("partial recovered with " +
-                                                   std::to_string(outcomes.front().kept_samples) + " samples")
-                                                      .c_str());
+                outcomes.empty() ? "no partial"
+                : outcomes.front().kept.empty()
+                    ? "partial with nothing flushed, discarded"
+                    : ("partial recovered with " + std::to_string(outcomes.front().kept_samples) + " samples")
+                          .c_str());
   }
   // The folder is what a user would train on: consecutive indices and every episode as written.
   const DatasetCheck final_check = check_dataset(dir);
   for (const auto& p : final_check.problems)
     if (p.find("consecutive") != std::string::npos) fail("final: " + p);
-  std::printf("seed %u: 20 kills, %d with an interrupted episode, %d samples recovered, %zu episodes, %d failure(s)\n",
-              seed, with_partial, recovered_samples, expected_rows.size(), g_failures);
+  std::printf(
+      "seed %u: 20 kills, %d with an interrupted episode, %d samples recovered, %zu episodes, %d "
+      "failure(s)\n",
+      seed, with_partial, recovered_samples, expected_rows.size(), g_failures);
   fs::remove_all(dir);
   return g_failures == 0 ? 0 : 1;
 }

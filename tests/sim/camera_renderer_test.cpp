@@ -1,7 +1,7 @@
-// CameraRenderer on the follower robot: every camera renders a real image (not constant), the head camera sees the
-// table, the images follow the robot's posture, the rows come out top first, and wrong names, sizes and buffers
-// are refused. Prints the render time per image (a figure, not an assertion). Set AIREC_SAVE_RENDERS=DIR to
-// write each image as a PPM there to look at.
+// CameraRenderer on the follower robot: every camera renders a real image (not constant), the head camera
+// sees the table, the images follow the robot's posture, the rows come out top first, and wrong names, sizes
+// and buffers are refused. Prints the render time per image (a figure, not an assertion). Set
+// AIREC_SAVE_RENDERS=DIR to write each image as a PPM there to look at.
 #include "airec/sim/camera_renderer.hpp"
 
 #include <gtest/gtest.h>
@@ -81,8 +81,8 @@ double variance(const Image& rgb) {
   return sum2 / n - (sum / n) * (sum / n);
 }
 
-// The table is brown (0.55, 0.35, 0.18): lit, its pixels keep red > green > blue with clear steps; the grey floor
-// and robot (r = g = b) and the red box (g = b) do not.
+// The table is brown (0.55, 0.35, 0.18): lit, its pixels keep red > green > blue with clear steps; the grey
+// floor and robot (r = g = b) and the red box (g = b) do not.
 bool is_table_brown(const std::uint8_t* px) {
   return px[0] > px[1] + 20 && px[1] > px[2] + 15;
 }
@@ -145,9 +145,9 @@ TEST_F(CameraRendererTest, ImagesFollowThePosture) {
 }
 
 TEST_F(CameraRendererTest, RowsComeOutTopFirst) {
-  // The head camera level (tilt 0) sees the floor below the horizon and the empty sky above it: the bottom rows
-  // are the floor's grey, the top rows MuJoCo's black background. If the rows were bottom first it would be
-  // the other way round.
+  // The head camera level (tilt 0) sees the floor below the horizon and the empty sky above it: the bottom
+  // rows are the floor's grey, the top rows MuJoCo's black background. If the rows were bottom first it would
+  // be the other way round.
   set_joint("head_tilt", 0.0);
   CameraRenderer renderer(*model_);
   const Image rgb = render(renderer, "head");
@@ -196,7 +196,8 @@ TEST_F(CameraRendererTest, PrintsTheRenderTimePerImage) {
       for (const char* camera : {"head", "left_wrist", "right_wrist"}) renderer.render(*data_, camera, rgb);
     }
     const double per_image_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count() / (3 * kImages);
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count() /
+        (3 * kImages);
     std::printf("render %d x %d: %.2f ms per image (%d images, 3 cameras, OSMesa)\n", size.height_px,
                 size.width_px, per_image_ms, 3 * kImages);
   }

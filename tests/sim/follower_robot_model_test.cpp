@@ -1,7 +1,7 @@
-// The follower robot's MJCF (models/follower_robot.xml): it loads, names its joints, actuators and cameras as the
-// Dynamixel follower will address them, every servo moves its joint to a position target, and the left gripper
-// holds the box while the arm lifts it. The position servo here is a PID on the joint in the test (the next step
-// puts sim_hal's servos in position mode on the same <motor> actuators).
+// The follower robot's MJCF (models/follower_robot.xml): it loads, names its joints, actuators and cameras as
+// the Dynamixel follower will address them, every servo moves its joint to a position target, and the left
+// gripper holds the box while the arm lifts it. The position servo here is a PID on the joint in the test
+// (the next step puts sim_hal's servos in position mode on the same <motor> actuators).
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
@@ -48,10 +48,10 @@ int joint_id(const mjModel* m, const std::string& name) {
 }
 
 // A position-mode servo per actuated joint, PID as the Dynamixel's position controller:
-// tau = kp e + ki integral(e) - kd dq, shared by the joint's actuators (the tandem's two servos) and clamped by
-// MuJoCo to each servo's stall torque. Gains from the joint's own inertia M_jj (mass matrix diagonal, armature
-// included) for a natural frequency of 20 rad/s, critically damped, so one rule fits a 0.01 kg m^2 wrist and
-// the torso's 76 kg; the integral removes the gravity offset within about a second (2026-12-21).
+// tau = kp e + ki integral(e) - kd dq, shared by the joint's actuators (the tandem's two servos) and clamped
+// by MuJoCo to each servo's stall torque. Gains from the joint's own inertia M_jj (mass matrix diagonal,
+// armature included) for a natural frequency of 20 rad/s, critically damped, so one rule fits a 0.01 kg m^2
+// wrist and the torso's 76 kg; the integral removes the gravity offset within about a second (2026-12-21).
 struct PositionServos {
   static constexpr double kOmega_rad_s = 20.0;
   static constexpr double kIntegralRate_per_s = 2.0;
@@ -170,13 +170,14 @@ TEST(FollowerRobotModel, EveryServoTracksAPositionTarget) {
   servos.hold_current(d.get());
   // Targets well inside the limits, away from the table (the arms swing out sideways and forward).
   const std::vector<std::pair<std::string, double>> targets = {
-      {"torso_lift", 0.2},       {"head_pan", 0.5},         {"head_tilt", 0.6},       {"left_joint1", -0.5},
-      {"left_joint2", 0.4},      {"left_joint3", 0.3},      {"left_joint4", -0.8},    {"left_joint5", 0.4},
-      {"left_joint6", 0.3},      {"left_joint7", -0.3},     {"left_joint8", 0.5},     {"left_gripper", 0.015},
-      {"right_joint1", -0.5},    {"right_joint2", 0.4},     {"right_joint3", -0.3},   {"right_joint4", -0.8},
-      {"right_joint5", -0.4},    {"right_joint6", 0.3},     {"right_joint7", 0.3},    {"right_joint8", -0.5},
+      {"torso_lift", 0.2},     {"head_pan", 0.5},     {"head_tilt", 0.6},     {"left_joint1", -0.5},
+      {"left_joint2", 0.4},    {"left_joint3", 0.3},  {"left_joint4", -0.8},  {"left_joint5", 0.4},
+      {"left_joint6", 0.3},    {"left_joint7", -0.3}, {"left_joint8", 0.5},   {"left_gripper", 0.015},
+      {"right_joint1", -0.5},  {"right_joint2", 0.4}, {"right_joint3", -0.3}, {"right_joint4", -0.8},
+      {"right_joint5", -0.4},  {"right_joint6", 0.3}, {"right_joint7", 0.3},  {"right_joint8", -0.5},
       {"right_gripper", 0.015}};
-  for (const auto& [joint, value] : targets) servos.target[static_cast<std::size_t>(joint_id(m.get(), joint))] = value;
+  for (const auto& [joint, value] : targets)
+    servos.target[static_cast<std::size_t>(joint_id(m.get(), joint))] = value;
   servos.run(d.get(), 3000);  // 3 s
   for (const auto& [joint, value] : targets) {
     const int j = joint_id(m.get(), joint);

@@ -1,9 +1,9 @@
 // The bridge's real-time loop: sleeps until a frame arrives or the pipeline's next deadline, takes every
 // waiting frame from the leader channel and the follower sinks in receive-timestamp order, runs the
 // pipeline, sends what it produced (leader-bus frames to the leader channel, follower outputs, typed and
-// encoded, to every follower sink), and records inputs and outputs for the log. It runs on one thread (run()); other
-// threads talk to it only through atomics (local e-stop/engage requests, stop) and a snapshot of its
-// statistics taken under a lock it only ever try-locks. Nothing here allocates once run() has started.
+// encoded, to every follower sink), and records inputs and outputs for the log. It runs on one thread
+// (run()); other threads talk to it only through atomics (local e-stop/engage requests, stop) and a snapshot
+// of its statistics taken under a lock it only ever try-locks. Nothing here allocates once run() has started.
 //
 // Time (docs/bridge.md, "Time"): the loop's clock is the session clock, CLOCK_MONOTONIC shifted by one
 // constant, wall - monotonic, read when the loop is made. It never steps, and its readings look like wall

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "bridge/bridge_config.hpp"
 #include "bridge/any_can_port.hpp"
+#include "bridge/bridge_config.hpp"
 #include "bridge/slcan_channel.hpp"
 #include "bridge/socketcan_channel.hpp"
 

@@ -43,7 +43,8 @@ std::string mb(std::uintmax_t bytes) {
 std::string cameras_text(const std::vector<CameraLayout>& cameras) {
   std::string s;
   for (const auto& c : cameras)
-    s += (s.empty() ? "" : ", ") + c.name + " " + std::to_string(c.height_px) + "x" + std::to_string(c.width_px);
+    s += (s.empty() ? "" : ", ") + c.name + " " + std::to_string(c.height_px) + "x" +
+         std::to_string(c.width_px);
   return s.empty() ? "none" : s;
 }
 
@@ -68,9 +69,11 @@ int run_check(const DatasetOptions& o) {
   if (!check.episodes.empty()) {
     const EpisodeCheck& e = check.episodes.front();
     std::printf("samples    %lld per episode (episode_0)", static_cast<long long>(e.rows));
-    if (e.rate_Hz > 0 && e.rows >= 0) std::printf(", %.2f s at %g Hz", static_cast<double>(e.rows) / e.rate_Hz, e.rate_Hz);
+    if (e.rate_Hz > 0 && e.rows >= 0)
+      std::printf(", %.2f s at %g Hz", static_cast<double>(e.rows) / e.rate_Hz, e.rate_Hz);
     std::printf("\nchannels   %lld", static_cast<long long>(e.channels));
-    if (!e.joint_names.empty()) std::printf(" (%s .. %s)", e.joint_names.front().c_str(), e.joint_names.back().c_str());
+    if (!e.joint_names.empty())
+      std::printf(" (%s .. %s)", e.joint_names.front().c_str(), e.joint_names.back().c_str());
     std::printf("\ncameras    %s\nsim        %s\n", cameras_text(e.cameras).c_str(),
                 e.sim ? (*e.sim ? "true" : "false") : "missing");
   }
@@ -90,7 +93,8 @@ int run_info(const DatasetOptions& o) {
     std::printf("file        %s%s\n", o.path.c_str(),
                 reader.was_interrupted() ? " (interrupted: still marked as being written)" : "");
     std::printf("samples     %lld", static_cast<long long>(reader.rows()));
-    if (l.rate_Hz > 0) std::printf(" (%.2f s at %g Hz)", static_cast<double>(reader.rows()) / l.rate_Hz, l.rate_Hz);
+    if (l.rate_Hz > 0)
+      std::printf(" (%.2f s at %g Hz)", static_cast<double>(reader.rows()) / l.rate_Hz, l.rate_Hz);
     std::printf("; episode_steps %lld; flushed %s\n", static_cast<long long>(l.episode_steps),
                 reader.flushed_samples() ? std::to_string(*reader.flushed_samples()).c_str() : "unknown");
     std::printf("sim         %s\n", l.sim ? "true" : "false");
@@ -99,15 +103,18 @@ int run_info(const DatasetOptions& o) {
                 l.attributes.shc_enabled ? "on" : "off", l.attributes.calibration_id.c_str(),
                 l.attributes.config_hash.c_str());
     std::printf("channels    %d:", l.channel_count());
-    for (std::size_t i = 0; i < l.joint_names.size(); ++i) std::printf("%s %zu %s", i % 6 ? "," : "\n ", i, l.joint_names[i].c_str());
-    std::printf("\nleader      %d channels\ncameras     %s\n", l.leader_channel_count, cameras_text(l.cameras).c_str());
+    for (std::size_t i = 0; i < l.joint_names.size(); ++i)
+      std::printf("%s %zu %s", i % 6 ? "," : "\n ", i, l.joint_names[i].c_str());
+    std::printf("\nleader      %d channels\ncameras     %s\n", l.leader_channel_count,
+                cameras_text(l.cameras).c_str());
     std::printf("datasets\n");
-    std::vector<std::string> paths = {kQposPath, kQvelPath, kEffortPath, kActionPath, kActionRawPath,
-                                      kLeaderQposPath, kTimestampsPath};
+    std::vector<std::string> paths = {kQposPath,      kQvelPath,       kEffortPath,    kActionPath,
+                                      kActionRawPath, kLeaderQposPath, kTimestampsPath};
     for (const auto& c : l.cameras) paths.push_back(std::string(kImagesGroup) + "/" + c.name);
     for (const auto& p : paths) {
       const StoredDataset d = inspect_dataset(reader.file(), p);
-      if (d.exists) std::printf("  %-32s %-8s %s\n", p.c_str(), d.type_name().c_str(), d.shape_text().c_str());
+      if (d.exists)
+        std::printf("  %-32s %-8s %s\n", p.c_str(), d.type_name().c_str(), d.shape_text().c_str());
     }
     std::printf("figures\n");
     for (const auto& [name, value] : reader.figures()) std::printf("  %-28s %.9g\n", name.c_str(), value);
@@ -144,8 +151,9 @@ int run_recover(const DatasetOptions& o) {
       std::printf("%s: kept %lld flushed samples as %s", name.c_str(), static_cast<long long>(r.kept_samples),
                   r.kept.filename().string().c_str());
       if (r.episode_steps > 0 && r.kept_samples != r.episode_steps)
-        std::printf(" (of %lld: shorter than its episodes, so 'dataset check' flags it; ACT needs equal lengths)",
-                    static_cast<long long>(r.episode_steps));
+        std::printf(
+            " (of %lld: shorter than its episodes, so 'dataset check' flags it; ACT needs equal lengths)",
+            static_cast<long long>(r.episode_steps));
       std::printf("\n");
     }
   }
@@ -156,7 +164,8 @@ int run_recover(const DatasetOptions& o) {
 
 void add_dataset_command(CLI::App& app, int& exit_code) {
   auto options = std::make_shared<DatasetOptions>();
-  CLI::App* dataset = app.add_subcommand("dataset", "Validate, inspect and repair recorded demonstration datasets");
+  CLI::App* dataset =
+      app.add_subcommand("dataset", "Validate, inspect and repair recorded demonstration datasets");
   dataset->require_subcommand(1);
   dataset->footer(kLayoutHelp);
 
@@ -170,7 +179,8 @@ void add_dataset_command(CLI::App& app, int& exit_code) {
   check->callback([options, &exit_code] { exit_code = run_check(*options); });
 
   CLI::App* info = dataset->add_subcommand(
-      "info", "Print one episode file's layout, length, attributes, datasets and figures. Exit 2 if it is not one.");
+      "info",
+      "Print one episode file's layout, length, attributes, datasets and figures. Exit 2 if it is not one.");
   info->add_option("FILE", options->path, "episode_<i>.hdf5 (or a .partial)")->required();
   info->footer(kLayoutHelp);
   info->callback([options, &exit_code] { exit_code = run_info(*options); });

@@ -31,8 +31,8 @@ struct TermiosRate {
   speed_t speed;
 };
 constexpr TermiosRate kTermiosRates[] = {
-    {9600, B9600},       {57600, B57600},     {115200, B115200},   {1000000, B1000000}, {2000000, B2000000},
-    {3000000, B3000000}, {4000000, B4000000}, {19200, B19200},     {38400, B38400},     {230400, B230400},
+    {9600, B9600},       {57600, B57600},     {115200, B115200}, {1000000, B1000000}, {2000000, B2000000},
+    {3000000, B3000000}, {4000000, B4000000}, {19200, B19200},   {38400, B38400},     {230400, B230400},
     {460800, B460800},   {500000, B500000},   {921600, B921600}};
 // The rates the servos (XM430/XM540 Baud Rate register) can be set to: the first seven above.
 constexpr std::size_t kDynamixelRateCount = 7;

@@ -28,16 +28,21 @@ void check_matrix(hid_t f, const std::string& path, EpisodeCheck& c, std::vector
   if (c.rows >= 0 && rows != c.rows)
     p.push_back(path + " has " + std::to_string(rows) + " rows, qpos " + std::to_string(c.rows));
   if (want_columns >= 0 && cols != want_columns)
-    p.push_back(path + " has shape " + d.shape_text() + ": " + std::to_string(want_columns) + " columns expected");
+    p.push_back(path + " has shape " + d.shape_text() + ": " + std::to_string(want_columns) +
+                " columns expected");
 }
 
 void check_contents(hid_t f, EpisodeCheck& c) {
   std::vector<std::string>& p = c.problems;
-  if (!h5::read_bool_attribute(f, "sim")) p.push_back("root attribute 'sim' (bool) is missing");
-  else c.sim = h5::read_bool_attribute(f, "sim");
+  if (!h5::read_bool_attribute(f, "sim"))
+    p.push_back("root attribute 'sim' (bool) is missing");
+  else
+    c.sim = h5::read_bool_attribute(f, "sim");
   const bool ours = h5::read_int_attribute(f, "airec_dataset_format").has_value();
-  if (auto names = h5::read_string_array_attribute(f, "joint_names")) c.joint_names = *names;
-  else if (ours) p.push_back("root attribute 'joint_names' is missing");
+  if (auto names = h5::read_string_array_attribute(f, "joint_names"))
+    c.joint_names = *names;
+  else if (ours)
+    p.push_back("root attribute 'joint_names' is missing");
   c.rate_Hz = h5::read_double_attribute(f, "rate_Hz").value_or(0.0);
 
   const StoredDataset qpos = inspect_dataset(f, kQposPath);
@@ -46,7 +51,8 @@ void check_contents(hid_t f, EpisodeCheck& c) {
     c.channels = static_cast<std::int64_t>(qpos.dims[1]);
   }
   const std::int64_t d = c.channels;
-  check_matrix(f, kQposPath, c, p, c.joint_names.empty() ? -1 : static_cast<std::int64_t>(c.joint_names.size()));
+  check_matrix(f, kQposPath, c, p,
+               c.joint_names.empty() ? -1 : static_cast<std::int64_t>(c.joint_names.size()));
   check_matrix(f, kQvelPath, c, p, d);
   check_matrix(f, kEffortPath, c, p, d);
   check_matrix(f, kActionPath, c, p, d);
@@ -57,7 +63,8 @@ void check_contents(hid_t f, EpisodeCheck& c) {
     if (!t.exists) {
       p.push_back(std::string(kTimestampsPath) + " is missing");
     } else if (t.type_name() != "uint64" || t.dims.size() != 1) {
-      p.push_back(std::string(kTimestampsPath) + " is " + t.type_name() + " " + t.shape_text() + ", not uint64 (T,)");
+      p.push_back(std::string(kTimestampsPath) + " is " + t.type_name() + " " + t.shape_text() +
+                  ", not uint64 (T,)");
     } else if (c.rows >= 0 && static_cast<std::int64_t>(t.dims[0]) != c.rows) {
       p.push_back(std::string(kTimestampsPath) + " has " + std::to_string(t.dims[0]) + " rows, qpos " +
                   std::to_string(c.rows));
@@ -77,7 +84,8 @@ void check_contents(hid_t f, EpisodeCheck& c) {
     }
     const std::int64_t steps = h5::read_int_attribute(f, "episode_steps").value_or(0);
     if (steps > 0 && c.rows >= 0 && c.rows != steps)
-      p.push_back("has " + std::to_string(c.rows) + " samples, its episode_steps is " + std::to_string(steps));
+      p.push_back("has " + std::to_string(c.rows) + " samples, its episode_steps is " +
+                  std::to_string(steps));
   }
 
   if (!h5::exists(f, kImagesGroup)) {
@@ -103,13 +111,15 @@ void check_contents(hid_t f, EpisodeCheck& c) {
       continue;
     }
     if (c.rows >= 0 && static_cast<std::int64_t>(img.dims[0]) != c.rows)
-      p.push_back(path + " has " + std::to_string(img.dims[0]) + " images, qpos " + std::to_string(c.rows) + " rows");
+      p.push_back(path + " has " + std::to_string(img.dims[0]) + " images, qpos " + std::to_string(c.rows) +
+                  " rows");
     c.cameras.push_back({name, static_cast<int>(img.dims[1]), static_cast<int>(img.dims[2])});
   }
   if (auto listed = h5::read_string_array_attribute(f, "camera_names")) {
     std::vector<std::string> a = *listed, b = names;
     std::sort(a.begin(), a.end());
-    if (a != b) p.push_back("root attribute camera_names does not list the cameras of " + std::string(kImagesGroup));
+    if (a != b)
+      p.push_back("root attribute camera_names does not list the cameras of " + std::string(kImagesGroup));
   }
   if (c.rows == 0) p.push_back("holds no sample");
 }
@@ -198,7 +208,8 @@ DatasetCheck check_dataset(const std::filesystem::path& dir) {
                                 std::to_string(first->channels));
     else if (c.joint_names != first->joint_names)
       result.problems.push_back(n + ": joint names differ from " + f + "'s");
-    if (c.cameras != first->cameras) result.problems.push_back(n + ": cameras or image sizes differ from " + f + "'s");
+    if (c.cameras != first->cameras)
+      result.problems.push_back(n + ": cameras or image sizes differ from " + f + "'s");
     if (c.sim != first->sim) result.problems.push_back(n + ": root attribute sim differs from " + f + "'s");
     if (c.rate_Hz != first->rate_Hz) result.problems.push_back(n + ": rate_Hz differs from " + f + "'s");
   }
@@ -215,7 +226,8 @@ std::vector<RecoveryOutcome> recover_dataset(const std::filesystem::path& dir, b
     bool stripped = false, partial = false;
     for (bool again = true; again;) {
       again = false;
-      for (const std::string_view suffix : {std::string_view(kCreatingSuffix), std::string_view(".recovering")}) {
+      for (const std::string_view suffix :
+           {std::string_view(kCreatingSuffix), std::string_view(".recovering")}) {
         if (n.size() > suffix.size() && n.ends_with(suffix)) {
           n.resize(n.size() - suffix.size());
           stripped = again = true;
@@ -259,7 +271,8 @@ std::vector<RecoveryOutcome> recover_dataset(const std::filesystem::path& dir, b
           reader.read_sample(i, *row);
           writer.append(*row);
         }
-        writer.finish({{"recovered_from_partial", 1.0}, {"recovered_samples", static_cast<double>(o.kept_samples)}});
+        writer.finish(
+            {{"recovered_from_partial", 1.0}, {"recovered_samples", static_cast<double>(o.kept_samples)}});
       }
       const std::filesystem::path kept = dir / episode_file_name(target);
       if (std::filesystem::exists(kept)) throw std::runtime_error(kept.string() + " exists already");

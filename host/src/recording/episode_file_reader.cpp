@@ -10,12 +10,18 @@ namespace airec::host::recording {
 std::string StoredDataset::type_name() const {
   const std::string bits = std::to_string(type_size_bytes * 8);
   switch (type_class) {
-    case H5T_INTEGER: return (type_signed ? "int" : "uint") + bits;
-    case H5T_FLOAT: return "float" + bits;
-    case H5T_STRING: return "string";
-    case H5T_ENUM: return "enum";
-    case H5T_COMPOUND: return "compound";
-    default: return "other";
+    case H5T_INTEGER:
+      return (type_signed ? "int" : "uint") + bits;
+    case H5T_FLOAT:
+      return "float" + bits;
+    case H5T_STRING:
+      return "string";
+    case H5T_ENUM:
+      return "enum";
+    case H5T_COMPOUND:
+      return "compound";
+    default:
+      return "other";
   }
 }
 
@@ -62,8 +68,10 @@ std::uint64_t rows_of(hid_t file, const std::string& path, const std::vector<std
   const StoredDataset d = inspect_dataset(file, path);
   if (!d.exists) throw h5::Error(where + ": dataset " + path + " is missing");
   if (d.type_class != type_class) throw h5::Error(where + ": " + path + " is " + d.type_name());
-  if (d.dims.size() != row_dims.size() + 1 || !std::equal(row_dims.begin(), row_dims.end(), d.dims.begin() + 1))
-    throw h5::Error(where + ": " + path + " has shape " + d.shape_text() + ", not T x the layout's row shape");
+  if (d.dims.size() != row_dims.size() + 1 ||
+      !std::equal(row_dims.begin(), row_dims.end(), d.dims.begin() + 1))
+    throw h5::Error(where + ": " + path + " has shape " + d.shape_text() +
+                    ", not T x the layout's row shape");
   return d.dims[0];
 }
 
@@ -82,7 +90,8 @@ bool clear_status_flags(const std::string& where) {
 }
 }  // namespace
 
-EpisodeFileReader::EpisodeFileReader(const std::filesystem::path& path, bool clear_write_marks) : path_(path) {
+EpisodeFileReader::EpisodeFileReader(const std::filesystem::path& path, bool clear_write_marks)
+    : path_(path) {
   h5::silence_library_errors();
   const std::string where = path.string();
   std::error_code ec;
@@ -135,8 +144,8 @@ EpisodeFileReader::EpisodeFileReader(const std::filesystem::path& path, bool cle
   }
   for (const auto& c : layout_.cameras) {
     rows = std::min(rows, rows_of(f, std::string(kImagesGroup) + "/" + c.name,
-                                  {static_cast<std::uint64_t>(c.height_px), static_cast<std::uint64_t>(c.width_px),
-                                   kImageChannels},
+                                  {static_cast<std::uint64_t>(c.height_px),
+                                   static_cast<std::uint64_t>(c.width_px), kImageChannels},
                                   H5T_INTEGER, where));
   }
   rows_ = static_cast<std::int64_t>(rows);
@@ -156,7 +165,8 @@ EpisodeFileReader::EpisodeFileReader(const std::filesystem::path& path, bool cle
   layout_.attributes.figures = figures_;
 }
 
-void EpisodeFileReader::read_row(const std::string& path, hid_t memory_type, std::int64_t row, void* out) const {
+void EpisodeFileReader::read_row(const std::string& path, hid_t memory_type, std::int64_t row,
+                                 void* out) const {
   h5::Handle ds = h5::checked(H5Dopen2(file_.get(), path.c_str(), H5P_DEFAULT), "cannot open " + path);
   h5::Handle space = h5::checked(H5Dget_space(ds.get()), "cannot read the shape of " + path);
   const int rank = H5Sget_simple_extent_ndims(space.get());
@@ -175,7 +185,8 @@ void EpisodeFileReader::read_row(const std::string& path, hid_t memory_type, std
 void EpisodeFileReader::read_sample(std::int64_t row, RecordingSample& out) const {
   if (row < 0 || row >= rows_) throw h5::Error("row " + std::to_string(row) + " is outside the episode");
   const std::size_t d = layout_.joint_names.size();
-  if (out.qpos.size() != d || out.leader_qpos.size() != static_cast<std::size_t>(layout_.leader_channel_count) ||
+  if (out.qpos.size() != d ||
+      out.leader_qpos.size() != static_cast<std::size_t>(layout_.leader_channel_count) ||
       out.images.size() != layout_.cameras.size())
     throw h5::Error("the sample buffer does not have the file's layout");
   read_row(kQposPath, H5T_NATIVE_DOUBLE, row, out.qpos.data());
@@ -184,9 +195,11 @@ void EpisodeFileReader::read_sample(std::int64_t row, RecordingSample& out) cons
   read_row(kActionPath, H5T_NATIVE_DOUBLE, row, out.action.data());
   read_row(kActionRawPath, H5T_NATIVE_DOUBLE, row, out.action_raw.data());
   read_row(kTimestampsPath, H5T_NATIVE_UINT64, row, &out.timestamp_ns);
-  if (layout_.leader_channel_count > 0) read_row(kLeaderQposPath, H5T_NATIVE_DOUBLE, row, out.leader_qpos.data());
+  if (layout_.leader_channel_count > 0)
+    read_row(kLeaderQposPath, H5T_NATIVE_DOUBLE, row, out.leader_qpos.data());
   for (std::size_t c = 0; c < layout_.cameras.size(); ++c)
-    read_row(std::string(kImagesGroup) + "/" + layout_.cameras[c].name, H5T_NATIVE_UINT8, row, out.images[c].data());
+    read_row(std::string(kImagesGroup) + "/" + layout_.cameras[c].name, H5T_NATIVE_UINT8, row,
+             out.images[c].data());
 }
 
 }  // namespace airec::host::recording

@@ -42,7 +42,8 @@ EpisodeFileWriter::EpisodeFileWriter(const std::filesystem::path& path, const Ep
   std::filesystem::remove(creating, ec);  // a leftover of a start that was killed: it never held a sample
   h5::Handle fapl = h5::checked(H5Pcreate(H5P_FILE_ACCESS), "cannot create file properties");
   // SWMR needs the 1.10 file format (its chunk indexes and metadata checksums).
-  h5::check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST), "cannot set the file format");
+  h5::check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST),
+            "cannot set the file format");
   file_ = h5::checked(H5Fcreate(where.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.get()),
                       "cannot create " + where + " (does it exist already, or is the folder not writable?)");
   write_root_attributes(file_.get(), layout);
@@ -51,10 +52,12 @@ EpisodeFileWriter::EpisodeFileWriter(const std::filesystem::path& path, const Ep
   h5::Handle images = create_group(observations.get(), "images");
   h5::Handle recorder = create_group(file_.get(), "recorder");
   h5::Handle figures = create_group(file_.get(), "figures");
-  for (const auto& [name, value] : layout.attributes.figures) h5::write_double_attribute(figures.get(), name, value);
+  for (const auto& [name, value] : layout.attributes.figures)
+    h5::write_double_attribute(figures.get(), name, value);
 
   const hsize_t d = layout.joint_names.size();
-  // One second of samples per chunk for the small arrays; one image per chunk (ACT reads one frame at a time).
+  // One second of samples per chunk for the small arrays; one image per chunk (ACT reads one frame at a
+  // time).
   const hsize_t rows = static_cast<hsize_t>(std::clamp(std::lround(layout.rate_Hz), 1L, 1000L));
   columns_.reserve(7 + layout.cameras.size());
   add_column(observations.get(), "qpos", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {d}, rows,
@@ -63,7 +66,8 @@ EpisodeFileWriter::EpisodeFileWriter(const std::filesystem::path& path, const Ep
              "rad/s (prismatic torso lift: m/s)");
   add_column(observations.get(), "effort", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {d}, rows,
              "N.m (prismatic torso lift: N)");
-  add_column(file_.get(), "action", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {d}, rows, "rad (prismatic torso lift: m)");
+  add_column(file_.get(), "action", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {d}, rows,
+             "rad (prismatic torso lift: m)");
   add_column(file_.get(), "action_raw", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {d}, rows,
              "rad (prismatic torso lift: m)");
   add_column(file_.get(), "timestamps_ns", H5T_STD_U64LE, H5T_NATIVE_UINT64, {}, rows, "ns");
@@ -95,8 +99,9 @@ EpisodeFileWriter::EpisodeFileWriter(const std::filesystem::path& path, const Ep
   if (ec) throw h5::Error("cannot rename " + where + " to " + path.string() + ": " + ec.message());
 }
 
-EpisodeFileWriter::Column& EpisodeFileWriter::add_column(hid_t parent, const std::string& name, hid_t file_type,
-                                                         hid_t memory_type, std::vector<hsize_t> row_dims,
+EpisodeFileWriter::Column& EpisodeFileWriter::add_column(hid_t parent, const std::string& name,
+                                                         hid_t file_type, hid_t memory_type,
+                                                         std::vector<hsize_t> row_dims,
                                                          hsize_t rows_per_chunk, const std::string& unit) {
   std::vector<hsize_t> dims{0}, max_dims{H5S_UNLIMITED}, chunk{rows_per_chunk};
   for (hsize_t r : row_dims) {
@@ -105,7 +110,8 @@ EpisodeFileWriter::Column& EpisodeFileWriter::add_column(hid_t parent, const std
     chunk.push_back(r);
   }
   const int rank = static_cast<int>(dims.size());
-  h5::Handle space = h5::checked(H5Screate_simple(rank, dims.data(), max_dims.data()), "cannot create a space");
+  h5::Handle space =
+      h5::checked(H5Screate_simple(rank, dims.data(), max_dims.data()), "cannot create a space");
   h5::Handle dcpl = h5::checked(H5Pcreate(H5P_DATASET_CREATE), "cannot create dataset properties");
   h5::check(H5Pset_chunk(dcpl.get(), rank, chunk.data()), "cannot set the chunking of " + name);
   h5::Handle ds = h5::checked(
@@ -124,19 +130,21 @@ void EpisodeFileWriter::write_row(Column& column, const void* data) {
   std::vector<hsize_t> start(dims.size(), 0), count = dims;
   start[0] = static_cast<hsize_t>(rows_);
   count[0] = 1;
-  h5::check(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
-            "cannot select a row");
-  h5::Handle memory_space =
-      h5::checked(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr), "cannot create a space");
-  h5::check(H5Dwrite(column.dataset.get(), column.memory_type, memory_space.get(), file_space.get(), H5P_DEFAULT,
-                     data),
+  h5::check(
+      H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr),
+      "cannot select a row");
+  h5::Handle memory_space = h5::checked(
+      H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr), "cannot create a space");
+  h5::check(H5Dwrite(column.dataset.get(), column.memory_type, memory_space.get(), file_space.get(),
+                     H5P_DEFAULT, data),
             "cannot write a row of " + path_.string());
 }
 
 void EpisodeFileWriter::append(const RecordingSample& s) {
   const std::size_t d = layout_.joint_names.size();
   if (s.qpos.size() != d || s.qvel.size() != d || s.effort.size() != d || s.action.size() != d ||
-      s.action_raw.size() != d || s.leader_qpos.size() != static_cast<std::size_t>(layout_.leader_channel_count) ||
+      s.action_raw.size() != d ||
+      s.leader_qpos.size() != static_cast<std::size_t>(layout_.leader_channel_count) ||
       s.images.size() != layout_.cameras.size())
     throw h5::Error("a sample does not have the episode layout's sizes");
   std::size_t c = 0;
@@ -156,7 +164,8 @@ void EpisodeFileWriter::append(const RecordingSample& s) {
 }
 
 void EpisodeFileWriter::flush() {
-  // Rows first, then the count that vouches for them: a crash between the two loses trust in rows, never data.
+  // Rows first, then the count that vouches for them: a crash between the two loses trust in rows, never
+  // data.
   h5::check(H5Fflush(file_.get(), H5F_SCOPE_GLOBAL), "cannot flush " + path_.string());
   const std::uint64_t n = static_cast<std::uint64_t>(rows_);
   h5::check(H5Dwrite(flushed_samples_.get(), H5T_NATIVE_UINT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &n),

@@ -1,8 +1,8 @@
 // One episode as an HDF5 file in the ACT/ALOHA layout (docs/dataset.md), written sample by sample.
 //
 // Crash safety: the file is created with the latest file format and switched to HDF5's single-writer /
-// multiple-reader mode (H5Fstart_swmr_write, HDF5 >= 1.10), in which the library orders its metadata writes so
-// that the file on disk is a readable HDF5 file at every moment, also after the writer is killed. flush()
+// multiple-reader mode (H5Fstart_swmr_write, HDF5 >= 1.10), in which the library orders its metadata writes
+// so that the file on disk is a readable HDF5 file at every moment, also after the writer is killed. flush()
 // writes every sample appended so far and then records their count in /recorder/flushed_samples: a reader
 // of an interrupted file trusts that many rows (later rows may be partly written). finish() leaves SWMR mode,
 // adds the closing attributes, and the caller renames the file into place.

@@ -24,13 +24,18 @@ std::string EpisodeLayout::problem() const {
              std::to_string(c.width_px) + " px (1..4096 each)";
   }
   if (leader_channel_count < 0) return "the leader channel count is negative";
-  if (!(rate_Hz > 0.0) || !std::isfinite(rate_Hz)) return "the recording rate must be a positive number of Hz";
+  if (!(rate_Hz > 0.0) || !std::isfinite(rate_Hz))
+    return "the recording rate must be a positive number of Hz";
   if (episode_steps < 0) return "--episode-steps must not be negative";
   return {};
 }
 
-std::string episode_file_name(int index) { return "episode_" + std::to_string(index) + ".hdf5"; }
-std::string partial_episode_file_name(int index) { return episode_file_name(index) + kPartialSuffix; }
+std::string episode_file_name(int index) {
+  return "episode_" + std::to_string(index) + ".hdf5";
+}
+std::string partial_episode_file_name(int index) {
+  return episode_file_name(index) + kPartialSuffix;
+}
 
 std::optional<int> parse_episode_index(const std::string& name, bool& is_partial) {
   static const std::string prefix = "episode_";
@@ -38,7 +43,8 @@ std::optional<int> parse_episode_index(const std::string& name, bool& is_partial
   static const std::string partial = std::string(".hdf5") + kPartialSuffix;
   if (name.rfind(prefix, 0) != 0) return std::nullopt;
   std::string rest = name.substr(prefix.size());
-  if (rest.size() > partial.size() && rest.compare(rest.size() - partial.size(), partial.size(), partial) == 0) {
+  if (rest.size() > partial.size() &&
+      rest.compare(rest.size() - partial.size(), partial.size(), partial) == 0) {
     is_partial = true;
     rest.resize(rest.size() - partial.size());
   } else if (rest.size() > complete.size() &&

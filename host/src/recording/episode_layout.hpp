@@ -33,11 +33,11 @@ struct CameraLayout {
 
 // Stored as root attributes of the episode file.
 struct EpisodeAttributes {
-  std::string task;                 // what the operator was asked to do, free text
-  std::int64_t target_index = -1;   // which target/object of the task; -1 when the task has none
-  bool shc_enabled = false;         // soft homing control on the leaders during the episode
-  std::string calibration_id;       // the leaders' calibration the episode was recorded with
-  std::string config_hash;          // hash of the bridge/simulator configuration
+  std::string task;                // what the operator was asked to do, free text
+  std::int64_t target_index = -1;  // which target/object of the task; -1 when the task has none
+  bool shc_enabled = false;        // soft homing control on the leaders during the episode
+  std::string calibration_id;      // the leaders' calibration the episode was recorded with
+  std::string config_hash;         // hash of the bridge/simulator configuration
   // Free figures (latency p99, tracking error...). The recorder adds its own at save: dropped_samples.
   std::vector<std::pair<std::string, double>> figures;
 

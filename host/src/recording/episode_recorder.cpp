@@ -49,7 +49,8 @@ EpisodeRecorder::~EpisodeRecorder() {
 
 int EpisodeRecorder::start_episode(const EpisodeLayout& layout) {
   if (writer_) throw std::runtime_error("an episode is already being recorded");
-  if (const std::string p = layout.problem(); !p.empty()) throw std::runtime_error("invalid episode layout: " + p);
+  if (const std::string p = layout.problem(); !p.empty())
+    throw std::runtime_error("invalid episode layout: " + p);
 
   const std::size_t half_second = static_cast<std::size_t>(std::ceil(layout.rate_Hz * 0.5));
   const std::size_t slots = options_.slot_count ? options_.slot_count : std::max<std::size_t>(4, half_second);
@@ -57,9 +58,8 @@ int EpisodeRecorder::start_episode(const EpisodeLayout& layout) {
     pool_ = std::make_unique<SamplePool>(layout, slots);
   layout_ = layout;
   steps_ = layout.episode_steps;
-  flush_every_ = options_.flush_every_samples > 0
-                     ? options_.flush_every_samples
-                     : std::max<std::int64_t>(1, std::llround(layout.rate_Hz));
+  flush_every_ = options_.flush_every_samples > 0 ? options_.flush_every_samples
+                                                  : std::max<std::int64_t>(1, std::llround(layout.rate_Hz));
 
   index_ = next_recording_index(list_dataset(dir_));
   partial_path_ = dir_ / partial_episode_file_name(index_);
@@ -93,7 +93,8 @@ void EpisodeRecorder::writer_loop() {
       }
     }
     if (!s->abandoned && write_error_.empty()) {
-      if (options_.writer_delay_per_sample.count() > 0) std::this_thread::sleep_for(options_.writer_delay_per_sample);
+      if (options_.writer_delay_per_sample.count() > 0)
+        std::this_thread::sleep_for(options_.writer_delay_per_sample);
       try {
         writer_->append(*s);
         const std::int64_t n = written_.fetch_add(1) + 1;
@@ -146,12 +147,14 @@ SaveResult EpisodeRecorder::save_episode(const std::vector<std::pair<std::string
     writer_->finish(closing);
     writer_.reset();
     sync_path(partial_path_, O_RDONLY);
-    if (std::filesystem::exists(final_path)) throw std::runtime_error(final_path.string() + " exists already");
+    if (std::filesystem::exists(final_path))
+      throw std::runtime_error(final_path.string() + " exists already");
     std::filesystem::rename(partial_path_, final_path);  // atomic: the episode appears whole or not at all
     sync_path(dir_, O_RDONLY | O_DIRECTORY);
   } catch (const std::exception& e) {
     writer_.reset();
-    r.message = std::string("episode kept as ") + partial_path_.string() + " (airec dataset recover): " + e.what();
+    r.message =
+        std::string("episode kept as ") + partial_path_.string() + " (airec dataset recover): " + e.what();
     return r;
   }
   r.ok = true;

@@ -5,7 +5,9 @@
 
 namespace airec::host::recording::h5 {
 
-void silence_library_errors() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+void silence_library_errors() {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+}
 
 void Handle::reset() {
   if (id_ >= 0) H5Idec_ref(id_);  // closes the object of whatever kind when its last reference goes
@@ -88,7 +90,8 @@ void write_string_attribute(hid_t object, const std::string& name, const std::st
   const char* p = value.c_str();
   write_scalar(object, name, string_type().get(), &p);
 }
-void write_string_array_attribute(hid_t object, const std::string& name, const std::vector<std::string>& values) {
+void write_string_array_attribute(hid_t object, const std::string& name,
+                                  const std::vector<std::string>& values) {
   std::vector<const char*> pointers;
   for (const auto& v : values) pointers.push_back(v.c_str());
   const hsize_t n = values.size();
@@ -154,7 +157,8 @@ std::optional<std::vector<std::string>> read_strings(hid_t a, std::size_t n) {
   const std::size_t size = H5Tget_size(type.get());
   std::vector<char> buffer(size * n + 1, '\0');
   if (H5Aread(a, type.get(), buffer.data()) < 0) return std::nullopt;
-  for (std::size_t i = 0; i < n; ++i) out.emplace_back(buffer.data() + i * size, strnlen(buffer.data() + i * size, size));
+  for (std::size_t i = 0; i < n; ++i)
+    out.emplace_back(buffer.data() + i * size, strnlen(buffer.data() + i * size, size));
   return out;
 }
 }  // namespace
@@ -192,8 +196,9 @@ herr_t collect_link(hid_t, const char* name, const H5L_info_t*, void* out) {
 
 std::vector<std::string> attribute_names(hid_t object) {
   std::vector<std::string> names;
-  H5Aiterate2(object, H5_INDEX_NAME, H5_ITER_INC, nullptr,
-              [](hid_t o, const char* n, const H5A_info_t* i, void* d) { return collect_name(o, n, i, d); }, &names);
+  H5Aiterate2(
+      object, H5_INDEX_NAME, H5_ITER_INC, nullptr,
+      [](hid_t o, const char* n, const H5A_info_t* i, void* d) { return collect_name(o, n, i, d); }, &names);
   return names;
 }
 

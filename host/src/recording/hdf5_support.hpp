@@ -1,5 +1,6 @@
-// The few pieces of HDF5's C API (Debian's libhdf5-dev 1.10) the recorder and `airec dataset` share: an owning
-// handle, errors as exceptions that name the object, attributes by name. For host/src/recording and its tests.
+// The few pieces of HDF5's C API (Debian's libhdf5-dev 1.10) the recorder and `airec dataset` share: an
+// owning handle, errors as exceptions that name the object, attributes by name. For host/src/recording and
+// its tests.
 #pragma once
 
 #include <hdf5.h>
@@ -65,7 +66,8 @@ void write_bool_attribute(hid_t object, const std::string& name, bool value);
 void write_int_attribute(hid_t object, const std::string& name, std::int64_t value);
 void write_double_attribute(hid_t object, const std::string& name, double value);
 void write_string_attribute(hid_t object, const std::string& name, const std::string& value);
-void write_string_array_attribute(hid_t object, const std::string& name, const std::vector<std::string>& values);
+void write_string_array_attribute(hid_t object, const std::string& name,
+                                  const std::vector<std::string>& values);
 
 // Readers: nullopt when the attribute is missing or is not of that kind (integer, float, string...).
 std::optional<bool> read_bool_attribute(hid_t object, const std::string& name);

@@ -3,8 +3,8 @@
 //   free ring --(producer: try_acquire)--> filled by the producer --(commit)--> committed ring
 //   --(writer: take_committed)--> appended to the file --(release)--> free ring
 // Both rings are single-producer single-consumer rings of slot indices: the producer (the real-time thread)
-// only pops the free ring and pushes the committed ring, the writer thread the other way round. Nothing on the
-// producer's side locks, waits, allocates or makes a system call; an empty free ring is a dropped sample.
+// only pops the free ring and pushes the committed ring, the writer thread the other way round. Nothing on
+// the producer's side locks, waits, allocates or makes a system call; an empty free ring is a dropped sample.
 #pragma once
 
 #include <atomic>
@@ -22,13 +22,13 @@ namespace airec::host::recording {
 // producer writes into them and never resizes anything. Units as docs/dataset.md: positions in rad (the
 // torso lift in m), velocities in rad/s (m/s), effort in N.m (N for the torso lift).
 struct RecordingSample {
-  std::uint64_t timestamp_ns = 0;    // when the follower state was sampled (CLOCK_MONOTONIC or virtual time)
-  std::span<double> qpos;            // follower joint positions, D
-  std::span<double> qvel;            // follower joint velocities, D
-  std::span<double> effort;          // follower joint efforts, D
-  std::span<double> action;          // command after the safety layer (what the follower was told), D
-  std::span<double> action_raw;      // command before the safety layer, D
-  std::span<double> leader_qpos;     // the leaders' joint positions, leader_channel_count
+  std::uint64_t timestamp_ns = 0;  // when the follower state was sampled (CLOCK_MONOTONIC or virtual time)
+  std::span<double> qpos;          // follower joint positions, D
+  std::span<double> qvel;          // follower joint velocities, D
+  std::span<double> effort;        // follower joint efforts, D
+  std::span<double> action;        // command after the safety layer (what the follower was told), D
+  std::span<double> action_raw;    // command before the safety layer, D
+  std::span<double> leader_qpos;   // the leaders' joint positions, leader_channel_count
   std::span<std::span<std::uint8_t>> images;  // per camera (layout order): H*W*3 bytes, row-major RGB
   // Set by abandon(): the writer returns the slot without writing it.
   bool abandoned = false;

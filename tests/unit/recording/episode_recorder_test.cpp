@@ -20,9 +20,8 @@ namespace fs = std::filesystem;
 class RecorderTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("airec_recorder_test_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("airec_recorder_test_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -120,7 +119,8 @@ TEST_F(RecorderTest, RoundTripEveryDatasetValueShapeTypeAndAttribute) {
 
 TEST_F(RecorderTest, SlowWriterDropsAreCountedAndTheEpisodeStillHasNSamples) {
   const EpisodeLayout layout = airec::test::robot_like_layout(40);
-  EpisodeRecorder rec(dir_, RecorderOptions{.slot_count = 4, .writer_delay_per_sample = std::chrono::milliseconds(5)});
+  EpisodeRecorder rec(
+      dir_, RecorderOptions{.slot_count = 4, .writer_delay_per_sample = std::chrono::milliseconds(5)});
   rec.start_episode(layout);
   std::int64_t row = 0, offered = 0;
   // The producer offers a sample every 1 ms and never waits: with a 5 ms writer most offers find no slot.

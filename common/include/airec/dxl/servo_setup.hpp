@@ -101,8 +101,8 @@ class ServoConfigurator {
       return fail(r, SetupStep::kModel, false, 0);
     if (!write(s.id, xm::kTorqueEnable, 0, SetupStep::kTorqueOff, r)) return r;
     if (!write(s.id, xm::kReturnDelayTime, s.return_delay_2us, SetupStep::kReturnDelay, r)) return r;
-    // 0 before any goal value: it clears a watchdog that expired before (a servo whose bus went quiet while it
-    // stayed powered), and only then does the servo accept goal values again; the Goal Current write below
+    // 0 before any goal value: it clears a watchdog that expired before (a servo whose bus went quiet while
+    // it stayed powered), and only then does the servo accept goal values again; the Goal Current write below
     // would fail with a range error. After the Return Delay, so that its reply is already the fast one.
     if (!write(s.id, xm::kBusWatchdog, 0, SetupStep::kBusWatchdog, r)) return r;
     if (!write(s.id, xm::kOperatingMode, static_cast<std::uint32_t>(s.mode), SetupStep::kOperatingMode, r))

@@ -1,10 +1,11 @@
-// Offscreen rendering of an MJCF's cameras (the simulated robot's `head`, `left_wrist`, `right_wrist`) into RGB
-// images, as the recorder stores them: H x W x 3 uint8, row-major, top row first. Host-side, not real-time:
-// errors are exceptions.
+// Offscreen rendering of an MJCF's cameras (the simulated robot's `head`, `left_wrist`, `right_wrist`) into
+// RGB images, as the recorder stores them: H x W x 3 uint8, row-major, top row first. Host-side, not
+// real-time: errors are exceptions.
 //
 // Debian's MuJoCo 2.2.2 has no EGL backend; the renderer owns an OSMesa (software) GL context, makes it
 // current on the calling thread for each call, and draws into MuJoCo's offscreen framebuffer, whose size is
-// the model's <visual><global offwidth offheight> (models/follower_robot.xml: 640 x 480). See docs/sim_hal.md.
+// the model's <visual><global offwidth offheight> (models/follower_robot.xml: 640 x 480). See
+// docs/sim_hal.md.
 #pragma once
 
 #include <cstddef>
