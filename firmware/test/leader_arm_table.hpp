@@ -3,10 +3,10 @@
 //
 // THIS IS A HAND-COPIED TABLE of models/leader_arm.urdf, as `airec model info --urdf models/leader_arm.urdf`
 // printed it on 2026-12-12: 8 revolute joints, fixed links lumped in, the gripper trigger (at zero) lumped
-// into link8. The images that boot take the calibration blob (leader_calibration_blob.hpp, from the same
-// URDF) instead; the table stays for the in-image plant, the servo peer and the checks. The model itself is
-// an approximation (docs/models.md). tests/firmware/arm_table_test.cpp checks this copy against the URDF on
-// the host, so it cannot drift silently.
+// into link8. The images that boot take the calibration blob (leader_calibration_blob.hpp, from the same URDF)
+// instead; the table stays for the in-image plant, the servo peer and the checks. The model itself is an approximation
+// (docs/models.md). tests/firmware/arm_table_test.cpp checks this copy against the URDF on the host, so it
+// cannot drift silently.
 //
 // Plain constexpr data (Eigen types are not literal types), turned into an ArmModel<float> at start-up.
 #pragma once
