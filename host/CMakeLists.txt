@@ -54,6 +54,15 @@ target_link_libraries(airec_host PUBLIC hdf5::hdf5)
 # host/src/sim/servo_pty.cpp: openpty.
 target_link_libraries(airec_host PRIVATE util)
 
+# The whole robot in simulation (host/src/sim: `airec sim teleop`): the leader firmware's application
+# (airec_leader_app) and the bridge's pipeline and Dynamixel follower on sim_hal.
+add_library(airec_sim_teleop STATIC
+  src/sim/follower_robot.cpp
+  src/sim/teleop_session.cpp
+)
+target_link_libraries(airec_sim_teleop PUBLIC airec_host airec_sim_hal airec_leader_app PRIVATE airec_warnings)
+target_compile_definitions(airec_sim_teleop PUBLIC AIREC_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+
 # host/src/cli/: one file per subcommand; main.cpp only wires them into CLI11.
 add_executable(airec
   src/cli/main.cpp
@@ -62,11 +71,12 @@ add_executable(airec
   src/cli/dxl_serial_commands.cpp
   src/cli/sim_command.cpp
   src/cli/sim_servos_command.cpp
+  src/cli/sim_teleop_command.cpp
   src/cli/calib_command.cpp
   src/cli/bridge_command.cpp
   src/cli/dataset_command.cpp
 )
 # The simulator (host/src/sim) runs the leader firmware's application (airec_leader_app: firmware/app, never
 # firmware/boards) against sim_hal.
-target_link_libraries(airec PRIVATE airec_host airec_sim_hal airec_leader_app CLI11::CLI11 airec_warnings)
+target_link_libraries(airec PRIVATE airec_host airec_sim_teleop airec_sim_hal airec_leader_app CLI11::CLI11 airec_warnings)
 install(TARGETS airec)

@@ -43,6 +43,12 @@ HEAD_STRUCTURE_KG = 0.15  # pan/tilt brackets (guess)
 # Gripper: the follower arm's finger (40 mm stroke), but both fingers move, 20 mm each, coupled 1:1 by an
 # equality constraint (the real one is a linkage driven by one XM430). left_gripper: 0 = open ... 0.02 = closed.
 FINGER_TRAVEL_M = 0.02
+# The servo turns 1.6 rad from open to closed (the follower arm's 40 mm stroke on its 25 mm pinion), so each
+# finger moves 12.5 mm per servo radian. The <motor> of a slide joint carries that lever as its gear
+# (1 / lever): its ctrl is the servo's torque in N m and its length the servo's angle in rad, as sim_hal's
+# servos and the Dynamixel follower expect (a gripper of 0 .. 1.6 rad, docs/models.md).
+GRIPPER_SERVO_STROKE_RAD = 1.6
+FINGER_LEVER_M_PER_RAD = FINGER_TRAVEL_M / GRIPPER_SERVO_STROKE_RAD
 FINGER_FRICTION = (1.2, 0.02, 0.001)  # rubber pads (guess): sliding, torsional, rolling
 # Stiffer than MuJoCo's default contact (solref 0.02 s): with the default the pads sink millimetres into the
 # 0.1 kg box and squeeze it upwards. 0.004 s is twice the time step's 2 ms floor for stability (2026-12-21).
@@ -92,7 +98,13 @@ def arm_bodies(side):
     bodies[-2] = link8
     j = dict(finger["joint"])
     j["upper"] = FINGER_TRAVEL_M
+    s = gm.SERVOS[gm.XM430]
+    r = FINGER_LEVER_M_PER_RAD
+    j.update(damping=gm.sig(s["damping"] / (r * r)), frictionloss=gm.sig(s["frictionloss"] / r),
+             armature=gm.sig(s["rotor_inertia"] * s["gear"] ** 2 / (r * r), 4),
+             actuators=[("gripper_finger", s["stall"], gm.sig(1.0 / r), gm.XM430)])
     finger = dict(finger, joint=j)
+    bodies[-1] = finger
     coupled = dict(finger, name="gripper_coupled_link")
     cj = dict(j, origin=(0.0, 0.025, -0.09), axis=(0.0, -1.0, 0.0), actuators=[], coupled=True)
     coupled["joint"] = cj
@@ -182,8 +194,11 @@ def servo_joint(name, axis, lo, hi, servo, lever=1.0):
             "limit": gm.sig(s["stall"] / lever), "servo": servo}
 
 
+# Lift per servo radian; the torso's <motor> has gear 1 / lever, so its ctrl is the servo's N m and its length
+# the servo's angle in rad (as for the gripper).
+TORSO_LEVER_M_PER_RAD = TORSO_LIFT_PER_TURN_M / (2.0 * math.pi)
 TORSO = servo_joint("torso_lift", (0.0, 0.0, 1.0), 0.0, gm.sig(TORSO_TRAVEL_M), gm.XM540,
-                    lever=TORSO_LIFT_PER_TURN_M / (2.0 * math.pi))
+                    lever=TORSO_LEVER_M_PER_RAD)
 HEAD_PAN = servo_joint("head_pan", (0.0, 0.0, 1.0), *HEAD_PAN_RANGE, gm.XM430)
 HEAD_TILT = servo_joint("head_tilt", (0.0, 1.0, 0.0), *HEAD_TILT_RANGE, gm.XM430)
 
@@ -295,10 +310,12 @@ def write_robot_mjcf():
                  f' joint2="{side}_gripper" polycoef="0 1 0 0 0" solref="0.004 1"/>')
     L.append("  </equality>")
     L.append("  <actuator>")
-    L.append("    <!-- ctrl = torque in N m (force in N on the slides) of each servo; range = its stall torque."
-             " The Dynamixel follower's servos (position mode) compute it. -->")
-    L.append(f'    <motor name="torso_lift" joint="torso_lift" gear="1" ctrlrange="{n(-TORSO["limit"])}'
-             f' {n(TORSO["limit"])}"/>  <!-- {TORSO["servo"]} through the ball screw -->')
+    L.append("    <!-- ctrl = torque in N m of each servo, range = its stall torque; a slide's gear is 1 / its lever"
+             " (m per servo rad), so its length is the servo's angle. sim_hal's servos (position mode) compute"
+             " it. -->")
+    torso_stall = gm.SERVOS[TORSO["servo"]]["stall"]
+    L.append(f'    <motor name="torso_lift" joint="torso_lift" gear="{n(gm.sig(1.0 / TORSO_LEVER_M_PER_RAD))}"'
+             f' ctrlrange="{n(-torso_stall)} {n(torso_stall)}"/>  <!-- {TORSO["servo"]} through the ball screw -->')
     arm_actuators(L, "left", left)
     arm_actuators(L, "right", right)
     for j in (HEAD_PAN, HEAD_TILT):

@@ -64,7 +64,7 @@
                           <camera name="left_wrist" pos="0.03 0.0 -0.092" xyaxes="0 -1 0 1 0 0" fovy="100.0"/>
                           <body name="left_gripper_finger_link" pos="0.0 -0.025 -0.09">
                             <inertial pos="0.001 -0.002 -0.03" mass="0.04" diaginertia="1.23333333e-05 1.33333333e-05 1.66666667e-06"/>
-                            <joint name="left_gripper" type="slide" axis="0.0 1.0 0.0" limited="true" range="0.0 0.04" damping="80.0" frictionloss="3.2" armature="17.99"/>
+                            <joint name="left_gripper" type="slide" axis="0.0 1.0 0.0" limited="true" range="0.0 0.02" damping="320.0" frictionloss="6.4" armature="71.98"/>
                             <geom name="left_gripper_finger_link_geom0" type="box" pos="0.0 0.0 -0.03" size="0.01 0.005 0.03" rgba="0.9 0.5 0.1 1.0" condim="4" friction="1.2 0.02 0.001" solref="0.004 1" solimp="0.95 0.99 0.001"/>
                           </body>
                           <body name="left_gripper_coupled_link" pos="0.0 0.025 -0.09">
@@ -120,7 +120,7 @@
                           <camera name="right_wrist" pos="0.03 0.0 -0.092" xyaxes="0 -1 0 1 0 0" fovy="100.0"/>
                           <body name="right_gripper_finger_link" pos="0.0 0.025 -0.09">
                             <inertial pos="0.001 0.002 -0.03" mass="0.04" diaginertia="1.23333333e-05 1.33333333e-05 1.66666667e-06"/>
-                            <joint name="right_gripper" type="slide" axis="0.0 -1.0 0.0" limited="true" range="0.0 0.04" damping="80.0" frictionloss="3.2" armature="17.99"/>
+                            <joint name="right_gripper" type="slide" axis="0.0 -1.0 0.0" limited="true" range="0.0 0.02" damping="320.0" frictionloss="6.4" armature="71.98"/>
                             <geom name="right_gripper_finger_link_geom0" type="box" pos="0.0 0.0 -0.03" size="0.01 0.005 0.03" rgba="0.9 0.5 0.1 1.0" condim="4" friction="1.2 0.02 0.001" solref="0.004 1" solimp="0.95 0.99 0.001"/>
                           </body>
                           <body name="right_gripper_coupled_link" pos="0.0 -0.025 -0.09">
@@ -170,8 +170,8 @@
     <joint name="right_gripper_coupling" joint1="right_gripper_coupled" joint2="right_gripper" polycoef="0 1 0 0 0" solref="0.004 1"/>
   </equality>
   <actuator>
-    <!-- ctrl = torque in N m (force in N on the slides) of each servo; range = its stall torque. The Dynamixel follower's servos (position mode) compute it. -->
-    <motor name="torso_lift" joint="torso_lift" gear="1" ctrlrange="-764.454 764.454"/>  <!-- XM540-W150 through the ball screw -->
+    <!-- ctrl = torque in N m of each servo, range = its stall torque; a slide's gear is 1 / its lever (m per servo rad), so its length is the servo's angle. sim_hal's servos (position mode) compute it. -->
+    <motor name="torso_lift" joint="torso_lift" gear="104.72" ctrlrange="-7.3 7.3"/>  <!-- XM540-W150 through the ball screw -->
     <motor name="left_joint1_a" joint="left_joint1" gear="1.0" ctrlrange="-7.3 7.3"/>  <!-- XM540-W150 -->
     <motor name="left_joint1_b" joint="left_joint1" gear="-1.0" ctrlrange="-7.3 7.3"/>  <!-- XM540-W150 -->
     <motor name="left_joint2" joint="left_joint2" gear="1.0" ctrlrange="-7.3 7.3"/>  <!-- XM540-W150 -->
@@ -181,7 +181,7 @@
     <motor name="left_joint6" joint="left_joint6" gear="1.0" ctrlrange="-4.1 4.1"/>  <!-- XM430-W350 -->
     <motor name="left_joint7" joint="left_joint7" gear="1.0" ctrlrange="-4.1 4.1"/>  <!-- XM430-W350 -->
     <motor name="left_joint8" joint="left_joint8" gear="1.0" ctrlrange="-4.1 4.1"/>  <!-- XM430-W350 -->
-    <motor name="left_gripper" joint="left_gripper" gear="1.0" ctrlrange="-164.0 164.0"/>  <!-- XM430-W350 -->
+    <motor name="left_gripper" joint="left_gripper" gear="80.0" ctrlrange="-4.1 4.1"/>  <!-- XM430-W350 -->
     <motor name="right_joint1_a" joint="right_joint1" gear="1.0" ctrlrange="-7.3 7.3"/>  <!-- XM540-W150 -->
     <motor name="right_joint1_b" joint="right_joint1" gear="-1.0" ctrlrange="-7.3 7.3"/>  <!-- XM540-W150 -->
     <motor name="right_joint2" joint="right_joint2" gear="1.0" ctrlrange="-7.3 7.3"/>  <!-- XM540-W150 -->
@@ -191,7 +191,7 @@
     <motor name="right_joint6" joint="right_joint6" gear="1.0" ctrlrange="-4.1 4.1"/>  <!-- XM430-W350 -->
     <motor name="right_joint7" joint="right_joint7" gear="1.0" ctrlrange="-4.1 4.1"/>  <!-- XM430-W350 -->
     <motor name="right_joint8" joint="right_joint8" gear="1.0" ctrlrange="-4.1 4.1"/>  <!-- XM430-W350 -->
-    <motor name="right_gripper" joint="right_gripper" gear="1.0" ctrlrange="-164.0 164.0"/>  <!-- XM430-W350 -->
+    <motor name="right_gripper" joint="right_gripper" gear="80.0" ctrlrange="-4.1 4.1"/>  <!-- XM430-W350 -->
     <motor name="head_pan" joint="head_pan" gear="1" ctrlrange="-4.1 4.1"/>  <!-- XM430-W350 -->
     <motor name="head_tilt" joint="head_tilt" gear="1" ctrlrange="-4.1 4.1"/>  <!-- XM430-W350 -->
   </actuator>

@@ -30,7 +30,9 @@ file(GLOB airec_sim_test_sources CONFIGURE_DEPENDS sim/*_test.cpp)
 if(airec_sim_test_sources)
   add_executable(airec_sim_tests ${airec_sim_test_sources})
   target_include_directories(airec_sim_tests PRIVATE support)
-  target_link_libraries(airec_sim_tests PRIVATE airec_sim_hal airec_host GTest::gtest_main airec_warnings)
+  target_link_libraries(airec_sim_tests PRIVATE airec_sim_hal airec_host airec_sim_teleop GTest::gtest_main
+                                                airec_warnings)
+  target_compile_definitions(airec_sim_tests PRIVATE AIREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   # The camera renderer's OSMesa leaks a little inside Mesa; the suppressions name libOSMesa only.
   gtest_discover_tests(airec_sim_tests
                        PROPERTIES LABELS sim

@@ -100,6 +100,20 @@ SimulatedOperator::SimulatedOperator(const MujocoArmPlant& plant, OperatorConfig
         "SimulatedOperator: a parameter is negative, zero where it may not be, or not finite");
   if (c.arm_joints.empty()) throw std::invalid_argument("SimulatedOperator: no arm joints");
   for (const std::string& joint : c.arm_joints) arm_dofs_.push_back(plant.dof_of_joint(joint));
+  if (!c.trigger_joint.empty() && !c.trigger_schedule.empty()) {
+    trigger_dof_ = plant.dof_of_joint(c.trigger_joint);
+    for (std::size_t i = 0; i < c.trigger_schedule.size(); ++i) {
+      const auto [time_s, angle_rad] = c.trigger_schedule[i];
+      if (!std::isfinite(time_s) || !std::isfinite(angle_rad) ||
+          (i > 0 && !(time_s > c.trigger_schedule[i - 1].first)))
+        throw std::invalid_argument(
+            "SimulatedOperator: the trigger schedule needs finite values at strictly increasing times");
+    }
+    if (!(c.trigger_stiffness_Nm_per_rad >= 0.0 && c.trigger_damping_Nm_s_per_rad >= 0.0 &&
+          c.max_trigger_torque_Nm >= 0.0))
+      throw std::invalid_argument(
+          "SimulatedOperator: a trigger gain or torque limit is negative or not finite");
+  }
   const Eigen::Index n = static_cast<Eigen::Index>(arm_dofs_.size());
   disturbance_direction_ = Eigen::VectorXd::Zero(n);
   last_.null_space_torque_Nm = Eigen::VectorXd::Zero(n);
@@ -116,6 +130,17 @@ void SimulatedOperator::grab(const MujocoArmPlant& plant, TaskPath path) {
   disturbance_direction_.setZero();
   schedule_next_disturbance(0.0);
   reset_effort();
+}
+
+double SimulatedOperator::trigger_target_rad(double path_time_s) const {
+  const auto& s = config_.trigger_schedule;
+  if (path_time_s <= s.front().first) return s.front().second;
+  for (std::size_t i = 1; i < s.size(); ++i)
+    if (path_time_s < s[i].first) {
+      const double u = (path_time_s - s[i - 1].first) / (s[i].first - s[i - 1].first);
+      return s[i - 1].second + u * (s[i].second - s[i - 1].second);
+    }
+  return s.back().second;
 }
 
 void SimulatedOperator::schedule_next_disturbance(double after_s) {
@@ -218,6 +243,16 @@ void SimulatedOperator::before_step(const MujocoArmPlant& plant, std::span<doubl
   tau += tau_null;
   for (Eigen::Index k = 0; k < n; ++k)
     applied_torque_Nm[static_cast<std::size_t>(arm_dofs_[static_cast<std::size_t>(k)])] += tau[k];
+
+  if (trigger_dof_ >= 0) {
+    const auto k = static_cast<std::size_t>(trigger_dof_);
+    last_.trigger_target_rad = trigger_target_rad(t);
+    last_.trigger_torque_Nm = std::clamp(
+        c.trigger_stiffness_Nm_per_rad * (last_.trigger_target_rad - plant.joint_positions_rad()[k]) -
+            c.trigger_damping_Nm_s_per_rad * dq_all[k],
+        -c.max_trigger_torque_Nm, c.max_trigger_torque_Nm);
+    applied_torque_Nm[k] += last_.trigger_torque_Nm;
+  }
 
   last_.path_time_s = t;
   last_.nominal_target_m = nominal.position_m;

@@ -155,7 +155,8 @@ TEST(DynamixelFollower, ADisengagedCommandWritesNoGoalPosition) {
 TEST(DynamixelFollower, FollowerStateReportsTorqueAndFaultTruthfully) {
   Rig rig;
   DynamixelFollower<sim::SimServoBus, sim::World> follower(
-      rig.bus, rig.world, link::Arm::kLeft, testing::dynamixel_follower_arm_config(), "dxl-test", 10);
+      rig.bus, rig.world, link::Arm::kLeft, testing::dynamixel_follower_arm_config(), "dxl-test", 10,
+      DynamixelFollower<sim::SimServoBus, sim::World>::kDefaultReplyTimeout_ns, 1);  // health at every read
   follower.open();
   auto next_state = [&]() {
     for (int i = 0; i < 10; ++i) {

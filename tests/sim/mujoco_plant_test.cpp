@@ -151,7 +151,8 @@ TEST(MujocoPlant, LoadsTheFollowerRobotSceneWithItsLooseObject) {
   plant.set_posture({{"left_joint2", 0.3}, {"head_pan", -0.2}, {"torso_lift", 0.1}});
   EXPECT_DOUBLE_EQ(plant.motors()[3].position_rad, 0.3);
   EXPECT_DOUBLE_EQ(plant.motors()[4].position_rad, -0.2);
-  EXPECT_DOUBLE_EQ(plant.motors()[0].position_rad, 0.1);
+  // The torso's port is its servo's angle: 0.1 m of lift through the ball screw's gear (1 / lever).
+  EXPECT_NEAR(plant.motors()[0].position_rad, 0.1 * 104.72, 1e-9);
   EXPECT_DOUBLE_EQ(plant.motors()[1].position_rad, -plant.motors()[2].position_rad) << "the tandem pair";
   for (const char* joint : {"left_joint2", "head_pan", "torso_lift"})
     EXPECT_LT(plant.dof_of_joint(joint), plant.dof_count() - object_dofs) << joint << ": before the object";

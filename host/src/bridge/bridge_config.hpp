@@ -35,6 +35,11 @@ struct DynamixelFollowerConfig {
   int actuator_count = 0;
   std::array<std::uint8_t, core::kMaxActuators> ids{};  // Dynamixel ID of actuator a (mapping.actuators[a])
   int bus_watchdog_ms = 100;  // Bus Watchdog (addr 98) the servos are set to: they stop if the bridge dies
+  // Position P/I/D Gain (84, 82, 80) written to every servo of the arm at bring-up, after the mode (which
+  // resets them to the mode's defaults: 800, 0, 0). -1: leave the defaults. 0..16383.
+  int position_p_gain = -1;
+  int position_i_gain = -1;
+  int position_d_gain = -1;
 };
 
 struct ArmBridgeConfig {

@@ -73,15 +73,23 @@ class DynamixelFollower final : public FollowerSink {
   // Delay (500 us) on a 57.6 kbit/s bus for a short read.
   static constexpr std::uint64_t kDefaultReplyTimeout_ns = 5'000'000;
 
+  // The health block (Torque Enable .. Bus Watchdog, 35 bytes a servo: ~1.2 ms for ten servos at 4 Mbit/s)
+  // is read with every health_read_every-th pose read; every status packet carries the hardware alert bit,
+  // so a servo that shut down is seen at every pose read. Reading it at every pose read stalled the loop for
+  // 1.6 ms each time and put the command latency's p99 at 2.6 ms (`airec sim teleop`, 2026-12-22).
+  static constexpr int kDefaultHealthReadEvery = 5;
+
   DynamixelFollower(Bus& bus, Clock& clock, link::Arm arm, const ArmBridgeConfig& config, std::string name,
-                    int pose_read_every = 50, std::uint64_t reply_timeout_ns = kDefaultReplyTimeout_ns)
+                    int pose_read_every = 50, std::uint64_t reply_timeout_ns = kDefaultReplyTimeout_ns,
+                    int health_read_every = kDefaultHealthReadEvery)
       : bus_(bus),
         clock_(clock),
         arm_(arm),
         config_(config),
         name_(std::move(name)),
         pose_read_every_(pose_read_every),
-        reply_timeout_ns_(reply_timeout_ns) {
+        reply_timeout_ns_(reply_timeout_ns),
+        health_read_every_(health_read_every < 1 ? 1 : health_read_every) {
     actuators_ = config.mapping.actuator_count;
     if (actuators_ < 1 || actuators_ != config.dynamixel.actuator_count)
       throw std::runtime_error(name_ + ": every actuator of the mapping needs a Dynamixel id");
@@ -105,6 +113,15 @@ class DynamixelFollower final : public FollowerSink {
                                  dxl::to_string(r.failed_step) +
                                  (r.no_reply ? " (no reply: wiring, baud rate, id?)" : " (error reply)"));
     }
+    // The position gains (the mode change above reset them to the mode's defaults).
+    for (int a = 0; a < actuators_; ++a) {
+      const std::uint8_t id = ids_[static_cast<std::size_t>(a)];
+      for (auto [field, gain] : {std::pair{dxl::xm::kPositionPGain, config_.dynamixel.position_p_gain},
+                                 std::pair{dxl::xm::kPositionIGain, config_.dynamixel.position_i_gain},
+                                 std::pair{dxl::xm::kPositionDGain, config_.dynamixel.position_d_gain}})
+        if (gain >= 0 && !write_one(id, field, static_cast<std::uint32_t>(gain)))
+          throw std::runtime_error(name_ + ": servo id " + std::to_string(id) + " refused a position gain");
+    }
     if (!read_pose())
       throw std::runtime_error(name_ + ": not every servo answered the Present Position read");
     for (int a = 0; a < actuators_; ++a) {
@@ -118,6 +135,7 @@ class DynamixelFollower final : public FollowerSink {
     }
     // The first FollowerState reports the servos as they are now: torque on, no fault.
     opened_ = true;
+    health_due_ = true;
     if (!read_pose() || fault_ || !torque_on_)
       throw std::runtime_error(name_ +
                                ": after torque-on a servo is silent, limp or reports a hardware error");
@@ -219,14 +237,21 @@ class DynamixelFollower final : public FollowerSink {
     alert_seen_ = false;
     bool ok = e.ok() && exchange(std::span<const std::uint8_t>(tx_.data(), e.size_bytes), actuators_,
                                  &answered_mask, ReadKind::kPosition);
-    e = dxl::encode_sync_read(kHealthFirst, kHealthBytes, ids, tx_);
-    std::uint32_t health_mask = 0;
-    health_bad_ = false;
-    health_limp_ = false;
-    const bool health_ok = e.ok() && exchange(std::span<const std::uint8_t>(tx_.data(), e.size_bytes),
-                                              actuators_, &health_mask, ReadKind::kHealth);
+    // The health block: at bring-up and every health_read_every-th read (see kDefaultHealthReadEvery);
+    // between them its last findings stand.
+    bool health_ok = true;
+    if (health_due_ || ++reads_since_health_ >= health_read_every_) {
+      reads_since_health_ = 0;
+      health_due_ = false;
+      e = dxl::encode_sync_read(kHealthFirst, kHealthBytes, ids, tx_);
+      std::uint32_t health_mask = 0;
+      health_bad_ = false;
+      health_limp_ = false;
+      health_ok = e.ok() && exchange(std::span<const std::uint8_t>(tx_.data(), e.size_bytes), actuators_,
+                                     &health_mask, ReadKind::kHealth);
+      if (!health_ok) ++dxl_counters_.incomplete_health_reads;
+    }
     if (!ok) ++dxl_counters_.incomplete_pose_reads;
-    if (!health_ok) ++dxl_counters_.incomplete_health_reads;
     ok = ok && health_ok;
     // One lost reply (a noisy bus) is not a fault yet: the last positions stand. Two reads in a row are.
     failed_reads_in_a_row_ = ok ? 0 : failed_reads_in_a_row_ + 1;
@@ -300,6 +325,9 @@ class DynamixelFollower final : public FollowerSink {
   std::string name_;
   int pose_read_every_;
   std::uint64_t reply_timeout_ns_;
+  int health_read_every_;
+  int reads_since_health_ = 0;
+  bool health_due_ = true;  // the next pose read reads the health block too
   int actuators_ = 0;
   int channels_ = 0;
   std::array<std::uint8_t, core::kMaxActuators> ids_{};

@@ -9,6 +9,7 @@
 
 #include "airec/sim/posture_metrics.hpp"
 #include "cli/sim_servos_command.hpp"
+#include "cli/sim_teleop_command.hpp"
 #include "sim/leader_session.hpp"
 
 namespace airec::host {
@@ -201,6 +202,7 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   leader->add_flag("--json", o->json, "Machine-readable output");
   leader->callback([o, &exit_code] { exit_code = run_sim_leader(*o); });
   add_sim_servos_command(*sim_cmd, exit_code);
+  add_sim_teleop_command(*sim_cmd, exit_code);
 }
 
 }  // namespace airec::host

@@ -33,6 +33,12 @@ namespace airec::host {
 inline const std::array<double, 8> kWorkPosture_rad = {-0.5, 0.15, 0.3, -1.2, 0.2, -0.4, 0.15, 0.1};
 
 struct LeaderSessionOptions {
+  // Which leader: the left one (models/leader_arm.*) or its mirror image (models/leader_arm_right.*). The
+  // same joint angles give the mirror-image posture (docs/models.md), so both share the neutral posture and
+  // the SHC defaults; the board reports the side in its frames' identifiers.
+  link::Arm arm = link::Arm::kLeft;
+  // The CAN bus the leader's host link is on; nullptr: a bus of the session's own (leader_can()).
+  sim::CanBus* host_bus = nullptr;
   std::uint8_t return_delay_2us = 0;
   dxl::ReadMode read_mode = dxl::ReadMode::kFastSyncRead;          // the leader firmware's default read
   dxl::xm::OperatingMode mode = dxl::xm::OperatingMode::kCurrent;  // kCurrentBasedPosition: servo-native SHC
@@ -59,9 +65,10 @@ class LeaderSession {
 
   explicit LeaderSession(const LeaderSessionOptions& options = {})
       : options_(options),
+        plant_(plant_config(options)),
         world_(plant_),
         bus_(world_, bus_config(options)),
-        board_(world_, bus_, make_blob(options), boot_settings(options)),
+        board_(world_, bus_, make_blob(options), boot_settings(options), options.arm, options.host_bus),
         leader_(board_) {
     std::vector<sim::JointAngle> start;
     for (int i = 0; i < kJoints; ++i)
@@ -126,11 +133,22 @@ class LeaderSession {
   // The firmware's sequence itself, its host link (on leader_can()) and the board it runs on.
   Leader& leader() { return leader_; }
   auto& host_link() { return leader_.host_link(); }
-  // The in-memory CAN bus of the leader's own host link: add a port to talk to it as the host.
+  // The in-memory CAN bus of the leader's own host link (without options.host_bus): add a port to talk to it
+  // as the host.
   sim::CanBus& leader_can() { return board_.leader_can(); }
   SimLeaderBoard& board() { return board_; }
 
  private:
+  static bool right(const LeaderSessionOptions& o) { return o.arm == link::Arm::kRight; }
+  static std::string model_path(const LeaderSessionOptions& o, const char* extension) {
+    return std::string(AIREC_MODELS_DIR) + (right(o) ? "/leader_arm_right." : "/leader_arm.") + extension;
+  }
+  static sim::MujocoPlantConfig plant_config(const LeaderSessionOptions& o) {
+    sim::MujocoPlantConfig c;
+    c.mjcf_path = model_path(o, "xml");
+    return c;
+  }
+
   static sim::SimServoBusConfig bus_config(const LeaderSessionOptions& o) {
     sim::SimServoBusConfig c;
     c.fault_seed = o.fault_seed;
@@ -145,7 +163,7 @@ class LeaderSession {
     b.gravity_feedforward = o.gravity_feedforward;
     b.servo_model_number = core::kXm430W350.model_number;
     b.first_servo_id = 1;
-    const CalibrationBuildResult r = calibration_data_from_urdf(AIREC_MODELS_DIR "/leader_arm.urdf", b);
+    const CalibrationBuildResult r = calibration_data_from_urdf(model_path(o, "urdf"), b);
     if (!r.ok) throw std::runtime_error(r.error);
     core::BlobStatus status = core::BlobStatus::kOk;
     std::vector<std::uint8_t> bytes = encode_calibration_blob_bytes(r.data, status);

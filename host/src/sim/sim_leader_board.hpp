@@ -33,9 +33,18 @@ class SimLeaderBoard {
 
   static constexpr std::uint64_t kPeriod_ns = 1'000'000;  // 1 kHz, as the boards' SysTick
 
+  // host_bus: the CAN bus the host link's port goes on (the simulator's shared leader bus, which both
+  // leaders and the bridge are on); nullptr: a bus of the board's own (leader_can()).
   SimLeaderBoard(sim::World& world, sim::SimServoBus& bus, std::vector<std::uint8_t> blob,
-                 const firmware::LeaderBootSettings& settings, link::Arm arm = link::Arm::kLeft)
-      : world_(world), bus_(bus), blob_(std::move(blob)), settings_(settings), arm_(arm) {}
+                 const firmware::LeaderBootSettings& settings, link::Arm arm = link::Arm::kLeft,
+                 sim::CanBus* host_bus = nullptr)
+      : world_(world),
+        bus_(bus),
+        blob_(std::move(blob)),
+        settings_(settings),
+        arm_(arm),
+        host_port_((host_bus != nullptr ? *host_bus : leader_can_)
+                       .add_port(256, arm == link::Arm::kLeft ? "left leader" : "right leader")) {}
 
   SimLeaderBoard(const SimLeaderBoard&) = delete;
   SimLeaderBoard& operator=(const SimLeaderBoard&) = delete;
@@ -60,6 +69,8 @@ class SimLeaderBoard {
   }
 
   sim::CanBus& leader_can() { return leader_can_; }
+  // When the current period started (its scheduled time): the servos are read from here on.
+  std::uint64_t period_start_ns() const { return next_tick_ns_; }
 
  private:
   sim::World& world_;
@@ -69,7 +80,7 @@ class SimLeaderBoard {
   link::Arm arm_;
   CountingWatchdog watchdog_;
   sim::CanBus leader_can_;
-  sim::CanBusPort& host_port_ = leader_can_.add_port();
+  sim::CanBusPort& host_port_;
   std::uint64_t next_tick_ns_ = 0;
 };
 static_assert(firmware::LeaderBoard<SimLeaderBoard>);

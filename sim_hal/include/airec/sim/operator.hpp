@@ -10,6 +10,7 @@
 #include <random>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -88,9 +89,20 @@ struct OperatorConfig {
   double disturbance_peak_torque_Nm = 0.4;
   std::uint64_t disturbance_seed = 2;
 
-  // The joints the hand acts through (the Jacobian's columns). The gripper trigger is left alone.
+  // The joints the hand acts through (the Jacobian's columns). The gripper trigger is the finger's (below).
   std::vector<std::string> arm_joints = {"joint1", "joint2", "joint3", "joint4",
                                          "joint5", "joint6", "joint7", "joint8"};
+
+  // The index finger on the gripper trigger: a torsional spring-damper toward the squeeze schedule's angle
+  // (linear between waypoints, path time s -> trigger angle rad; the last angle holds), clamped to
+  // max_trigger_torque_Nm. Empty trigger_joint or schedule: the finger leaves the trigger alone. 2 N.m/rad
+  // against the trigger's 0.08 N.m of friction leaves it within 0.04 rad of the schedule at rest; a finger's
+  // 0.3 N.m (~10 N at a 30 mm lever) squeezes the whole 0.6 rad travel in about 0.1 s.
+  std::string trigger_joint;
+  std::vector<std::pair<double, double>> trigger_schedule;  // (path time s, angle rad), times increasing
+  double trigger_stiffness_Nm_per_rad = 2.0;
+  double trigger_damping_Nm_s_per_rad = 0.05;
+  double max_trigger_torque_Nm = 0.3;
 };
 
 // What the operator did during the last physics step (all zero while released).
@@ -105,6 +117,8 @@ struct OperatorSample {
   Eigen::Vector3d hand_moment_Nm = Eigen::Vector3d::Zero();   // total (kPose)
   Eigen::VectorXd null_space_torque_Nm;                       // per arm joint
   bool disturbing = false;
+  double trigger_target_rad = 0.0;  // the squeeze schedule's angle (0 without a trigger finger)
+  double trigger_torque_Nm = 0.0;
 };
 
 // Running figures since the grab (or reset_effort), over the steps the operator held the arm.
@@ -153,9 +167,11 @@ class SimulatedOperator final : public HandForceSource {
   };
 
   void schedule_next_disturbance(double after_s);
+  double trigger_target_rad(double path_time_s) const;
 
   OperatorConfig config_;
   std::vector<int> arm_dofs_;
+  int trigger_dof_ = -1;
   TaskPath path_ = TaskPath::hold(Eigen::Vector3d::Zero());
   bool holding_ = false;
   double grab_time_s_ = 0.0;

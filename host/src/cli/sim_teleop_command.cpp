@@ -1,0 +1,333 @@
+#include "cli/sim_teleop_command.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "airec/sim/camera_renderer.hpp"
+#include "airec/sim/posture_metrics.hpp"
+#include "recording/episode_recorder.hpp"
+#include "sim/teleop_session.hpp"
+
+namespace airec::host {
+namespace {
+
+struct SimTeleopOptions {
+  std::string config_path = std::string(AIREC_CONFIG_DIR) + "/sim.toml";
+  int episodes = 2;
+  int episode_steps = 250;
+  double rate_Hz = 50.0;
+  std::string shc = "on";  // on, off, both
+  std::uint64_t seed = 1;
+  std::string record_dir;
+  bool no_cameras = false;
+  std::string image_size = "240x320";
+  std::string task = "reach forward, close the grippers, lift, move aside and come back";
+};
+
+// The operator's task, as offsets of the hand from where it starts (m), over duration_s: reach forward and
+// down, close the grippers (the trigger schedule), lift, move aside, come back.
+std::vector<sim::PathWaypoint> task_offsets(double duration_s) {
+  const double t = duration_s;
+  return {{0.0, {0.0, 0.0, 0.0}},         {0.25 * t, {0.04, 0.0, -0.02}}, {0.45 * t, {0.04, 0.0, -0.02}},
+          {0.65 * t, {0.04, 0.02, 0.02}}, {0.85 * t, {0.02, 0.03, 0.02}}, {t, {0.0, 0.0, 0.0}}};
+}
+std::vector<std::pair<double, double>> trigger_schedule(double duration_s) {
+  const double t = duration_s;
+  return {{0.0, 0.0}, {0.3 * t, 0.0}, {0.42 * t, 0.5}, {0.8 * t, 0.5}, {0.92 * t, 0.0}};
+}
+
+bool parse_image_size(const std::string& text, sim::ImageSize& size) {
+  int h = 0, w = 0;
+  char x = 0;
+  std::istringstream in(text);
+  if (!(in >> h >> x >> w) || x != 'x' || !in.eof() || h < 16 || w < 16 || h > 480 || w > 640) return false;
+  size = {h, w};
+  return true;
+}
+
+std::string file_hash(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  char text[17];
+  std::snprintf(text, sizeof text, "%016zx", std::hash<std::string>{}(s.str()));
+  return text;
+}
+
+struct EpisodeResult {
+  TeleopFigures figures;
+  sim::JointTrajectory trajectory{18};  // the follower's arm channels at the recording rate
+  double wall_s = 0.0;
+  double virtual_s = 0.0;
+  std::string saved;
+};
+
+const char* kCameras[3] = {"head", "left_wrist", "right_wrist"};
+
+std::vector<std::pair<std::string, double>> figure_list(const TeleopFigures& f, double rtf) {
+  std::vector<std::pair<std::string, double>> v = {
+      {"latency_p50_us", f.latency_p50_us},
+      {"latency_p99_us", f.latency_p99_us},
+      {"latency_max_us", f.latency_max_us},
+      {"latency_samples", static_cast<double>(f.latency_samples)},
+      {"leader_overruns", static_cast<double>(f.leader_overruns)},
+      {"dropped_frames", static_cast<double>(f.dropped_frames)},
+      {"refused_states", static_cast<double>(f.refused_states)},
+      {"clipped_commands", static_cast<double>(f.clipped_commands)},
+      {"stale_holds", static_cast<double>(f.stale_holds)},
+      {"estops", static_cast<double>(f.estops)},
+      {"real_time_factor", rtf},
+  };
+  const std::vector<std::string> names = SimFollowerRobot::channel_names();
+  for (std::size_t i = 0; i < f.tracking_rms.size(); ++i) {
+    v.emplace_back("tracking_rms_rad_" + names[i], f.tracking_rms[i]);
+    v.emplace_back("tracking_max_rad_" + names[i], f.tracking_max[i]);
+  }
+  return v;
+}
+
+EpisodeResult run_episode(const SimTeleopOptions& o, const bridge::BridgeConfig& config, bool shc, int index,
+                          recording::EpisodeRecorder* recorder, const recording::EpisodeLayout& layout,
+                          std::vector<std::unique_ptr<sim::CameraRenderer>>& renderers) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  bridge::BridgeConfig c = config;
+  c.leader_shc = shc ? bridge::LeaderShc::kOn : bridge::LeaderShc::kOff;
+  const double duration_s = o.episode_steps / o.rate_Hz;
+  TeleopOptions to;
+  to.seed = o.seed + static_cast<std::uint64_t>(index);
+  to.trigger_schedule = {trigger_schedule(duration_s), trigger_schedule(duration_s)};
+  TeleopSession session(c, to);
+  if (!session.engage()) throw std::runtime_error("the arms did not engage within 20 s of virtual time");
+  session.grab(task_offsets(duration_s), static_cast<std::uint64_t>(index));
+  if (recorder != nullptr) recorder->start_episode(layout);
+  if (renderers.empty() && recorder != nullptr)
+    for (std::size_t k = 0; k < layout.cameras.size(); ++k)
+      renderers.push_back(std::make_unique<sim::CameraRenderer>(
+          session.robot().plant().model(),
+          sim::ImageSize{layout.cameras[k].height_px, layout.cameras[k].width_px}));
+  session.start_measuring();
+  EpisodeResult r;
+  const int ms_per_sample = static_cast<int>(std::lround(1000.0 / o.rate_Hz));
+  std::array<double, SimFollowerRobot::kChannels> qpos{}, qvel{}, effort{}, action{}, raw{};
+  for (int k = 0; k < o.episode_steps; ++k) {
+    session.step_ms(ms_per_sample);
+    session.measure_follower(qpos, qvel, effort);
+    r.trajectory.append((k + 1) / o.rate_Hz, std::span<const double>(qpos.data(), 18));
+    if (recorder == nullptr) continue;
+    recording::RecordingSample* s = recorder->try_acquire();
+    if (s == nullptr) continue;  // counted by the recorder (a slow disk); the episode takes the next one
+    s->timestamp_ns = session.now_ns();
+    std::copy(qpos.begin(), qpos.end(), s->qpos.begin());
+    std::copy(qvel.begin(), qvel.end(), s->qvel.begin());
+    std::copy(effort.begin(), effort.end(), s->effort.begin());
+    session.action(action, raw);
+    std::copy(action.begin(), action.end(), s->action.begin());
+    std::copy(raw.begin(), raw.end(), s->action_raw.begin());
+    session.leader_positions(s->leader_qpos);
+    for (std::size_t cam = 0; cam < renderers.size(); ++cam)
+      renderers[cam]->render(session.robot().plant().data(), layout.cameras[cam].name, s->images[cam]);
+    recorder->commit(s);
+  }
+  r.figures = session.figures();
+  r.virtual_s = r.figures.seconds;
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  if (recorder != nullptr) {
+    // Samples dropped by a slow writer leave the episode short: record on until it has all of them.
+    while (!recorder->episode_has_all_samples()) {
+      session.step_ms(ms_per_sample);
+      recording::RecordingSample* s = recorder->try_acquire();
+      if (s == nullptr) continue;
+      s->timestamp_ns = session.now_ns();
+      session.measure_follower(s->qpos, s->qvel, s->effort);
+      session.action(s->action, s->action_raw);
+      session.leader_positions(s->leader_qpos);
+      for (std::size_t cam = 0; cam < renderers.size(); ++cam)
+        renderers[cam]->render(session.robot().plant().data(), layout.cameras[cam].name, s->images[cam]);
+      recorder->commit(s);
+    }
+    const recording::SaveResult saved =
+        recorder->save_episode(figure_list(r.figures, r.virtual_s / r.wall_s));
+    if (!saved.ok) throw std::runtime_error("saving the episode: " + saved.message);
+    r.saved = saved.path.string();
+  }
+  return r;
+}
+
+void print_episode(int index, bool shc, const EpisodeResult& r) {
+  const TeleopFigures& f = r.figures;
+  double rms = 0, worst = 0;
+  for (std::size_t i = 0; i < f.tracking_rms.size(); ++i) {
+    rms = std::max(rms, f.tracking_rms[i]);
+    worst = std::max(worst, f.tracking_max[i]);
+  }
+  std::printf(
+      "episode %d (SHC %s): %.1f s virtual in %.1f s wall (real-time factor %.1f)\n"
+      "  leader sample -> Goal Position on the follower's wire: p50 %.0f us, p99 %.0f us, max %.0f us "
+      "(%llu commands)\n"
+      "  tracking (follower - mapped leader): worst channel rms %.4f rad, max %.4f rad\n"
+      "  overruns %llu, dropped frames %llu, refused states %llu, clipped %llu, stale holds %llu, e-stops "
+      "%llu\n",
+      index, shc ? "on" : "off", r.virtual_s, r.wall_s, r.virtual_s / r.wall_s, f.latency_p50_us,
+      f.latency_p99_us, f.latency_max_us, static_cast<unsigned long long>(f.latency_samples), rms, worst,
+      static_cast<unsigned long long>(f.leader_overruns), static_cast<unsigned long long>(f.dropped_frames),
+      static_cast<unsigned long long>(f.refused_states), static_cast<unsigned long long>(f.clipped_commands),
+      static_cast<unsigned long long>(f.stale_holds), static_cast<unsigned long long>(f.estops));
+  std::printf("  tracking rms per channel, rad:");
+  for (std::size_t i = 0; i < f.tracking_rms.size(); ++i)
+    std::printf("%s %.3f", i == 9 ? " |" : "", f.tracking_rms[i]);
+  std::printf("\n");
+  if (!r.saved.empty()) std::printf("  saved %s\n", r.saved.c_str());
+}
+
+// Across-episode consistency of the follower's arm joints (the paper's measures): variance across episodes
+// per joint, averaged over time, and mean pairwise DTW distance.
+void print_consistency(const std::vector<std::pair<bool, std::vector<sim::JointTrajectory>>>& conditions) {
+  std::printf("\nconsistency of the follower's arm joints across episodes (left arm, then right):\n");
+  std::printf("%-9s %-9s", "SHC", "measure");
+  for (int j = 1; j <= 8; ++j) std::printf("   L%d    ", j);
+  std::printf("\n");
+  for (const auto& [shc, runs] : conditions) {
+    if (runs.size() < 2) {
+      std::printf("%-9s (one episode: nothing to compare)\n", shc ? "on" : "off");
+      continue;
+    }
+    const std::vector<double> variance = sim::across_run_joint_variance(runs).mean_variance_rad2;
+    std::vector<double> dtw(18, 0.0);
+    int pairs = 0;
+    for (std::size_t a = 0; a < runs.size(); ++a)
+      for (std::size_t b = a + 1; b < runs.size(); ++b, ++pairs)
+        for (std::size_t j = 0; j < 18; ++j)
+          dtw[j] += sim::dtw_distance(runs[a].joint_series(j), runs[b].joint_series(j));
+    std::printf("%-9s %-9s", shc ? "on" : "off", "var rad2");
+    for (std::size_t j = 0; j < 8; ++j) std::printf(" %8.2e", variance[j]);
+    std::printf("\n%-9s %-9s", "", "DTW rad");
+    for (std::size_t j = 0; j < 8; ++j) std::printf(" %8.3f ", dtw[j] / pairs);
+    double total = 0;
+    for (std::size_t j = 0; j < 18; ++j) total += variance[j];
+    std::printf("\n%-9s all 18 arm joints: summed variance %.3e rad2\n", "", total);
+  }
+}
+
+int run_sim_teleop(const SimTeleopOptions& o) {
+  if (o.episodes < 1 || o.episodes > 1000) {
+    std::cerr << "airec sim teleop: --episodes must be 1..1000\n";
+    return 2;
+  }
+  if (o.episode_steps < 1 || o.episode_steps > 100000) {
+    std::cerr << "airec sim teleop: --episode-steps must be 1..100000\n";
+    return 2;
+  }
+  if (!(o.rate_Hz >= 1.0 && o.rate_Hz <= 500.0) ||
+      std::abs(1000.0 / o.rate_Hz - std::round(1000.0 / o.rate_Hz)) > 1e-9) {
+    std::cerr << "airec sim teleop: --rate-hz must divide 1000 (1 kHz loop): 50, 100, 25, ...\n";
+    return 2;
+  }
+  sim::ImageSize size;
+  if (!parse_image_size(o.image_size, size)) {
+    std::cerr << "airec sim teleop: --image-size is HxW, 16x16 .. 480x640 (e.g. 240x320)\n";
+    return 2;
+  }
+  bridge::BridgeConfig config;
+  try {
+    config = bridge::load_bridge_config(o.config_path);
+  } catch (const std::exception& e) {
+    std::cerr << "airec sim teleop: " << e.what() << "\n";
+    return 2;
+  }
+  std::vector<bool> conditions;
+  if (o.shc != "on") conditions.push_back(false);
+  if (o.shc != "off") conditions.push_back(true);
+
+  recording::EpisodeLayout layout;
+  layout.joint_names = SimFollowerRobot::channel_names();
+  if (!o.no_cameras)
+    for (const char* cam : kCameras) layout.cameras.push_back({cam, size.height_px, size.width_px});
+  layout.leader_channel_count = 2 * static_cast<int>(TeleopSession::kLeaderChannels);
+  layout.rate_Hz = o.rate_Hz;
+  layout.episode_steps = o.episode_steps;
+  layout.sim = true;
+  layout.attributes.task = o.task;
+  layout.attributes.calibration_id = "sim: models/leader_arm*.urdf nominal";
+  layout.attributes.config_hash = file_hash(o.config_path);
+
+  std::vector<std::pair<bool, std::vector<sim::JointTrajectory>>> trajectories;
+  std::vector<std::string> datasets;
+  try {
+    for (const bool shc : conditions) {
+      std::unique_ptr<recording::EpisodeRecorder> recorder;
+      if (!o.record_dir.empty()) {
+        std::filesystem::path dir = o.record_dir;
+        if (conditions.size() > 1) dir /= shc ? "shc_on" : "shc_off";
+        recorder = std::make_unique<recording::EpisodeRecorder>(dir);
+        datasets.push_back(dir.string());
+      }
+      recording::EpisodeLayout l = layout;
+      l.attributes.shc_enabled = shc;
+      std::vector<std::unique_ptr<sim::CameraRenderer>> renderers;
+      trajectories.emplace_back(shc, std::vector<sim::JointTrajectory>{});
+      for (int e = 0; e < o.episodes; ++e) {
+        EpisodeResult r = run_episode(o, config, shc, e, recorder.get(), l, renderers);
+        print_episode(e, shc, r);
+        trajectories.back().second.push_back(std::move(r.trajectory));
+      }
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "airec sim teleop: " << e.what() << "\n";
+    return 1;
+  }
+  print_consistency(trajectories);
+  for (const std::string& d : datasets) std::printf("dataset: %s\n", d.c_str());
+  return 0;
+}
+
+}  // namespace
+
+void add_sim_teleop_command(CLI::App& sim, int& exit_code) {
+  auto o = std::make_shared<SimTeleopOptions>();
+  CLI::App* cmd = sim.add_subcommand(
+      "teleop",
+      "The whole robot in simulation, production code only: a simulated operator moves both MuJoCo leader\n"
+      "arms (and squeezes their gripper triggers); two instances of the leader firmware read them over\n"
+      "simulated Dynamixel buses and send CAN FD frames on a simulated bus (wire time at 1/5 Mbit/s); the\n"
+      "bridge pipeline, configured from --config, commands the Dynamixel servos of the MuJoCo follower "
+      "robot.\n"
+      "Virtual time in lockstep: the same --seed gives the same run, bit for bit. Per episode it prints the\n"
+      "latency from the leader's sample to the Goal Position on the follower's wire, the follower's "
+      "tracking\n"
+      "error and the safety counters; with --record DIR it writes each episode as an ACT/ALOHA HDF5 file\n"
+      "(docs/dataset.md) with the head and wrist cameras rendered offscreen.");
+  cmd->add_option("--config", o->config_path,
+                  "Bridge configuration of the simulated robot (default config/sim.toml)");
+  cmd->add_option("--episodes", o->episodes, "Episodes per SHC condition (default 2)");
+  cmd->add_option(
+      "--episode-steps", o->episode_steps,
+      "Samples per episode at --rate-hz (default 250: 5 s at 50 Hz); every episode has exactly this "
+      "many, as ACT stacks a dataset's episodes");
+  cmd->add_option("--rate-hz", o->rate_Hz,
+                  "Recording rate, Hz; must divide the 1 kHz loop (default 50, ACT's 0.02 s)");
+  cmd->add_option(
+         "--shc", o->shc,
+         "Soft homing control on the leaders: on, off, or both (both: --episodes of each, recorded to "
+         "DIR/shc_off and DIR/shc_on). Sent by the bridge as a ShcCommand, as on the robot. Default on")
+      ->check(CLI::IsMember({"on", "off", "both"}));
+  cmd->add_option("--seed", o->seed,
+                  "Seed of the operator's noise and disturbances; episode i uses seed + i (default 1)");
+  cmd->add_option("--record", o->record_dir,
+                  "Dataset folder to record the episodes into (created if missing)");
+  cmd->add_flag("--no-cameras", o->no_cameras, "Record without images (much faster than real time)");
+  cmd->add_option("--image-size", o->image_size,
+                  "Camera images, HxW pixels (default 240x320, at most 480x640)");
+  cmd->add_option("--task", o->task, "The task text stored in each episode");
+  cmd->callback([o, &exit_code] { exit_code = run_sim_teleop(*o); });
+}
+
+}  // namespace airec::host
