@@ -1,26 +1,33 @@
 #!/usr/bin/env bash
-# `make demo`: the simulated teleoperation session as far as it exists. The leader arm's firmware loop (Soft
-# Homing Control, gravity feed-forward, Dynamixel Protocol 2.0 at 4 Mbps) drives nine simulated XM430 servos on a
-# MuJoCo model of the leader arm, which a simulated operator moves along a task path; each demonstration is
-# repeated with and without SHC, and the consistency of the joint trajectories compared. Then the gravity model
-# on the shipped arms and the core's allocation proof. (The follower side, the bridge and `airec sim`'s paper
-# experiment come with later issues.)
+# `make demo`: the simulated teleoperation session (docs/simulation.md). A simulated operator moves both MuJoCo
+# leader arms and squeezes their gripper triggers; two instances of the leader firmware (Soft Homing Control,
+# gravity feed-forward, Dynamixel Protocol 2.0 at 4 Mbps) read them and send CAN FD frames on a simulated bus;
+# the bridge pipeline (config/sim.toml) commands the Dynamixel servos of the MuJoCo follower robot. Three
+# episodes without and three with SHC are recorded as ACT/ALOHA datasets with the head and wrist cameras; then
+# the datasets are checked and the core's allocation proof runs.
 set -euo pipefail
 build=${1:-build/host-release}
 airec="$build/host/airec"
+dataset="$build/demo-dataset"
 say() { printf '\n\033[1m== %s\033[0m\n' "$*"; }
 
-say "Simulated teleoperation on the leader arm: 6 demonstrations without and with Soft Homing Control"
-"$airec" sim leader --runs 6 --seconds 6
-say "The leader arm as the control core reads it from its URDF"
-"$airec" model info --urdf models/leader_arm.urdf
-say "Gravity torque (N.m) with the shoulder raised 90 degrees and the elbow bent: what the feed-forward supplies"
-"$airec" model gravity --urdf models/leader_arm.urdf --q -1.5708,0,0,1.2,0,0,0,0
+say "The whole robot in simulation: 3 episodes of 5 s without and 3 with SHC, recorded with 3 cameras"
+rm -rf "$dataset"
+"$airec" sim teleop --episodes 3 --episode-steps 250 --shc both --record "$dataset"
+for shc in off on; do
+  say "airec dataset check $dataset/shc_$shc"
+  "$airec" dataset check "$dataset/shc_$shc"
+done
+say "One episode as stored (airec dataset info)"
+"$airec" dataset info "$dataset/shc_on/episode_0.hdf5" | head -n 24
 say "The core allocates nothing: 2 x 10^6 steps (gravity + SHC + currents + mapping) under an allocation counter"
 "$build/tests/airec_alloc_test"
-cat <<'MSG'
+cat <<MSG
 
-What this showed: with SHC the same task, demonstrated six times with different hand noise and null-space
-pushes, gives far more consistent joint trajectories (the paper's Table II effect), while each servo's homing
-torque stays within its 5 % limit; the loop ran every 1 ms tick on time. Next: `make test` runs every suite.
+What this showed: both leader arms, through the leader firmware, the CAN bus and the bridge's safety layer,
+drove the simulated follower robot; each episode's latency (leader sample to Goal Position on the follower's
+wire), tracking error and safety counters are printed above and stored in the episode. With SHC the follower's
+joint trajectories across episodes are more consistent (the consistency table: the paper's Table II effect).
+The datasets are in $dataset/shc_off and $dataset/shc_on: one episode_<i>.hdf5 per episode, in the layout
+ACT/ALOHA training code reads (docs/dataset.md). Next: \`make test\` runs every suite.
 MSG

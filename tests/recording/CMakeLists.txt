@@ -36,3 +36,10 @@ add_test(NAME recorder_act_loader
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/act_loader_test.sh $<TARGET_FILE:record_test_episodes>
                  ${AIREC_SYSTEM_PYTHON3})
 set_tests_properties(recorder_act_loader PROPERTIES LABELS unit)
+
+# `airec sim teleop --record`: the simulator's datasets (both SHC conditions, cameras) checked and loaded as
+# ACT loads them; the same seed gives the same qpos.
+add_test(NAME cli_sim_teleop_record
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sim_teleop_record_test.sh $<TARGET_FILE:airec> ${AIREC_SYSTEM_PYTHON3})
+set_tests_properties(cli_sim_teleop_record PROPERTIES LABELS "cli;sim" TIMEOUT 300
+                     ENVIRONMENT "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/tests/sim/lsan_mesa.supp")

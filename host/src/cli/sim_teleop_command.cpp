@@ -96,8 +96,7 @@ std::vector<std::pair<std::string, double>> figure_list(const TeleopFigures& f, 
 }
 
 EpisodeResult run_episode(const SimTeleopOptions& o, const bridge::BridgeConfig& config, bool shc, int index,
-                          recording::EpisodeRecorder* recorder, const recording::EpisodeLayout& layout,
-                          std::vector<std::unique_ptr<sim::CameraRenderer>>& renderers) {
+                          recording::EpisodeRecorder* recorder, const recording::EpisodeLayout& layout) {
   const auto wall_start = std::chrono::steady_clock::now();
   bridge::BridgeConfig c = config;
   c.leader_shc = shc ? bridge::LeaderShc::kOn : bridge::LeaderShc::kOff;
@@ -109,7 +108,9 @@ EpisodeResult run_episode(const SimTeleopOptions& o, const bridge::BridgeConfig&
   if (!session.engage()) throw std::runtime_error("the arms did not engage within 20 s of virtual time");
   session.grab(task_offsets(duration_s), static_cast<std::uint64_t>(index));
   if (recorder != nullptr) recorder->start_episode(layout);
-  if (renderers.empty() && recorder != nullptr)
+  // The renderers hold the session's model: one set per episode (a context costs milliseconds).
+  std::vector<std::unique_ptr<sim::CameraRenderer>> renderers;
+  if (recorder != nullptr)
     for (std::size_t k = 0; k < layout.cameras.size(); ++k)
       renderers.push_back(std::make_unique<sim::CameraRenderer>(
           session.robot().plant().model(),
@@ -272,10 +273,9 @@ int run_sim_teleop(const SimTeleopOptions& o) {
       }
       recording::EpisodeLayout l = layout;
       l.attributes.shc_enabled = shc;
-      std::vector<std::unique_ptr<sim::CameraRenderer>> renderers;
       trajectories.emplace_back(shc, std::vector<sim::JointTrajectory>{});
       for (int e = 0; e < o.episodes; ++e) {
-        EpisodeResult r = run_episode(o, config, shc, e, recorder.get(), l, renderers);
+        EpisodeResult r = run_episode(o, config, shc, e, recorder.get(), l);
         print_episode(e, shc, r);
         trajectories.back().second.push_back(std::move(r.trajectory));
       }

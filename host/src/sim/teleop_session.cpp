@@ -15,6 +15,7 @@ namespace {
 constexpr std::array<link::Arm, 2> kArms = {link::Arm::kLeft, link::Arm::kRight};
 constexpr int kArmChannels = SimFollowerRobot::kArmChannels;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kClipTolerance_rad = 0.01;
 
 // The follower's pose is read (and its FollowerState sent) every this many commands: 20 Hz at 1 kHz, well
 // inside the follower_state_timeout of the configuration, and one read of 10 servos at 4 Mbit/s (~1.6 ms
@@ -165,6 +166,18 @@ void TeleopSession::dispatch(const bridge::OutputFrame& out, std::uint64_t t_ns,
         link::RawTargetRecord record;
         if (link::decode(arm, out.frame, record) != link::LinkStatus::kOk) continue;
         auto& raw = raw_target_[static_cast<std::size_t>(arm)];
+        // A clipped command: the safety stage sent something else than the raw target by more than the
+        // engaged tolerance (any smaller difference is its acceleration limit smoothing the leader's encoder
+        // steps: one tick, 1.5 mrad, in 1 ms is 1500 rad/s^2).
+        const link::FollowerCommand& sent = pipeline_.last_command(arm);
+        if (sent.sequence == record.sequence)
+          for (int c = 0; c < record.channel_count && c < sent.channel_count; ++c) {
+            const double r = static_cast<double>(record.raw_rad[static_cast<std::size_t>(c)]);
+            if (std::isfinite(r) && std::abs(sent.target_rad[static_cast<std::size_t>(c)] - r) > kClipTolerance_rad) {
+              ++clipped_commands_;
+              break;
+            }
+          }
         for (int c = 0; c < kArmChannels; ++c)
           raw[static_cast<std::size_t>(c)] =
               c < record.channel_count ? static_cast<double>(record.raw_rad[static_cast<std::size_t>(c)])
@@ -242,6 +255,7 @@ TeleopSession::Counts TeleopSession::counts_now() const {
   const bridge::PipelineStats& stats = pipeline_.stats();
   c.dropped = bridge_port_.counters().rx_dropped + stats.output_overflows;
   c.estops = stats.estops;
+  c.clipped = clipped_commands_;
   for (const link::Arm arm : kArms) {
     const auto a = static_cast<std::size_t>(arm);
     c.overruns += leaders_[a]->app().loop_statistics().overruns;
@@ -249,7 +263,6 @@ TeleopSession::Counts TeleopSession::counts_now() const {
                  stats.arms[a].follower_decode_errors + followers_[a]->counters().tx_dropped;
     c.refused += pipeline_.validator_counters(arm).refused;
     const bridge::SafetyCounters& s = pipeline_.safety_counters(arm);
-    for (const std::uint64_t n : s.clip_events) c.clipped += n;
     c.stale += s.stale_events;
     c.estops += stats.arms[a].leader_estop_states;
   }

@@ -60,7 +60,8 @@ struct TeleopFigures {
   std::uint64_t leader_overruns = 0;   // leader periods that took longer than 1 ms
   std::uint64_t dropped_frames = 0;    // CAN frames lost in a full receive ring, undecodable, or not written
   std::uint64_t refused_states = 0;    // leader states the bridge's validator refused
-  std::uint64_t clipped_commands = 0;  // steps with a channel clipped by the safety stage (per channel)
+  // Commands the safety stage changed by more than 0.01 rad on a channel (limits, velocity, acceleration).
+  std::uint64_t clipped_commands = 0;
   std::uint64_t stale_holds = 0;
   std::uint64_t estops = 0;
 };
@@ -149,6 +150,7 @@ class TeleopSession {
   std::array<std::array<double, link::kFollowerChannels>, 2> raw_target_{};
   std::array<std::array<double, kLeaderChannels>, 2> leader_received_{};
   std::array<double, 3> body_hold_{};
+  std::uint64_t clipped_commands_ = 0;
 
   // The measuring window.
   bool measuring_ = false;
