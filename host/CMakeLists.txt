@@ -42,6 +42,7 @@ add_library(airec_host STATIC
   src/recording/episode_file_reader.cpp
   src/recording/episode_recorder.cpp
   src/recording/dataset_tools.cpp
+  src/recording/episode_video.cpp
 )
 target_include_directories(airec_host PUBLIC src)
 target_link_libraries(airec_host PUBLIC airec_core ${urdfdom_LIBRARIES} PUBLIC tomlplusplus::tomlplusplus PRIVATE

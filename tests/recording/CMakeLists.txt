@@ -23,6 +23,13 @@ add_test(NAME cli_dataset
                  $<TARGET_FILE:record_test_episodes> ${AIREC_SYSTEM_PYTHON3})
 set_tests_properties(cli_dataset PROPERTIES LABELS cli TIMEOUT 120)
 
+# `airec dataset video`: ffprobe counts the MP4's frames and sizes, ffmpeg decodes frames to compare; the
+# refusals. Needs ffmpeg/ffprobe (Debian package ffmpeg, scripts/install-deps.sh); fails, never skips, without.
+add_test(NAME cli_dataset_video
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dataset_video_test.sh $<TARGET_FILE:airec>
+                 $<TARGET_FILE:record_test_episodes> ${AIREC_SYSTEM_PYTHON3})
+set_tests_properties(cli_dataset_video PROPERTIES LABELS cli TIMEOUT 120)
+
 # kill -9 at 20 seeded random moments of a recording: complete episodes intact, the partial reported and
 # recovered to exactly its flushed, correct samples.
 add_executable(recorder_crash_test recorder_crash_test.cpp)

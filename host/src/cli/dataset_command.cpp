@@ -8,6 +8,7 @@
 #include "recording/dataset_tools.hpp"
 #include "recording/episode_file_reader.hpp"
 #include "recording/episode_file_writer.hpp"
+#include "recording/episode_video.hpp"
 
 namespace airec::host {
 namespace {
@@ -18,6 +19,7 @@ using namespace recording;
 struct DatasetOptions {
   std::string path;
   bool discard = false;
+  EpisodeVideoOptions video;
 };
 
 constexpr const char* kLayoutHelp =
@@ -160,12 +162,48 @@ int run_recover(const DatasetOptions& o) {
   return status;
 }
 
+int run_video(const DatasetOptions& o) {
+  EpisodeVideoOptions options = o.video;
+  options.episode = o.path;
+  try {
+    const EpisodeVideoResult r = write_episode_video(options);
+    std::string cameras;
+    for (const auto& c : r.cameras) cameras += (cameras.empty() ? "" : ", ") + c;
+    std::printf("wrote %s: %lld frames, %dx%d px, %g fps (%.2f s), cameras %s\n", r.output.c_str(),
+                static_cast<long long>(r.frames), r.width_px, r.height_px, r.fps,
+                static_cast<double>(r.frames) / r.fps, cameras.c_str());
+    return 0;
+  } catch (const EpisodeVideoError& e) {
+    std::fprintf(stderr, "airec dataset video: %s\n", e.what());
+    return e.kind == EpisodeVideoError::Kind::kInput ? 2 : 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "airec dataset video: %s\n", e.what());
+    return 1;
+  }
+}
+
+constexpr const char* kVideoHelp =
+    "Writes an MP4 (H.264) of one episode's cameras, to look at what was recorded: one video frame per\n"
+    "sample, the cameras side by side in recording order (or those --camera names, in that order), each\n"
+    "image as stored (RGB, top-aligned; an odd frame width or height gets a black column or row: H.264's\n"
+    "yuv420p needs even sizes). Plays at the episode's rate_Hz unless --fps says otherwise, so the video\n"
+    "lasts as long as the demonstration did. Reads the episode one sample at a time (any length fits in\n"
+    "memory) and pipes raw frames to the ffmpeg program (Debian package ffmpeg; scripts/install-deps.sh).\n"
+    "An interrupted recording (.partial) is refused: 'airec dataset recover DIR' first keeps its flushed\n"
+    "samples as an episode. The MP4 appears only when ffmpeg succeeded.\n"
+    "Exit 0 written, 1 ffmpeg missing or failed (its status and last messages), 2 refused (not an episode\n"
+    "file, no camera, unknown camera, output exists without --force, bad --fps).\n"
+    "Examples:\n"
+    "  airec dataset video data/episode_3.hdf5                     -> data/episode_3.mp4, every camera\n"
+    "  airec dataset video data/episode_3.hdf5 --camera head --camera left_wrist --out /tmp/e3.mp4\n"
+    "  airec dataset video data/episode_3.hdf5 --fps 10 --force     slow motion (at 50 Hz recorded), replace";
+
 }  // namespace
 
 void add_dataset_command(CLI::App& app, int& exit_code) {
   auto options = std::make_shared<DatasetOptions>();
   CLI::App* dataset =
-      app.add_subcommand("dataset", "Validate, inspect and repair recorded demonstration datasets");
+      app.add_subcommand("dataset", "Validate, inspect, repair and view recorded demonstration datasets");
   dataset->require_subcommand(1);
   dataset->footer(kLayoutHelp);
 
@@ -193,6 +231,21 @@ void add_dataset_command(CLI::App& app, int& exit_code) {
   recover->add_option("DIR", options->path, "Dataset folder")->required();
   recover->add_flag("--discard", options->discard, "Delete the interrupted episodes instead of keeping them");
   recover->callback([options, &exit_code] { exit_code = run_recover(*options); });
+
+  CLI::App* video =
+      dataset->add_subcommand("video", "Write an MP4 of one episode's cameras, tiled side by side");
+  video->description(kVideoHelp);
+  video->add_option("FILE", options->path, "episode_<i>.hdf5")->required();
+  video->add_option("--out", options->video.output, "The MP4 to write (default: FILE with .mp4 for .hdf5)");
+  video
+      ->add_option("--camera", options->video.cameras,
+                   "A camera to show (repeatable, in this order; default: every camera)")
+      ->allow_extra_args(false)
+      ->delimiter(',');
+  video->add_option("--fps", options->video.fps, "Frames per second (default: the episode's rate_Hz)")
+      ->check(CLI::PositiveNumber);
+  video->add_flag("--force", options->video.overwrite, "Replace an existing output");
+  video->callback([options, &exit_code] { exit_code = run_video(*options); });
 }
 
 }  // namespace airec::host

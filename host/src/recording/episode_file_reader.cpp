@@ -202,4 +202,14 @@ void EpisodeFileReader::read_sample(std::int64_t row, RecordingSample& out) cons
              out.images[c].data());
 }
 
+void EpisodeFileReader::read_camera_image(std::int64_t row, std::size_t camera,
+                                          std::span<std::uint8_t> out) const {
+  if (row < 0 || row >= rows_) throw h5::Error("row " + std::to_string(row) + " is outside the episode");
+  if (camera >= layout_.cameras.size())
+    throw h5::Error("camera " + std::to_string(camera) + " is not in the file");
+  if (out.size() != layout_.cameras[camera].image_bytes())
+    throw h5::Error("the image buffer does not have camera " + layout_.cameras[camera].name + "'s size");
+  read_row(std::string(kImagesGroup) + "/" + layout_.cameras[camera].name, H5T_NATIVE_UINT8, row, out.data());
+}
+
 }  // namespace airec::host::recording

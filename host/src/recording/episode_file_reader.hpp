@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -53,6 +54,9 @@ class EpisodeFileReader {
   // Reads row `row` (< rows()) into `out`, whose spans must have the layout's sizes (a SamplePool slot for
   // this layout). Throws h5::Error.
   void read_sample(std::int64_t row, RecordingSample& out) const;
+  // Reads only camera `camera`'s (layout index) image of row `row` into `out` (its image_bytes() long), for
+  // a reader that wants the pictures and not the joints. Throws h5::Error.
+  void read_camera_image(std::int64_t row, std::size_t camera, std::span<std::uint8_t> out) const;
 
  private:
   void read_row(const std::string& path, hid_t memory_type, std::int64_t row, void* out) const;
