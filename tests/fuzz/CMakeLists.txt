@@ -7,6 +7,7 @@
 # re-encode invariant); both are header-only, so a target stays one source file.
 set(AIREC_FUZZ_SECONDS 20 CACHE STRING "Seconds each libFuzzer target runs in ctest")
 
+# Arguments after the driver are extra libFuzzer options for that target.
 function(airec_fuzz_target name driver)
   if(AIREC_LIBFUZZER)
     add_executable(${name} ${name}.cpp)
@@ -14,7 +15,7 @@ function(airec_fuzz_target name driver)
     target_compile_definitions(${name} PRIVATE AIREC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")
     target_link_options(${name} PRIVATE -fsanitize=fuzzer)
     add_test(NAME libfuzzer_${name}
-             COMMAND ${name} -max_total_time=${AIREC_FUZZ_SECONDS} -rss_limit_mb=2048 -print_final_stats=1)
+             COMMAND ${name} -max_total_time=${AIREC_FUZZ_SECONDS} -rss_limit_mb=2048 -print_final_stats=1 ${ARGN})
     set_tests_properties(libfuzzer_${name} PROPERTIES LABELS fuzz TIMEOUT 300)
   else()
     add_executable(${name}_driver ${name}.cpp ${driver})
@@ -36,3 +37,8 @@ airec_fuzz_target(follower_link_fuzz follower_link_fuzz_driver.cpp)
 airec_fuzz_target(slcan_decoder_fuzz line_protocol_fuzz_driver.cpp)
 airec_fuzz_target(candump_line_fuzz line_protocol_fuzz_driver.cpp)
 airec_fuzz_target(bridge_config_fuzz bridge_config_fuzz_driver.cpp)
+# Structure-aware: its input describes an episode file, built with HDF5's C API, read by `airec dataset`'s
+# checks and EpisodeFileReader (docs/dataset.md, "Fuzzing"). Not raw bytes: those would fuzz libhdf5.
+# Its input is read as about 120 choices (bytes past the end mean "well-formed"): libFuzzer's default of
+# growing inputs from a few bytes would leave most of the file well-formed for the whole run.
+airec_fuzz_target(episode_file_fuzz episode_file_fuzz_driver.cpp -max_len=192 -len_control=0)

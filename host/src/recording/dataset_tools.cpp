@@ -32,6 +32,34 @@ void check_matrix(hid_t f, const std::string& path, EpisodeCheck& c, std::vector
                 " columns expected");
 }
 
+// /timestamps_ns strictly increasing, read in blocks: the row count is the file's word (a damaged file may
+// declare 2^40 rows it never stored), so it must not size one allocation. A block of unwritten rows reads as
+// the fill value, not increasing, which ends the scan there.
+void check_increasing_timestamps(hid_t f, std::uint64_t rows, std::vector<std::string>& p) {
+  constexpr std::uint64_t kBlockRows = 64 * 1024;
+  h5::Handle ds(H5Dopen2(f, kTimestampsPath, H5P_DEFAULT));
+  h5::Handle space(ds.valid() ? H5Dget_space(ds.get()) : H5I_INVALID_HID);
+  std::vector<std::uint64_t> times(static_cast<std::size_t>(std::min(rows, kBlockRows)));
+  std::uint64_t previous = 0;
+  for (std::uint64_t start = 0; start < rows; start += kBlockRows) {
+    const hsize_t offset = start, count = std::min(kBlockRows, rows - start);
+    h5::Handle memory(H5Screate_simple(1, &count, nullptr));
+    if (!space.valid() || !memory.valid() ||
+        H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, &offset, nullptr, &count, nullptr) < 0 ||
+        H5Dread(ds.get(), H5T_NATIVE_UINT64, memory.get(), space.get(), H5P_DEFAULT, times.data()) < 0) {
+      p.push_back(std::string(kTimestampsPath) + " cannot be read");
+      return;
+    }
+    for (std::uint64_t i = 0; i < count; ++i) {
+      if (start + i > 0 && times[i] <= previous) {
+        p.push_back(std::string(kTimestampsPath) + " is not increasing at row " + std::to_string(start + i));
+        return;
+      }
+      previous = times[i];
+    }
+  }
+}
+
 void check_contents(hid_t f, EpisodeCheck& c) {
   std::vector<std::string>& p = c.problems;
   if (!h5::read_bool_attribute(f, "sim"))
@@ -39,9 +67,12 @@ void check_contents(hid_t f, EpisodeCheck& c) {
   else
     c.sim = h5::read_bool_attribute(f, "sim");
   const bool ours = h5::read_int_attribute(f, "airec_dataset_format").has_value();
-  if (auto names = h5::read_string_array_attribute(f, "joint_names"))
+  if (auto names = h5::read_string_array_attribute(f, "joint_names")) {
     c.joint_names = *names;
-  else if (ours)
+    if (c.joint_names.size() > static_cast<std::size_t>(kMaxChannelCount))
+      p.push_back(std::to_string(c.joint_names.size()) + " joint names, more than " +
+                  std::to_string(kMaxChannelCount));
+  } else if (ours)
     p.push_back("root attribute 'joint_names' is missing");
   c.rate_Hz = h5::read_double_attribute(f, "rate_Hz").value_or(0.0);
 
@@ -58,7 +89,12 @@ void check_contents(hid_t f, EpisodeCheck& c) {
   check_matrix(f, kActionPath, c, p, d);
   if (ours) {
     check_matrix(f, kActionRawPath, c, p, d);
-    if (inspect_dataset(f, kLeaderQposPath).exists) check_matrix(f, kLeaderQposPath, c, p, -1);
+    if (const StoredDataset leader = inspect_dataset(f, kLeaderQposPath); leader.exists) {
+      check_matrix(f, kLeaderQposPath, c, p, -1);
+      if (leader.dims.size() == 2 && leader.dims[1] > static_cast<std::uint64_t>(kMaxChannelCount))
+        p.push_back(std::string(kLeaderQposPath) + " has " + std::to_string(leader.dims[1]) +
+                    " columns, more than " + std::to_string(kMaxChannelCount));
+    }
     const StoredDataset t = inspect_dataset(f, kTimestampsPath);
     if (!t.exists) {
       p.push_back(std::string(kTimestampsPath) + " is missing");
@@ -69,18 +105,7 @@ void check_contents(hid_t f, EpisodeCheck& c) {
       p.push_back(std::string(kTimestampsPath) + " has " + std::to_string(t.dims[0]) + " rows, qpos " +
                   std::to_string(c.rows));
     } else if (t.dims[0] > 1) {
-      std::vector<std::uint64_t> times(t.dims[0]);
-      h5::Handle ds(H5Dopen2(f, kTimestampsPath, H5P_DEFAULT));
-      if (H5Dread(ds.get(), H5T_NATIVE_UINT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, times.data()) < 0) {
-        p.push_back(std::string(kTimestampsPath) + " cannot be read");
-      } else {
-        for (std::size_t i = 1; i < times.size(); ++i) {
-          if (times[i] <= times[i - 1]) {
-            p.push_back(std::string(kTimestampsPath) + " is not increasing at row " + std::to_string(i));
-            break;
-          }
-        }
-      }
+      check_increasing_timestamps(f, t.dims[0], p);
     }
     const std::int64_t steps = h5::read_int_attribute(f, "episode_steps").value_or(0);
     if (steps > 0 && c.rows >= 0 && c.rows != steps)
@@ -108,6 +133,13 @@ void check_contents(hid_t f, EpisodeCheck& c) {
     }
     if (img.type_name() != "uint8" || img.dims.size() != 4 || img.dims[3] != kImageChannels) {
       p.push_back(path + " is " + img.type_name() + " " + img.shape_text() + ", not uint8 T x H x W x 3");
+      continue;
+    }
+    if (img.dims[1] < 1 || img.dims[1] > kMaxImageSide_px || img.dims[2] < 1 ||
+        img.dims[2] > kMaxImageSide_px) {
+      p.push_back(path + " has images of " + std::to_string(img.dims[1]) + " x " +
+                  std::to_string(img.dims[2]) + " px, outside 1.." + std::to_string(kMaxImageSide_px) +
+                  " each");
       continue;
     }
     if (c.rows >= 0 && static_cast<std::int64_t>(img.dims[0]) != c.rows)
@@ -156,12 +188,15 @@ EpisodeCheck check_episode_file(const std::filesystem::path& path) {
   } catch (const std::exception& e) {
     c.problems.push_back(e.what());
   }
-  if (inspect_dataset(f.get(), kFlushedSamplesPath).exists) {
-    std::uint64_t n = 0;
-    h5::Handle ds(H5Dopen2(f.get(), kFlushedSamplesPath, H5P_DEFAULT));
-    if (H5Dread(ds.get(), H5T_NATIVE_UINT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &n) >= 0)
-      c.flushed_samples = static_cast<std::int64_t>(n);
+  try {
+    c.flushed_samples = read_flushed_samples(f.get());
+  } catch (const h5::Error& e) {
+    c.problems.push_back(e.what());
   }
+  // The writer records the count after the rows are on disk: more than the rows is a damaged file.
+  if (c.flushed_samples && c.rows >= 0 && *c.flushed_samples > c.rows)
+    c.problems.push_back(std::string(kFlushedSamplesPath) + " is " + std::to_string(*c.flushed_samples) +
+                         ", beyond the " + std::to_string(c.rows) + " rows");
   return c;
 }
 

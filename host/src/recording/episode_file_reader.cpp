@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
 
 #include "recording/episode_file_writer.hpp"
 
@@ -61,6 +62,25 @@ StoredDataset inspect_dataset(hid_t file, const std::string& path) {
   return out;
 }
 
+std::optional<std::int64_t> read_flushed_samples(hid_t file) {
+  const StoredDataset d = inspect_dataset(file, kFlushedSamplesPath);
+  if (!d.exists) return std::nullopt;
+  // Read into one value: a dataset of more elements would be written past it.
+  const bool one = d.dims.empty() || (d.dims.size() == 1 && d.dims[0] == 1);
+  if (d.type_class != H5T_INTEGER || !one)
+    throw h5::Error(std::string(kFlushedSamplesPath) + " is " + d.type_name() + " " + d.shape_text() +
+                    ", not one uint64 count");
+  std::uint64_t n = 0;
+  h5::Handle ds = h5::checked(H5Dopen2(file, kFlushedSamplesPath, H5P_DEFAULT),
+                              std::string("cannot open ") + kFlushedSamplesPath);
+  h5::check(H5Dread(ds.get(), H5T_NATIVE_UINT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &n),
+            std::string("cannot read ") + kFlushedSamplesPath);
+  if (n > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
+    throw h5::Error(std::string(kFlushedSamplesPath) + " holds " + std::to_string(n) +
+                    ", not a sample count");
+  return static_cast<std::int64_t>(n);
+}
+
 namespace {
 
 std::uint64_t rows_of(hid_t file, const std::string& path, const std::vector<std::uint64_t>& row_dims,
@@ -113,6 +133,9 @@ EpisodeFileReader::EpisodeFileReader(const std::filesystem::path& path, bool cle
   auto joints = h5::read_string_array_attribute(f, "joint_names");
   if (!joints) throw h5::Error(where + ": no root attribute joint_names (not an airec episode file)");
   layout_.joint_names = *joints;
+  if (layout_.joint_names.size() > static_cast<std::size_t>(kMaxChannelCount))
+    throw h5::Error(where + ": " + std::to_string(layout_.joint_names.size()) + " joint names, more than " +
+                    std::to_string(kMaxChannelCount) + " (damaged?)");
   layout_.sim = h5::read_bool_attribute(f, "sim").value_or(false);
   layout_.rate_Hz = h5::read_double_attribute(f, "rate_Hz").value_or(0.0);
   layout_.episode_steps = h5::read_int_attribute(f, "episode_steps").value_or(0);
@@ -130,6 +153,13 @@ EpisodeFileReader::EpisodeFileReader(const std::filesystem::path& path, bool cle
     const StoredDataset d = inspect_dataset(f, p);
     if (!d.exists || d.dims.size() != 4 || d.dims[3] != kImageChannels)
       throw h5::Error(where + ": camera " + name + " has no T x H x W x 3 dataset " + p);
+    // A sample buffer for this layout holds H x W x 3 bytes per camera: dims the file declares (for free,
+    // HDF5 stores no unwritten chunk) must not decide an allocation unchecked.
+    const auto side_ok = [](std::uint64_t px) { return px >= 1 && px <= kMaxImageSide_px; };
+    if (!side_ok(d.dims[1]) || !side_ok(d.dims[2]))
+      throw h5::Error(where + ": camera " + name + " has images of " + std::to_string(d.dims[1]) + " x " +
+                      std::to_string(d.dims[2]) + " px, outside 1.." + std::to_string(kMaxImageSide_px) +
+                      " each (damaged?)");
     layout_.cameras.push_back({name, static_cast<int>(d.dims[1]), static_cast<int>(d.dims[2])});
   }
   const std::uint64_t d = layout_.joint_names.size();
@@ -139,6 +169,9 @@ EpisodeFileReader::EpisodeFileReader(const std::filesystem::path& path, bool cle
   rows = std::min(rows, rows_of(f, kTimestampsPath, {}, H5T_INTEGER, where));
   if (const StoredDataset leader = inspect_dataset(f, kLeaderQposPath); leader.exists) {
     if (leader.dims.size() != 2) throw h5::Error(where + ": " + kLeaderQposPath + " is not T x L");
+    if (leader.dims[1] > static_cast<std::uint64_t>(kMaxChannelCount))
+      throw h5::Error(where + ": " + kLeaderQposPath + " has " + std::to_string(leader.dims[1]) +
+                      " columns, more than " + std::to_string(kMaxChannelCount) + " (damaged?)");
     layout_.leader_channel_count = static_cast<int>(leader.dims[1]);
     rows = std::min(rows, leader.dims[0]);
   }
@@ -148,13 +181,14 @@ EpisodeFileReader::EpisodeFileReader(const std::filesystem::path& path, bool cle
                                    static_cast<std::uint64_t>(c.width_px), kImageChannels},
                                   H5T_INTEGER, where));
   }
+  if (rows > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
+    throw h5::Error(where + ": " + std::to_string(rows) + " rows (damaged?)");
   rows_ = static_cast<std::int64_t>(rows);
 
-  if (inspect_dataset(f, kFlushedSamplesPath).exists) {
-    std::uint64_t n = 0;
-    h5::Handle ds(H5Dopen2(f, kFlushedSamplesPath, H5P_DEFAULT));
-    if (H5Dread(ds.get(), H5T_NATIVE_UINT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &n) >= 0)
-      flushed_samples_ = static_cast<std::int64_t>(n);
+  try {
+    flushed_samples_ = read_flushed_samples(f);
+  } catch (const h5::Error& e) {
+    throw h5::Error(where + ": " + e.what());
   }
   if (h5::exists(f, kFiguresGroup)) {
     h5::Handle g(H5Gopen2(f, kFiguresGroup, H5P_DEFAULT));

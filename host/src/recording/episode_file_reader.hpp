@@ -32,6 +32,10 @@ struct StoredDataset {
 };
 StoredDataset inspect_dataset(hid_t file, const std::string& path);
 
+// /recorder/flushed_samples: nullopt when the file has none; throws h5::Error when it is not one count (an
+// integer dataset of one element, as the recorder writes it). Its value is not compared with the rows here.
+std::optional<std::int64_t> read_flushed_samples(hid_t file);
+
 class EpisodeFileReader {
  public:
   // Opens read-only; a file still marked as being written (an interrupted recording) is opened as a SWMR

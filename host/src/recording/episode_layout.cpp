@@ -8,6 +8,8 @@ namespace airec::host::recording {
 
 std::string EpisodeLayout::problem() const {
   if (joint_names.empty()) return "the layout has no joint";
+  if (joint_names.size() > static_cast<std::size_t>(kMaxChannelCount))
+    return std::to_string(joint_names.size()) + " joints, more than " + std::to_string(kMaxChannelCount);
   std::set<std::string> seen;
   for (const auto& n : joint_names) {
     if (n.empty()) return "a joint name is empty";
@@ -18,12 +20,14 @@ std::string EpisodeLayout::problem() const {
     if (c.name.empty() || c.name.find('/') != std::string::npos)
       return "camera name '" + c.name + "' is empty or holds a '/'";
     if (!seen.insert(c.name).second) return "camera name '" + c.name + "' appears twice";
-    // 4096 x 4096 is far above any camera the robot carries; it keeps the byte counts far from overflow.
-    if (c.height_px <= 0 || c.width_px <= 0 || c.height_px > 4096 || c.width_px > 4096)
+    if (c.height_px <= 0 || c.width_px <= 0 || c.height_px > kMaxImageSide_px ||
+        c.width_px > kMaxImageSide_px)
       return "camera '" + c.name + "' has an image size of " + std::to_string(c.height_px) + "x" +
-             std::to_string(c.width_px) + " px (1..4096 each)";
+             std::to_string(c.width_px) + " px (1.." + std::to_string(kMaxImageSide_px) + " each)";
   }
-  if (leader_channel_count < 0) return "the leader channel count is negative";
+  if (leader_channel_count < 0 || leader_channel_count > kMaxChannelCount)
+    return "the leader channel count " + std::to_string(leader_channel_count) + " is outside 0.." +
+           std::to_string(kMaxChannelCount);
   if (!(rate_Hz > 0.0) || !std::isfinite(rate_Hz))
     return "the recording rate must be a positive number of Hz";
   if (episode_steps < 0) return "--episode-steps must not be negative";

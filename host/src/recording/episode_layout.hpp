@@ -19,6 +19,13 @@ inline constexpr double kDefaultRecordingRate_Hz = 50.0;
 inline constexpr int kDefaultImageHeight_px = 240;
 inline constexpr int kDefaultImageWidth_px = 320;
 inline constexpr int kImageChannels = 3;  // RGB, channel-last, as ACT's loader expects
+// The largest image side and channel count a layout may have (the recorder's and the file reader's bound).
+// 4096 px is far above any camera the robot carries (2026-12-17) and keeps a slot's byte counts far from
+// overflow; 4096 channels is two hundred times the robot's 21. A file declaring more is refused by the
+// reader before anything is allocated for it (its dims cost the file nothing: HDF5 stores no unwritten
+// chunk).
+inline constexpr int kMaxImageSide_px = 4096;
+inline constexpr int kMaxChannelCount = 4096;
 
 struct CameraLayout {
   std::string name;  // "head", "left_wrist", "right_wrist": the dataset /observations/images/<name>
