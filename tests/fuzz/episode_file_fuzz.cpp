@@ -86,9 +86,7 @@ hid_t stored_type(std::size_t choice, hid_t own) {
   }
 }
 
-// Builds one dataset at `path` of nominal shape `dims` and type `own`, as the input chooses: absent, a
-// group in its place, another dtype, another rank, other row or column counts, chunked or contiguous, its
-// contents written (when small) as `fill` makes them or left to HDF5's fill value.
+// Fills a dataset's bytes (element_bytes each, row_elements per row) as the input chooses.
 using FillFunction = void (*)(std::vector<std::uint8_t>& bytes, std::size_t element_bytes, hid_t type,
                               std::uint64_t row_elements, Choices& in);
 
@@ -125,6 +123,9 @@ void fill_pixels(std::vector<std::uint8_t>& bytes, std::size_t, hid_t, std::uint
     bytes[i] = static_cast<std::uint8_t>((row_elements ? i / row_elements : 0) * 7 + i * 13 + salt);
 }
 
+// Builds one dataset at `path` of nominal shape `dims` and type `own`, as the input chooses: absent, a
+// group in its place, another dtype, another rank, other row or column counts, chunked or contiguous, its
+// contents written (when small) as `fill` makes them or left to HDF5's fill value.
 void build_dataset(hid_t file, const std::string& path, hid_t own, std::vector<std::uint64_t> dims,
                    FillFunction fill, Choices& in) {
   h5::Handle lcpl(H5Pcreate(H5P_LINK_CREATE));
