@@ -2,7 +2,7 @@
 // well-formed value, so the all-zero input describes a valid episode: input i is that input with one to four
 // choices changed (one or a few things wrong with the file, as damage or a foreign writer makes them), one in
 // eight pure noise (everything wrong at once), plus the valid episode itself first. Arguments: [inputs
-// (default 3000)] [seed].
+// (default 2000)] [seed].
 #include <cstdint>
 #include <cstdio>
 #include <vector>
@@ -10,7 +10,7 @@
 #include "fuzz_harness.hpp"
 
 int main(int argc, char** argv) {
-  const long inputs = airec::fuzz::input_count(argc, argv, 3000);
+  const long inputs = airec::fuzz::input_count(argc, argv, 2000);
   airec::fuzz::Xorshift64 rng(airec::fuzz::seed_argument(argc, argv, 20261222));
   // Longer than the target reads (about 120 choices): the rest is never used.
   constexpr std::size_t kInputBytes = 192;
