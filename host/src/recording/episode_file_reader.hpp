@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -31,6 +32,10 @@ struct StoredDataset {
 };
 StoredDataset inspect_dataset(hid_t file, const std::string& path);
 
+// /recorder/flushed_samples: nullopt when the file has none; throws h5::Error when it is not one count (an
+// integer dataset of one element, as the recorder writes it). Its value is not compared with the rows here.
+std::optional<std::int64_t> read_flushed_samples(hid_t file);
+
 class EpisodeFileReader {
  public:
   // Opens read-only; a file still marked as being written (an interrupted recording) is opened as a SWMR
@@ -53,6 +58,9 @@ class EpisodeFileReader {
   // Reads row `row` (< rows()) into `out`, whose spans must have the layout's sizes (a SamplePool slot for
   // this layout). Throws h5::Error.
   void read_sample(std::int64_t row, RecordingSample& out) const;
+  // Reads only camera `camera`'s (layout index) image of row `row` into `out` (its image_bytes() long), for
+  // a reader that wants the pictures and not the joints. Throws h5::Error.
+  void read_camera_image(std::int64_t row, std::size_t camera, std::span<std::uint8_t> out) const;
 
  private:
   void read_row(const std::string& path, hid_t memory_type, std::int64_t row, void* out) const;
