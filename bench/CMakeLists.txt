@@ -22,3 +22,7 @@ target_link_libraries(airec_recorder_bench PRIVATE airec_host airec_warnings)
 add_executable(airec_camera_bench camera_bench.cpp)
 target_link_libraries(airec_camera_bench PRIVATE airec_sim_hal benchmark::benchmark airec_warnings)
 
+
+# The whole robot in simulation against its latency/tracking/overrun targets, and its real-time factor.
+add_executable(airec_sim_teleop_bench sim_teleop_bench.cpp)
+target_link_libraries(airec_sim_teleop_bench PRIVATE airec_sim_teleop airec_warnings)

@@ -15,6 +15,8 @@ echo "== camera rendering: the follower robot's head and wrist cameras, OSMesa (
 "$build/bench/airec_camera_bench" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true || status=1
 echo "== recorder: 10 s at 50 Hz, three 480x640 cameras, to this machine's disk (target: 0 dropped samples)"
 "$build/bench/airec_recorder_bench" 10 || status=1
+echo "== the whole robot in simulation: latency, tracking, overruns in virtual time; real-time factor (targets: p99 <= 2 ms)"
+"$build/bench/airec_sim_teleop_bench" 3 10 || status=1
 echo "== bridge on real SocketCAN in the QEMU VM, against the kernel's cangw on the same traffic (docs/vm-tests.md)"
 "$(dirname "$0")/../tests/vm/bench_bridge.sh" "$build" || status=1
 echo "== firmware: instructions per control tick (emulated Cortex-M4F, QEMU TCG plugin)"

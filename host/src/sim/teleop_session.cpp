@@ -173,7 +173,8 @@ void TeleopSession::dispatch(const bridge::OutputFrame& out, std::uint64_t t_ns,
         if (sent.sequence == record.sequence)
           for (int c = 0; c < record.channel_count && c < sent.channel_count; ++c) {
             const double r = static_cast<double>(record.raw_rad[static_cast<std::size_t>(c)]);
-            if (std::isfinite(r) && std::abs(sent.target_rad[static_cast<std::size_t>(c)] - r) > kClipTolerance_rad) {
+            if (std::isfinite(r) &&
+                std::abs(sent.target_rad[static_cast<std::size_t>(c)] - r) > kClipTolerance_rad) {
               ++clipped_commands_;
               break;
             }

@@ -57,9 +57,9 @@ struct TeleopFigures {
   double latency_p50_us = 0.0, latency_p99_us = 0.0, latency_max_us = 0.0;
   // Per follower channel (SimFollowerRobot's 18 arm channels): rms and max of measured - mapped leader.
   std::vector<double> tracking_rms, tracking_max;
-  std::uint64_t leader_overruns = 0;   // leader periods that took longer than 1 ms
-  std::uint64_t dropped_frames = 0;    // CAN frames lost in a full receive ring, undecodable, or not written
-  std::uint64_t refused_states = 0;    // leader states the bridge's validator refused
+  std::uint64_t leader_overruns = 0;  // leader periods that took longer than 1 ms
+  std::uint64_t dropped_frames = 0;   // CAN frames lost in a full receive ring, undecodable, or not written
+  std::uint64_t refused_states = 0;   // leader states the bridge's validator refused
   // Commands the safety stage changed by more than 0.01 rad on a channel (limits, velocity, acceleration).
   std::uint64_t clipped_commands = 0;
   std::uint64_t stale_holds = 0;
