@@ -4,6 +4,9 @@ find_package(urdfdom REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)  # Debian's libtomlplusplus-dev (3.x, shared library)
 find_package(HDF5 REQUIRED COMPONENTS C)  # Debian's libhdf5-dev (1.10, serial, thread-safe): the recorder
+# host/src/camera decodes the UVC cameras' MJPEG with libjpeg-turbo's TurboJPEG API (Debian's libturbojpeg0-dev).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 
 # One source per line (several people add files here at once).
 add_library(airec_host STATIC
@@ -42,6 +45,10 @@ add_library(airec_host STATIC
   src/recording/episode_file_reader.cpp
   src/recording/episode_recorder.cpp
   src/recording/dataset_tools.cpp
+  src/camera/frame_decoder.cpp
+  src/camera/frame_ring.cpp
+  src/camera/v4l2_camera.cpp
+  src/camera/camera_capture.cpp
 )
 target_include_directories(airec_host PUBLIC src)
 target_link_libraries(airec_host PUBLIC airec_core ${urdfdom_LIBRARIES} PUBLIC tomlplusplus::tomlplusplus PRIVATE
@@ -51,6 +58,7 @@ target_link_libraries(airec_host PUBLIC airec_sim_hal)
 target_include_directories(airec_host SYSTEM PUBLIC ${urdfdom_INCLUDE_DIRS})
 # host/src/recording writes the episodes with HDF5's C API.
 target_link_libraries(airec_host PUBLIC hdf5::hdf5)
+target_link_libraries(airec_host PUBLIC PkgConfig::TURBOJPEG)
 # host/src/sim/servo_pty.cpp: openpty.
 target_link_libraries(airec_host PRIVATE util)
 
@@ -65,6 +73,7 @@ add_executable(airec
   src/cli/calib_command.cpp
   src/cli/bridge_command.cpp
   src/cli/dataset_command.cpp
+  src/cli/camera_command.cpp
 )
 # The simulator (host/src/sim) runs the leader firmware's application (airec_leader_app: firmware/app, never
 # firmware/boards) against sim_hal.

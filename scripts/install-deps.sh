@@ -24,6 +24,9 @@ packages=(
   libtomlplusplus-dev python3-can
   # the demonstration recorder writes HDF5 (ACT/ALOHA layout); h5py reads it back in a test, as ACT does
   libhdf5-dev python3-h5py
+  # the robot's UVC cameras (host/src/camera) send MJPEG as well as YUYV; libjpeg-turbo's TurboJPEG API decodes it
+  # (and encodes the JPEGs the camera tests decode)
+  libturbojpeg0-dev
   # real SocketCAN in a VM (tests/vm): the machines have no CAN in their kernel, so the tests boot Debian's own
   # kernel (downloaded, never installed) in QEMU with a busybox initramfs and can-utils as independent clients
   qemu-system-x86 busybox-static can-utils cpio

@@ -6,6 +6,7 @@
 
 #include "cli/bridge_command.hpp"
 #include "cli/calib_command.hpp"
+#include "cli/camera_command.hpp"
 #include "cli/dataset_command.hpp"
 #include "cli/dxl_command.hpp"
 #include "cli/model_command.hpp"
@@ -24,6 +25,7 @@ int main(int argc, char** argv) {
   airec::host::add_calib_command(app, exit_code);
   airec::host::add_bridge_command(app, exit_code);
   airec::host::add_dataset_command(app, exit_code);
+  airec::host::add_camera_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
