@@ -130,6 +130,9 @@ DecodeStatus FrameDecoder::decode(std::span<const std::uint8_t> payload, std::sp
   int w = 0, h = 0, subsampling = 0, colorspace = 0;
   if (tjDecompressHeader3(turbojpeg_, jpeg, jpeg_bytes, &w, &h, &subsampling, &colorspace) != 0)
     return DecodeStatus::kBadJpeg;
+  // A header cut short is only a warning to libjpeg: the call succeeds without a size (2.1.5, seen in
+  // MjpegDecode.RefusesCorruptTruncatedAndWrongSizedJpegs).
+  if (w <= 0 || h <= 0) return DecodeStatus::kBadJpeg;
   if (w != width_px_ || h != height_px_) return DecodeStatus::kWrongJpegSize;
   // STOPONWARNING: a truncated JPEG or corrupt entropy data is a warning to libjpeg, which would hand back a
   // partly grey image; for a dataset that is a corrupt frame. LIMITSCANS: a progressive JPEG with hundreds of
