@@ -53,3 +53,14 @@ add_test(NAME vm_bridge_bench
 # it: beside a parallel ctest the emulated leaders fell tens of ms behind and tripped the watchdog.
 set_tests_properties(vm_socketcan vm_relay_probe vm_bridge vm_bridge_bench PROPERTIES LABELS vm FIXTURES_REQUIRED vm_kernel
                                                             RUN_SERIAL TRUE TIMEOUT 180)
+
+# The camera capture module (host/src/camera) on vivid, the kernel's virtual camera (docs/vm-tests.md,
+# "Cameras"): `airec camera list|grab`, then camera_probe's two cameras and one unplugged. One boot.
+add_executable(camera_probe tools/camera_probe.cpp)
+target_link_libraries(camera_probe PRIVATE airec_host airec_warnings)
+add_test(NAME vm_camera
+         COMMAND ${vm_run} --work-dir ${CMAKE_CURRENT_BINARY_DIR}/camera
+                 --script ${CMAKE_CURRENT_SOURCE_DIR}/scripts/camera.sh
+                 --binary $<TARGET_FILE:airec> --binary $<TARGET_FILE:camera_probe>
+                 --vivid "n_devs=2 node_types=0x1,0x1" --timeout 150)
+set_tests_properties(vm_camera PROPERTIES LABELS vm FIXTURES_REQUIRED vm_kernel RUN_SERIAL TRUE TIMEOUT 180)

@@ -9,6 +9,9 @@
 #   --binary      a host executable copied to /usr/bin with every library `ldd` lists (repeatable)
 #   --file        a data file (a config) copied to /etc/ under its own name (repeatable)
 #   --timeout     wall-clock limit for the whole boot (default 120)
+#   --vivid PARAMS  also load the virtual camera driver vivid (and the media modules before it, in the order
+#                 fetch_kernel.sh checked: modules/v4l2.order) with these module parameters, e.g.
+#                 "n_devs=2 node_types=0x1,0x1"; without it no media module is loaded (the CAN boots as before)
 #
 # Inside the VM: the CAN modules are loaded; vcan0 and vcan1 are CAN FD virtual buses (MTU 72), vcan2 is classic
 # (MTU 16); cansend, candump, cangen, cangw, canplayer, log2asc are on the PATH. The script passes by exiting 0.
@@ -17,7 +20,7 @@
 set -euo pipefail
 
 here=$(cd "$(dirname "$0")" && pwd)
-kernel_dir="" work_dir="" script="" timeout_s=120
+kernel_dir="" work_dir="" script="" timeout_s=120 vivid_params="" load_vivid=0
 binaries=()
 files=()
 while [ $# -gt 0 ]; do
@@ -28,6 +31,7 @@ while [ $# -gt 0 ]; do
     --binary) binaries+=("$2"); shift 2 ;;
     --file) files+=("$2"); shift 2 ;;
     --timeout) timeout_s=$2; shift 2 ;;
+    --vivid) vivid_params=$2; load_vivid=1; shift 2 ;;
     *) echo "run_in_vm: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -57,6 +61,12 @@ for applet in $("$root/bin/busybox" --list); do
   [ "$applet" = busybox ] || ln -sf busybox "$root/bin/$applet"
 done
 cp "$kernel_dir"/modules/*.ko "$root/lib/modules/"
+if [ $load_vivid -eq 1 ]; then
+  [ -f "$kernel_dir/modules/v4l2.order" ] && [ -f "$kernel_dir/modules/vivid.ko" ] ||
+    fail "no vivid in $kernel_dir (an older cache: rerun tests/vm/fetch_kernel.sh $kernel_dir)"
+  cp "$kernel_dir/modules/v4l2.order" "$root/lib/modules/"
+  printf '%s\n' "$vivid_params" >"$root/lib/modules/vivid.params"
+fi
 
 # Copies an executable and the shared libraries it loads (ldd prints absolute paths; the loader too).
 copy_with_libraries() {
@@ -97,6 +107,16 @@ for i in vcan0 vcan1 vcan2; do ip link add dev $i type vcan; done
 # vcan starts with MTU 72 (CAN FD) on this kernel: set both explicitly, vcan2 to 16 (classic CAN only).
 ip link set vcan0 mtu 72 && ip link set vcan1 mtu 72 && ip link set vcan2 mtu 16
 for i in vcan0 vcan1 vcan2; do ip link set $i up; done
+# The virtual camera (run_in_vm.sh --vivid): the media modules in dependency order, vivid with its parameters.
+if [ -f /lib/modules/vivid.params ]; then
+  for m in $(cat /lib/modules/v4l2.order); do
+    if [ "$m" = vivid ]; then
+      insmod /lib/modules/vivid.ko $(cat /lib/modules/vivid.params) || echo "vm: insmod vivid failed"
+    else
+      insmod /lib/modules/$m.ko || echo "vm: insmod $m failed"
+    fi
+  done
+fi
 cd /tmp
 if sh /test.sh; then
   echo "AIREC_VM_RESULT PASS"
