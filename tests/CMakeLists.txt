@@ -110,3 +110,6 @@ set_tests_properties(cli_sim_servos PROPERTIES LABELS "cli;sim" TIMEOUT 120)
 
 # The demonstration recorder: no-allocation proof, crash test, h5py loader check, `airec dataset`.
 add_subdirectory(recording)
+
+# The camera capture: the no-allocation proof (unit tests in tests/unit/camera, the VM test in tests/vm).
+add_subdirectory(camera)
