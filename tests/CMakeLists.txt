@@ -90,6 +90,8 @@ set_tests_properties(layer_includes layer_includes_self_test PROPERTIES LABELS u
 
 add_test(NAME cli_dxl COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/dxl_cli_test.sh $<TARGET_FILE:airec>)
 set_tests_properties(cli_dxl PROPERTIES LABELS cli)
+add_test(NAME cli_camera COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/camera_cli_test.sh $<TARGET_FILE:airec>)
+set_tests_properties(cli_camera PROPERTIES LABELS cli)
 
 # SocketCAN in a QEMU VM (label vm): the SocketCAN backend on a real kernel, the cangw reference relay, the probe.
 add_subdirectory(vm)
