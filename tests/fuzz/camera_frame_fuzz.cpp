@@ -7,7 +7,7 @@
 // Invariants: no crash, no read or write out of bounds (ASan); YUYV accepts exactly the payloads that hold a
 // whole frame, and a refused one leaves the image untouched; an accepted payload writes every output byte
 // the same way twice (decoded into buffers of two different fills: equal); the crop/resize to another size
-// stays in bounds.
+// stays in bounds, from the whole frame or from any region (one that does not fit is refused).
 #include <turbojpeg.h>
 
 #include <cstddef>
@@ -79,6 +79,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
               dh = 1 + (payload_size > 1 ? payload[1] % 48 : 5);
     std::vector<std::uint8_t> dst(static_cast<std::size_t>(dw * dh * 3));
     crop_resize_rgb(zeros, w, h, dst, dw, dh);
+    // From a region the input picks (fitting or not: one that does not fit must be refused, not read past).
+    if (payload_size > 5) {
+      const PixelRegion r{payload[2] % 70 - 2, payload[3] % 40 - 2, payload[4] % 70, payload[5] % 40};
+      crop_resize_rgb(zeros, w, h, r, dst, dw, dh);
+    }
   }
   return 0;
 }

@@ -47,6 +47,14 @@ CameraCapture::CameraCapture(CaptureOptions options)
             output_or_granted(options_.output_height_px, camera_->granted().height_px)) {
   const GrantedStream& g = camera_->granted();
   scratch_.assign(decoder_.rgb_bytes(), 0);
+  region_ = options_.source_region;
+  if (region_.width_px == 0 && region_.height_px == 0) region_ = PixelRegion{0, 0, g.width_px, g.height_px};
+  if (!region_fits(region_, g.width_px, g.height_px)) {
+    throw std::runtime_error(options_.path + ": the source region " + std::to_string(region_.width_px) + "x" +
+                             std::to_string(region_.height_px) + "+" + std::to_string(region_.x_px) + "+" +
+                             std::to_string(region_.y_px) + " does not fit the granted " +
+                             std::to_string(g.width_px) + "x" + std::to_string(g.height_px));
+  }
   late_after_ns_ = options_.late_after_ns > 0 ? options_.late_after_ns
                    : g.fps > 0                ? static_cast<std::int64_t>(2e9 / g.fps)
                                               : 100'000'000;
@@ -124,7 +132,7 @@ void CameraCapture::handle_frame(const V4l2Frame& f) noexcept {
     ring_full_.fetch_add(1, std::memory_order_relaxed);
     return;
   }
-  crop_resize_rgb(scratch_, decoder_.width_px(), decoder_.height_px(), slot, ring_.width_px(),
+  crop_resize_rgb(scratch_, decoder_.width_px(), decoder_.height_px(), region_, slot, ring_.width_px(),
                   ring_.height_px());
   ring_.end_write(f.timestamp_ns, f.sequence);
   frames_.fetch_add(1, std::memory_order_relaxed);

@@ -34,6 +34,9 @@ struct CaptureOptions {
   StreamRequest request;
   int output_width_px = 0;  // the recording's image size; 0: the granted size
   int output_height_px = 0;
+  // The part of the granted frame the recording keeps, before the crop/resize to the output size; 0 × 0: the
+  // whole frame. The ZED 2's left eye in its side-by-side 1344 × 376 is {0, 0, 672, 376}.
+  PixelRegion source_region;
   std::size_t ring_slots = 4;  // the latest frames kept (≥ 3)
   // A frame dequeued more than this after its capture time is late (the thread fell behind: the recording
   // may still use it, the count says the thread could not keep up). 0: two frame periods at the granted rate
@@ -61,7 +64,8 @@ struct CaptureCounters {
 
 class CameraCapture {
  public:
-  // Opens and negotiates (V4l2Camera), allocates the ring. Throws std::runtime_error as V4l2Camera does.
+  // Opens and negotiates (V4l2Camera), allocates the ring. Throws std::runtime_error as V4l2Camera does, and
+  // when source_region does not fit the granted frame.
   explicit CameraCapture(CaptureOptions options);
   ~CameraCapture();  // stops the thread
   CameraCapture(const CameraCapture&) = delete;
@@ -96,6 +100,7 @@ class CameraCapture {
   FrameDecoder decoder_;
   FrameRing ring_;
   std::vector<std::uint8_t> scratch_;  // the decoded granted-size RGB image, before crop/resize into the ring
+  PixelRegion region_;                 // source_region, or the whole granted frame
   std::int64_t late_after_ns_ = 0;
   int wake_fd_ = -1;
   std::thread thread_;

@@ -77,22 +77,38 @@ DecodeStatus yuyv_to_rgb(std::span<const std::uint8_t> yuyv, int width_px, int h
 
 void crop_resize_rgb(std::span<const std::uint8_t> src, int src_width_px, int src_height_px,
                      std::span<std::uint8_t> dst, int dst_width_px, int dst_height_px) {
+  crop_resize_rgb(src, src_width_px, src_height_px, PixelRegion{0, 0, src_width_px, src_height_px}, dst,
+                  dst_width_px, dst_height_px);
+}
+
+bool region_fits(const PixelRegion& r, int width_px, int height_px) {
+  return r.x_px >= 0 && r.y_px >= 0 && r.width_px > 0 && r.height_px > 0 && r.x_px <= width_px - r.width_px &&
+         r.y_px <= height_px - r.height_px;
+}
+
+void crop_resize_rgb(std::span<const std::uint8_t> src, int src_width_px, int src_height_px,
+                     const PixelRegion& region, std::span<std::uint8_t> dst, int dst_width_px,
+                     int dst_height_px) {
   if (src_width_px <= 0 || src_height_px <= 0 || dst_width_px <= 0 || dst_height_px <= 0) return;
+  if (!region_fits(region, src_width_px, src_height_px)) return;
   const std::size_t sw = static_cast<std::size_t>(src_width_px), sh = static_cast<std::size_t>(src_height_px);
   const std::size_t dw = static_cast<std::size_t>(dst_width_px), dh = static_cast<std::size_t>(dst_height_px);
   if (src.size() < sw * sh * 3 || dst.size() < dw * dh * 3) return;
-  if (sw == dw && sh == dh) {
+  const std::size_t rw = static_cast<std::size_t>(region.width_px),
+                    rh = static_cast<std::size_t>(region.height_px);
+  const std::size_t rx = static_cast<std::size_t>(region.x_px), ry = static_cast<std::size_t>(region.y_px);
+  if (rw == sw && rh == sh && sw == dw && sh == dh) {
     std::memcpy(dst.data(), src.data(), dw * dh * 3);
     return;
   }
-  // The centred crop with the target's aspect ratio: compare sw/sh with dw/dh without division.
-  std::size_t crop_w = sw, crop_h = sh;
-  if (sw * dh > dw * sh) {
-    crop_w = std::max<std::size_t>(1, sh * dw / dh);  // source wider: trim the sides
+  // The centred crop of the region with the target's aspect ratio: compare rw/rh with dw/dh without division.
+  std::size_t crop_w = rw, crop_h = rh;
+  if (rw * dh > dw * rh) {
+    crop_w = std::max<std::size_t>(1, rh * dw / dh);  // region wider: trim the sides
   } else {
-    crop_h = std::max<std::size_t>(1, sw * dh / dw);  // source taller: trim top and bottom
+    crop_h = std::max<std::size_t>(1, rw * dh / dw);  // region taller: trim top and bottom
   }
-  const std::size_t x0 = (sw - crop_w) / 2, y0 = (sh - crop_h) / 2;
+  const std::size_t x0 = rx + (rw - crop_w) / 2, y0 = ry + (rh - crop_h) / 2;
   for (std::size_t y = 0; y < dh; ++y) {
     // The source pixel whose centre is nearest the target pixel's centre.
     const std::size_t sy = y0 + std::min(crop_h - 1, (2 * y + 1) * crop_h / (2 * dh));

@@ -54,6 +54,19 @@ Rgb ycbcr_to_rgb(std::uint8_t y, std::uint8_t cb, std::uint8_t cr);
 void crop_resize_rgb(std::span<const std::uint8_t> src, int src_width_px, int src_height_px,
                      std::span<std::uint8_t> dst, int dst_width_px, int dst_height_px);
 
+// A rectangle of a frame, in pixels. The ZED 2 sends both eyes side by side in one frame (e.g. 1344 × 376);
+// the dataset's `head` is its left eye: the region {0, 0, 672, 376}.
+struct PixelRegion {
+  int x_px = 0, y_px = 0;
+  int width_px = 0, height_px = 0;  // 0 × 0: the whole frame (CaptureOptions)
+};
+bool region_fits(const PixelRegion& r, int width_px, int height_px);
+// The same, from `region` of the source only (the crop to the target's aspect ratio is centred in it). Does
+// nothing if the region does not fit the source.
+void crop_resize_rgb(std::span<const std::uint8_t> src, int src_width_px, int src_height_px,
+                     const PixelRegion& region, std::span<std::uint8_t> dst, int dst_width_px,
+                     int dst_height_px);
+
 // The decoder of one negotiated stream: its format and size. Not thread-safe: one per capture thread.
 class FrameDecoder {
  public:

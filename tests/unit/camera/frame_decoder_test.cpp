@@ -231,5 +231,28 @@ TEST(CropResize, TallerSourceIsCroppedTopAndBottomAndEqualSizesCopy) {
   EXPECT_EQ(half[(74 * 100 + 99) * 3 + 1], 149);
 }
 
+TEST(CropResize, RegionOfASideBySideFrame) {
+  // A ZED-like side-by-side frame 16 x 4: the left eye is columns 0..7; into 4 x 2 (its own aspect ratio).
+  const Bytes src = coordinate_image(16, 4);
+  Bytes dst(4 * 2 * 3, 0);
+  crop_resize_rgb(src, 16, 4, PixelRegion{0, 0, 8, 4}, dst, 4, 2);
+  for (int y = 0; y < 2; ++y)
+    for (int x = 0; x < 4; ++x) {
+      EXPECT_EQ(dst[static_cast<std::size_t>((y * 4 + x) * 3)],
+                2 * x + 1);  // never a right-eye column (8..15)
+      EXPECT_EQ(dst[static_cast<std::size_t>((y * 4 + x) * 3 + 1)], 2 * y + 1);
+    }
+  // The right eye, offset by 8 columns.
+  crop_resize_rgb(src, 16, 4, PixelRegion{8, 0, 8, 4}, dst, 4, 2);
+  EXPECT_EQ(dst[0], 9);
+  // A region that does not fit is refused (nothing written).
+  Bytes untouched(4 * 2 * 3, 0xAB);
+  crop_resize_rgb(src, 16, 4, PixelRegion{9, 0, 8, 4}, untouched, 4, 2);
+  EXPECT_EQ(untouched, Bytes(4 * 2 * 3, 0xAB));
+  EXPECT_TRUE(region_fits(PixelRegion{8, 0, 8, 4}, 16, 4));
+  EXPECT_FALSE(region_fits(PixelRegion{0, 0, 0, 4}, 16, 4));
+  EXPECT_FALSE(region_fits(PixelRegion{-1, 0, 8, 4}, 16, 4));
+}
+
 }  // namespace
 }  // namespace airec::host::camera

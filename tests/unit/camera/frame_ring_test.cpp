@@ -132,9 +132,12 @@ TEST(FrameRing, StaleCopyRefusedAndTooFewSlotsRaised) {
 TEST(FrameRing, ConcurrentReaderNeverSeesATornFrame) {
   FrameRing ring(3, 64, 48);
   std::atomic<bool> done{false};
+  std::atomic<long> copies{0};
   std::atomic<int> writer_blocked{0};
+  // The writer goes on until the reader has made enough copies (on a loaded machine the reader may not run
+  // for a while), or a bound.
   std::thread writer([&] {
-    for (std::uint32_t seq = 1; seq <= 20000; ++seq) {
+    for (std::uint32_t seq = 1; seq <= 5'000'000 && (copies.load() < 2000 || seq <= 20000); ++seq) {
       const std::span<std::uint8_t> img = ring.begin_write();
       if (img.empty()) {
         writer_blocked.fetch_add(1);
@@ -146,16 +149,16 @@ TEST(FrameRing, ConcurrentReaderNeverSeesATornFrame) {
     done = true;
   });
   std::vector<std::uint8_t> out(ring.frame_bytes());
-  long copies = 0, torn = 0;
+  long torn = 0;
   while (!done) {
     const FrameMatch m = ring.copy_latest(out);
     if (m.status != MatchStatus::kMatched) continue;
-    ++copies;
+    copies.fetch_add(1);
     const auto expected = static_cast<std::uint8_t>(m.sequence);
     if (!std::all_of(out.begin(), out.end(), [&](std::uint8_t b) { return b == expected; })) ++torn;
   }
   writer.join();
-  EXPECT_GT(copies, 0);
+  EXPECT_GE(copies.load(), 2000);
   EXPECT_EQ(torn, 0);
   EXPECT_EQ(writer_blocked.load(), 0);
 }
