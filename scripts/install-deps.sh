@@ -27,6 +27,9 @@ packages=(
   # `airec dataset video` runs the ffmpeg program (libx264) to encode an episode's cameras as an MP4; its test
   # checks the result with ffprobe (same package)
   ffmpeg
+  # the robot's UVC cameras (host/src/camera) send MJPEG as well as YUYV; libjpeg-turbo's TurboJPEG API decodes it
+  # (and encodes the JPEGs the camera tests decode)
+  libturbojpeg0-dev
   # real SocketCAN in a VM (tests/vm): the machines have no CAN in their kernel, so the tests boot Debian's own
   # kernel (downloaded, never installed) in QEMU with a busybox initramfs and can-utils as independent clients
   qemu-system-x86 busybox-static can-utils cpio

@@ -92,6 +92,8 @@ set_tests_properties(layer_includes layer_includes_self_test PROPERTIES LABELS u
 
 add_test(NAME cli_dxl COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/dxl_cli_test.sh $<TARGET_FILE:airec>)
 set_tests_properties(cli_dxl PROPERTIES LABELS cli)
+add_test(NAME cli_camera COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/camera_cli_test.sh $<TARGET_FILE:airec>)
+set_tests_properties(cli_camera PROPERTIES LABELS cli)
 
 # SocketCAN in a QEMU VM (label vm): the SocketCAN backend on a real kernel, the cangw reference relay, the probe.
 add_subdirectory(vm)
@@ -112,3 +114,6 @@ set_tests_properties(cli_sim_servos PROPERTIES LABELS "cli;sim" TIMEOUT 120)
 
 # The demonstration recorder: no-allocation proof, crash test, h5py loader check, `airec dataset`.
 add_subdirectory(recording)
+
+# The camera capture: the no-allocation proof (unit tests in tests/unit/camera, the VM test in tests/vm).
+add_subdirectory(camera)

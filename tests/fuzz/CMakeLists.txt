@@ -42,3 +42,4 @@ airec_fuzz_target(bridge_config_fuzz bridge_config_fuzz_driver.cpp)
 # Its input is read as about 120 choices (bytes past the end mean "well-formed"): libFuzzer's default of
 # growing inputs from a few bytes would leave most of the file well-formed for the whole run.
 airec_fuzz_target(episode_file_fuzz episode_file_fuzz_driver.cpp -max_len=192 -len_control=0)
+airec_fuzz_target(camera_frame_fuzz camera_frame_fuzz_driver.cpp)
