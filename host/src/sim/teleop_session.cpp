@@ -213,7 +213,7 @@ void TeleopSession::note_leader_state(const hal::CanFrame& frame, std::uint64_t&
     link::LeaderState s;
     if (link::decode(arm, frame, s) != link::LinkStatus::kOk) continue;
     const auto a = static_cast<std::size_t>(arm);
-    for (std::size_t j = 0; j < kLeaderChannels; ++j) leader_received_[a][j] = s.position_rad[j];
+    for (std::size_t j = 0; j < kLeaderChannels; ++j) leader_received_[a][j] = static_cast<double>(s.position_rad[j]);
     auto& stamps = tick_stamps_[a];
     while (!stamps.empty() && stamps.front().end_us != s.leader_time_us) stamps.pop_front();
     if (!stamps.empty()) {
