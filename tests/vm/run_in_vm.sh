@@ -132,8 +132,12 @@ chmod +x "$root/init"
 echo "run_in_vm: initramfs $(du -k "$work_dir/initramfs.gz" | cut -f1) KiB built in $(elapsed) s; booting (timeout ${timeout_s} s)"
 
 log="$work_dir/serial.log"
+# The initramfs unpacks into the rootfs, which the kernel caps at half the memory: airec links MuJoCo's offscreen
+# renderer (libOSMesa and its libLLVM, ~180 MB unpacked) since `airec sim teleop` renders the cameras, so 512 MB
+# ("Initramfs unpacking failed: write error") is too little.
+vm_memory_mb=1024
 set +e
-timeout --kill-after=5 "$timeout_s" qemu-system-x86_64 -accel tcg -m 512 -smp 1 -nodefaults -display none \
+timeout --kill-after=5 "$timeout_s" qemu-system-x86_64 -accel tcg -m "$vm_memory_mb" -smp 1 -nodefaults -display none \
   -serial "file:$log" -no-reboot -device isa-debug-exit,iobase=0xf4,iosize=0x04 \
   -kernel "$kernel_dir/vmlinuz" -initrd "$work_dir/initramfs.gz" -append "console=ttyS0 quiet panic=-1"
 rc=$?
