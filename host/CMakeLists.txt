@@ -29,6 +29,8 @@ add_library(airec_host STATIC
   src/bridge/loop_thread.cpp
   src/bridge/session_report.cpp
   src/bridge/bridge_loop.cpp
+  src/bridge/episode_sampler.cpp
+  src/bridge/bridge_recording.cpp
   src/bridge/bridge_replay.cpp
   src/bridge/candump_log.cpp
   src/bridge/slcan_codec.cpp

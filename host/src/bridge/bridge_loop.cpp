@@ -296,6 +296,7 @@ void BridgeLoop::run(const std::atomic<bool>& stop) {
     }
     if (wake_t > pipeline_time_ns) pipeline_time_ns = wake_t;
     pipeline_.advance_to(pipeline_time_ns, sink, period_ns_);
+    if (observer_) observer_->on_step(pipeline_time_ns, pipeline_);
     if (report_requested_.load(std::memory_order_relaxed)) publish_report(now);
   }
 }

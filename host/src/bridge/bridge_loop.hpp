@@ -43,6 +43,17 @@ class FrameRecorder {
   virtual void record(std::uint64_t time_ns, int interface, const hal::CanFrame& frame) = 0;
 };
 
+// What the loop shows, once per wake, after the pipeline has stepped to the wake's time: the recorder's
+// sampler (bridge/episode_sampler.hpp) reads the latest states and commands there. Called on the loop thread
+// with the loop's clock (the session clock at log resolution, never decreasing): must not block or allocate.
+class StepObserver {
+ public:
+  virtual void on_step(std::uint64_t session_ns, const BridgePipeline& pipeline) = 0;
+
+ protected:
+  ~StepObserver() = default;  // not deleted through this interface
+};
+
 inline constexpr int kLogLeader = 0;
 inline constexpr int kLogFollower = 1;
 inline constexpr int kLogRaw = 2;
@@ -116,6 +127,10 @@ class BridgeLoop {
   std::uint64_t now_ns() const { return clocks_.monotonic_ns() + session_offset_ns_; }
   // A wake this many periods later than the loop asked for is a stall (counted, LoopReport::stalls).
   static constexpr std::uint64_t kStallPeriods = 2;
+  // The session clock minus CLOCK_MONOTONIC (what the cameras stamp their frames with).
+  std::uint64_t session_offset_ns() const { return session_offset_ns_; }
+  // Before run(): who sees each wake's pipeline (nullptr: nobody).
+  void set_step_observer(StepObserver* observer) { observer_ = observer; }
 
   // The loop; returns when stop becomes true (checked at least every 10 ms).
   void run(const std::atomic<bool>& stop);
@@ -151,6 +166,7 @@ class BridgeLoop {
   std::array<FollowerSink*, 2> follower_{};
   int follower_count_ = 0;
   FrameRecorder* recorder_;
+  StepObserver* observer_ = nullptr;
   std::uint64_t period_ns_;
   LoopClocks clocks_;
   std::uint64_t session_offset_ns_ = 0;  // wall - monotonic when the loop was made, whole microseconds

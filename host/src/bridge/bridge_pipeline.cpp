@@ -173,6 +173,8 @@ void BridgePipeline::on_leader_state(ArmRuntime& a, const hal::CanFrame& frame, 
     return;
   }
   s.leader_state_known = true;
+  a.have_leader_state = true;
+  a.last_leader_state = state;
   s.leader_shc_enabled = state.shc_enabled;
   s.leader_shc_transitioning = state.shc_transitioning;
   if (!a.shc_settled) {
@@ -242,6 +244,7 @@ void BridgePipeline::on_follower_state(ArmRuntime& a, const hal::CanFrame& frame
   a.have_follower_sequence = true;
   a.follower_sequence = state.sequence;
   a.last_follower_state_ns = t_ns;
+  a.last_follower_state = state;
   ++s.follower_states;
   s.follower_fault = state.fault;
   s.follower_torque_on = state.torque_on;
@@ -463,7 +466,9 @@ void BridgePipeline::step(ArmRuntime& a, std::uint64_t t_ns, const std::optional
     typed.actuator_count = a.map.config().actuator_count;
     emit(Bus::kFollower, f, typed);
     ++s.commands_sent;
+    if (out.clipped_mask != 0 && cmd.state == BridgeState::kEngaged) ++s.clipped_commands;
     a.last_command = out;
+    a.last_raw_targets = raw;
   }
   if (link::encode(a.arm, raw, f) == link::LinkStatus::kOk) emit(Bus::kLogOnly, f);
 }

@@ -74,6 +74,9 @@ struct ArmPipelineStats {
   std::uint64_t steps = 0;
   std::uint64_t hold_steps = 0;  // steps without a new target
   std::uint64_t commands_sent = 0;
+  // Commands sent while engaged whose clipped_mask is not 0: the safety stage changed at least one target
+  // (the engage ramp, which changes every target by design, is not counted).
+  std::uint64_t clipped_commands = 0;
   std::uint64_t engage_refused = 0;  // engage asked and refused (all reasons; by reason below)
   std::uint64_t follower_states = 0;
   std::uint64_t follower_decode_errors = 0;
@@ -203,6 +206,21 @@ class BridgePipeline {
   BridgeState safety_state(link::Arm arm) const { return arms_[index(arm)].safety.state(); }
   // The command last sent to an arm (for tests and the stats report).
   const link::FollowerCommand& last_command(link::Arm arm) const { return arms_[index(arm)].last_command; }
+  // What the recorder samples (bridge/episode_sampler.hpp), as the pipeline took it: the last decoded
+  // LeaderState (nullptr before the first), the last accepted FollowerState and its input time (nullptr
+  // before the first), the raw targets of the last command (the RawTargetRecord it logged; nullptr before
+  // the first command).
+  const link::LeaderState* last_leader_state(link::Arm arm) const {
+    return arms_[index(arm)].have_leader_state ? &arms_[index(arm)].last_leader_state : nullptr;
+  }
+  const link::FollowerState* last_follower_state(link::Arm arm, std::uint64_t& t_ns) const {
+    const ArmRuntime& a = arms_[index(arm)];
+    t_ns = a.last_follower_state_ns;
+    return a.have_follower_sequence ? &a.last_follower_state : nullptr;
+  }
+  const link::RawTargetRecord* last_raw_targets(link::Arm arm) const {
+    return arms_[index(arm)].last_command.channel_count > 0 ? &arms_[index(arm)].last_raw_targets : nullptr;
+  }
 
  private:
   using Target = std::array<double, kMaxBridgeJoints>;
@@ -219,6 +237,10 @@ class BridgePipeline {
     std::uint32_t last_leader_time_us = 0;
     std::uint16_t command_sequence = 0;
     link::FollowerCommand last_command{};
+    link::RawTargetRecord last_raw_targets{};
+    bool have_leader_state = false;
+    link::LeaderState last_leader_state{};
+    link::FollowerState last_follower_state{};
     std::uint64_t next_time_sync_ns = 0;
     std::uint32_t time_sync_sequence = 0;
     bool engage_when_ready = false;

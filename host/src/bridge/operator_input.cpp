@@ -26,15 +26,29 @@ char Keyboard::key() const {
   return ::read(STDIN_FILENO, &c, 1) == 1 ? c : 0;
 }
 
-OperatorKeys::OperatorKeys(BridgeLoop& loop, std::atomic<bool>& quit, bool enabled) {
+OperatorKeys::OperatorKeys(BridgeLoop& loop, std::atomic<bool>& quit, bool enabled,
+                           EpisodeRequests* episodes) {
   if (!enabled) return;
   keyboard_.emplace();
   if (!keyboard_->active()) return;
-  std::cerr << "airec bridge: keys: e or space = E-STOP, r = reset e-stop, g = engage, d = disengage, s = "
-               "SHC on/off (the leaders), q = quit\n";
-  thread_ = std::thread([this, &loop, &quit] {
+  if (episodes)
+    std::cerr << "airec bridge: keys: e or space = E-STOP, R = reset e-stop, g = engage, d = disengage, s = "
+                 "SHC on/off (the leaders), r = record an episode (again), w = save it, x = discard it, q = "
+                 "quit\n";
+  else
+    std::cerr << "airec bridge: keys: e or space = E-STOP, r = reset e-stop, g = engage, d = disengage, s = "
+                 "SHC on/off (the leaders), q = quit\n";
+  thread_ = std::thread([this, &loop, &quit, episodes] {
     while (!quit.load()) {
-      switch (keyboard_->key()) {
+      const char key = keyboard_->key();
+      if (episodes) {
+        if (key == 'r') episodes->record = true;
+        if (key == 'w') episodes->save = true;
+        if (key == 'x') episodes->discard = true;
+        if (key == 'R') loop.request_estop_reset();
+        if (key == 'r' || key == 'w' || key == 'x' || key == 'R') continue;
+      }
+      switch (key) {
         case 'e':
         case ' ':
           loop.request_estop();

@@ -1,6 +1,7 @@
 // The operator's inputs to a live bridge (docs/bridge.md, "Operating"): keys on the terminal, without Enter
 // (e or space = e-stop, r = reset e-stop, g = engage, d = disengage, s = SHC on/off on the leaders, q =
-// quit), and signals (SIGUSR2 = e-stop, SIGUSR1 = report now, SIGINT/SIGTERM = stop). Keys go to the loop's
+// quit; recording (--record): r = record an episode (again), w = save, x = discard, and R = reset e-stop),
+// and signals (SIGUSR2 = e-stop, SIGUSR1 = report now, SIGINT/SIGTERM = stop). Keys go to the loop's
 // request flags from a thread of their own; signals are taken synchronously (sigtimedwait) by the thread that
 // waits on them, after every thread blocked them.
 #pragma once
@@ -13,6 +14,7 @@
 #include <thread>
 
 #include "bridge/bridge_loop.hpp"
+#include "bridge/bridge_recording.hpp"
 
 namespace airec::host::bridge {
 
@@ -33,10 +35,12 @@ class Keyboard {
 };
 
 // The keys, read on their own thread until quit (which q sets). enabled = false (--no-keyboard) or no
-// terminal: nothing is read. Prints the key help when it starts reading.
+// terminal: nothing is read. Prints the key help when it starts reading. episodes: the recording's requests
+// (--record), or nullptr; with them r records, and the e-stop reset moves to R (a recording session presses r
+// far more often than it resets an e-stop; a reset never moves the follower by itself, an engage is needed).
 class OperatorKeys {
  public:
-  OperatorKeys(BridgeLoop& loop, std::atomic<bool>& quit, bool enabled);
+  OperatorKeys(BridgeLoop& loop, std::atomic<bool>& quit, bool enabled, EpisodeRequests* episodes = nullptr);
   ~OperatorKeys() { join(); }
   OperatorKeys(const OperatorKeys&) = delete;
   OperatorKeys& operator=(const OperatorKeys&) = delete;

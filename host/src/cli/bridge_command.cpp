@@ -16,6 +16,7 @@
 #include "bridge/bridge_config.hpp"
 #include "bridge/bridge_loop.hpp"
 #include "bridge/bridge_pipeline.hpp"
+#include "bridge/bridge_recording.hpp"
 #include "bridge/bridge_replay.hpp"
 #include "bridge/can_bus_open.hpp"
 #include "bridge/candump_log.hpp"
@@ -37,6 +38,7 @@ struct BridgeOptions {
   double duration_s = 0.0;
   bool engage = false;
   bool keyboard = true;
+  RecordingOptions recording;  // --record and its options
 };
 
 // What run_bridge knows about the configuration beyond its values: its file's identity (for the session
@@ -138,11 +140,24 @@ int run_live(const LoadedConfig& loaded, const BridgeOptions& o) {
   for (const auto& f : followers) sinks.push_back(f.get());
   BridgeLoop loop(pipeline, leader.port(), sinks, log ? log->recorder() : nullptr, config.period_s,
                   config.realtime.busy_poll);
+  // --record: cameras, recorder and sampler before the loop thread starts (it holds the sampler), and
+  // destroyed after it stopped.
+  std::optional<BridgeRecording> recording;
+  if (!o.recording.dir.empty()) {
+    try {
+      recording.emplace(o.recording, config, loaded.identity, loop.session_offset_ns());
+      recording->start_cameras();
+    } catch (const std::exception& e) {
+      std::cerr << "airec bridge: --record: " << e.what() << "\n";
+      return 1;
+    }
+    loop.set_step_observer(recording->observer());
+  }
   // Two flags: `quit` is the operator's (q, SIGINT, SIGTERM, --duration), the loop thread's stop its own. The
   // loop runs on until the exit report has been taken from it: a loop already stopped answers no report.
   LoopThread rt(loop, config.realtime);
   std::atomic<bool> quit{false};
-  OperatorKeys keys(loop, quit, o.keyboard);
+  OperatorKeys keys(loop, quit, o.keyboard, recording ? &recording->requests() : nullptr);
   std::cerr << "airec bridge: running (" << names[0] << " -> " << names[1]
             << "); SIGUSR2 = e-stop, SIGUSR1 = "
             << "report now, SIGINT/SIGTERM = stop\n";
@@ -165,12 +180,22 @@ int run_live(const LoadedConfig& loaded, const BridgeOptions& o) {
     }
     const auto now = std::chrono::steady_clock::now();
     reporter.on_time(now);
+    if (recording) recording->on_control_tick(now);
     if (o.duration_s > 0 && now - start >= std::chrono::duration<double>(o.duration_s)) quit = true;
   }
   reporter.report();  // the exit report, while the loop still answers
   rt.stop();
   keys.join();
+  if (recording) recording->finish();
   return log && !log->close_and_report() ? 1 : 0;
+}
+
+// The recording options that need --record, given without it: named (exit 2), since a session the
+// operator meant to record should not run unrecorded.
+std::string recording_without_record(const CLI::App& cmd) {
+  for (const char* name : {"--episode-steps", "--rate-hz", "--task", "--camera", "--image-size"})
+    if (cmd.count(name) > 0) return std::string(name) + " is a recording option: give --record DIR too";
+  return {};
 }
 
 int run_bridge(const BridgeOptions& o) {
@@ -194,6 +219,13 @@ int run_bridge(const BridgeOptions& o) {
   } catch (const std::exception& e) {
     std::cerr << "airec bridge: " << o.config_path << ": " << e.what() << "\n";
     return 2;
+  }
+  if (!o.recording.dir.empty()) {
+    const std::string why = recording_options_problem(o.recording, 1.0 / config.period_s);
+    if (!why.empty()) {
+      std::cerr << "airec bridge: " << why << "\n";
+      return 2;
+    }
   }
   return o.replay_path.empty() ? run_live(loaded, o) : run_replay(loaded, o);
 }
@@ -241,7 +273,44 @@ void add_bridge_command(CLI::App& app, int& exit_code) {
       "engage each arm as soon as its leader and follower are valid (engage_on_start = true; the log "
       "records it, so a replay needs no --engage)");
   cmd->add_flag("!--no-keyboard", o->keyboard, "do not read keys from the terminal");
-  cmd->callback([o, &exit_code] { exit_code = run_bridge(*o); });
+  RecordingOptions& r = o->recording;
+  cmd->add_option(
+         "--record", r.dir,
+         "record ACT/ALOHA episodes into this dataset folder (created if missing; docs/bridge.md, "
+         "\"Recording\"): r starts an episode (again: the running one is discarded), w saves it, x "
+         "discards it; the e-stop reset is then R. The follower's pose, the commands, the leaders and the "
+         "cameras are sampled on the real-time thread at --rate-hz")
+      ->excludes("--replay");
+  cmd->add_option(
+      "--episode-steps", r.episode_steps,
+      "samples per episode (default 500: 10 s at 50 Hz); the episode is saved as soon as they are in. ACT "
+      "stacks a dataset's episodes: keep one length per dataset. 0: no fixed length, saved on w");
+  cmd->add_option("--rate-hz", r.rate_Hz,
+                  "recording rate, Hz (default 50, ACT's 0.02 s); must divide the pipeline's rate "
+                  "(1 / period_s: 50, 100, 25... of 1 kHz)");
+  cmd->add_option("--task", r.task, "what the operator is asked to do, stored in each episode");
+  cmd->add_option(
+      "--camera", r.cameras,
+      "NAME=DEVICE[,WxH][,yuyv|mjpeg], repeatable: record camera NAME (head, left_wrist or right_wrist) "
+      "from a V4L2 device, asking it for WxH (default 640x480) in that format (default: YUYV if offered). "
+      "A sample without a frame within half a frame period gets a black image, counted per camera. "
+      "Example: --camera head=/dev/v4l/by-id/usb-ZED-video-index0,1344x376,yuyv");
+  cmd->add_option("--image-size", r.image_size,
+                  "recorded image size, HxW pixels (default 240x320, at most 480x640): every camera's frame "
+                  "is resized to it");
+  cmd->footer(
+      "Recording (--record DIR): press r to start an episode, w to save it (automatic after "
+      "--episode-steps samples), x to discard it. Then `airec dataset check DIR`.\n"
+      "  airec bridge --config bridge.toml --engage --record data/pick --task 'pick the cup' \\\n"
+      "      --camera head=/dev/video0 --camera left_wrist=/dev/video2,640x480,mjpeg");
+  cmd->callback([o, cmd, &exit_code] {
+    if (const std::string why = recording_without_record(*cmd); o->recording.dir.empty() && !why.empty()) {
+      std::cerr << "airec bridge: " << why << "\n";
+      exit_code = 2;
+      return;
+    }
+    exit_code = run_bridge(*o);
+  });
 }
 
 }  // namespace airec::host
