@@ -466,7 +466,19 @@ void BridgePipeline::step(ArmRuntime& a, std::uint64_t t_ns, const std::optional
     typed.actuator_count = a.map.config().actuator_count;
     emit(Bus::kFollower, f, typed);
     ++s.commands_sent;
-    if (out.clipped_mask != 0 && cmd.state == BridgeState::kEngaged) ++s.clipped_commands;
+    if (cmd.state == BridgeState::kEngaged && (cmd.clipped_mask != 0)) {
+      // The acceleration limit smooths every encoder step of the leader (a tick, 1.5 mrad, in a 1 ms step is
+      // 1500 rad/s^2), so a set bit alone is not news: clipped is a target held off by more than the engaged
+      // tolerance, as `airec sim teleop` counts it.
+      const double tolerance_rad = a.safety.config().engaged_tolerance_rad;
+      for (int j = 0; j < a.channels; ++j)
+        if (std::isfinite(cmd.raw_rad[static_cast<std::size_t>(j)]) &&
+            std::fabs(cmd.command_rad[static_cast<std::size_t>(j)] -
+                      cmd.raw_rad[static_cast<std::size_t>(j)]) > tolerance_rad) {
+          ++s.clipped_commands;
+          break;
+        }
+    }
     a.last_command = out;
     a.last_raw_targets = raw;
   }

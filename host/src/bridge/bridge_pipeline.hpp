@@ -74,8 +74,9 @@ struct ArmPipelineStats {
   std::uint64_t steps = 0;
   std::uint64_t hold_steps = 0;  // steps without a new target
   std::uint64_t commands_sent = 0;
-  // Commands sent while engaged whose clipped_mask is not 0: the safety stage changed at least one target
-  // (the engage ramp, which changes every target by design, is not counted).
+  // Commands sent while engaged in which the safety stage held a target off its raw value by more than the
+  // engaged tolerance (limits, velocity or acceleration; the engage ramp, which moves every target by
+  // design, is not counted).
   std::uint64_t clipped_commands = 0;
   std::uint64_t engage_refused = 0;  // engage asked and refused (all reasons; by reason below)
   std::uint64_t follower_states = 0;

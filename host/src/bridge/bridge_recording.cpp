@@ -150,6 +150,9 @@ void BridgeRecording::start_cameras() {
             << (options_.episode_steps > 0 ? std::to_string(options_.episode_steps) + " samples an episode"
                                            : std::string("episodes of any length"))
             << ", " << cameras_.size() << " camera(s); r = record (again), w = save, x = discard\n";
+  if (cameras_.empty())
+    std::cerr << "airec bridge: no --camera: the episodes hold no images, which ACT needs (airec dataset "
+                 "check says so)\n";
 }
 
 void BridgeRecording::start_episode() {

@@ -96,6 +96,15 @@ void write_string_array_attribute(hid_t object, const std::string& name,
   for (const auto& v : values) pointers.push_back(v.c_str());
   const hsize_t n = values.size();
   Handle space = checked(n ? H5Screate_simple(1, &n, nullptr) : H5Screate(H5S_NULL), "cannot create a space");
+  if (n == 0) {
+    // An empty list (an episode without cameras) is an attribute of the null space: nothing to write, and
+    // H5Awrite refuses a null buffer (found by `airec bridge --record` without cameras, 2026-12-22).
+    if (H5Aexists(object, name.c_str()) > 0) check(H5Adelete(object, name.c_str()), "cannot replace " + name);
+    Handle a =
+        checked(H5Acreate2(object, name.c_str(), string_type().get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
+                "cannot create attribute " + name);
+    return;
+  }
   write_attribute(object, name, string_type().get(), space.get(), pointers.data());
 }
 
