@@ -54,3 +54,10 @@ target_include_directories(airec_whole_chain_test PRIVATE ${PROJECT_SOURCE_DIR}/
 target_link_libraries(airec_whole_chain_test PRIVATE airec_sim_hal airec_host GTest::gtest_main airec_warnings)
 target_compile_definitions(airec_whole_chain_test PRIVATE AIREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(airec_whole_chain_test PROPERTIES LABELS hil DISCOVERY_TIMEOUT 60)
+
+# `airec bridge --record`: episodes recorded live through the real loop (fake slcan leaders, simulated follower),
+# started, re-recorded, discarded and saved from the keys; the files checked by `airec dataset check` and h5py.
+add_test(NAME cli_bridge_record
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bridge_record_cli_test.sh $<TARGET_FILE:airec>
+                 $<TARGET_FILE:fake_slcan_leaders> ${AIREC_SYSTEM_PYTHON3} ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_bridge_record PROPERTIES LABELS cli TIMEOUT 180)
