@@ -1,6 +1,7 @@
 // Proof that the bridge's real-time I/O calls do not allocate: CandumpLogWriter::log(), SlcanChannel::send()
 // and SlcanChannel::receive(), the simulated follower sink and the Dynamixel follower sink (send, with its
-// pose reads, and receive) are run 10^5 / 10^4 times each while every operator new / malloc / calloc /
+// pose reads, and receive), and the recording hook (EpisodeSampler::on_step, with a camera ring) are run
+// 10^5 / 10^4 times each while every operator new / malloc / calloc /
 // realloc of the calling thread is counted (the log's writer thread and the fake adapter may allocate: they
 // are not the real-time thread). Set-up (opening, constructing) is outside the count.
 #include <poll.h>
@@ -11,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <new>
 #include <string>
 #include <thread>
@@ -19,6 +21,7 @@
 #include "bridge/bridge_pipeline.hpp"
 #include "bridge/candump_log.hpp"
 #include "bridge/dynamixel_follower.hpp"
+#include "bridge/episode_sampler.hpp"
 #include "bridge/sim_follower.hpp"
 #include "bridge/slcan_channel.hpp"
 #include "bridge_test_config.hpp"
@@ -28,6 +31,8 @@ namespace {
 
 using namespace airec;
 using namespace airec::host::bridge;
+namespace recording = airec::host::recording;
+namespace camera = airec::host::camera;
 
 template <typename F>
 long count(F&& body) {
@@ -197,6 +202,23 @@ int main() {
     auto sink = [&](const OutputFrame& o, std::uint64_t) {
       commands += follower.send(o.follower, o.frame) ? 1 : 0;
     };
+    // The recording hook (`airec bridge --record`) as the loop calls it after each wake: an episode running,
+    // a camera ring written every 33 ms (a 30 Hz camera, here on this thread: FrameRing's writer does not
+    // allocate either), 50 Hz samples into a pool large enough that the writer thread never drops one.
+    const std::filesystem::path dataset =
+        std::filesystem::temp_directory_path() / ("bridge_io_alloc_test_" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dataset);
+    recording::RecorderOptions recorder_options;
+    recorder_options.slot_count = 6000;
+    recording::EpisodeRecorder recorder(dataset, recorder_options);
+    camera::FrameRing head(3, 32, 24);
+    EpisodeSampler sampler(recorder, 50.0, 0, {{&head, 50'000'000}});  // 1.5 periods, as BridgeRecording
+    recording::EpisodeLayout layout;
+    layout.joint_names = recorded_channel_names();
+    layout.leader_channel_count = kRecordedLeaderChannels;
+    layout.cameras = {{"head", 24, 32}};
+    recorder.start_episode(layout);
+    sampler.begin_episode(layout);
     const long in_pipeline = count([&] {
       ReceivedCanFrame rx;
       for (int i = 0; i < 100'000; ++i) {
@@ -214,10 +236,31 @@ int main() {
           for (const OutputFrame& o : pipeline.outputs()) sink(o, now);
           pipeline.clear_outputs();
         }
+        if (i % 33 == 0) {
+          const auto image = head.begin_write();
+          std::fill(image.begin(), image.end(), static_cast<std::uint8_t>(i));
+          head.end_write(static_cast<std::int64_t>(now), static_cast<std::uint32_t>(i));
+        }
+        sampler.on_step(now, pipeline);
       }
     });
+    const EpisodeSampleFigures recorded = sampler.figures();
+    sampler.end_episode();
+    const bool saved = recorder.save_episode().ok;
+    std::filesystem::remove_all(dataset);
     std::printf(
-        "BridgePipeline (on_frame, advance_to) + in-memory CAN + simulated follower: %ld leader states, "
+        "EpisodeSampler::on_step (the recording hook): %lld samples, %lld dropped, %lld camera frames too "
+        "far, %lld missing, saved %s\n",
+        static_cast<long long>(recorded.samples), static_cast<long long>(recorder.counters().dropped),
+        static_cast<long long>(recorded.frames_late[0]), static_cast<long long>(recorded.frames_missing[0]),
+        saved ? "yes" : "NO");
+    // 100 s of pipeline time at 50 Hz; every sample with its camera frame matched (the copying path ran).
+    failures += recorded.samples < 4999 || recorder.counters().dropped != 0 || !saved ||
+                recorded.frames_late[0] != 0 || recorded.frames_missing[0] != 0;
+    std::printf(
+        "BridgePipeline (on_frame, advance_to) + in-memory CAN + simulated follower + "
+        "EpisodeSampler::on_step: "
+        "%ld leader states, "
         "%ld outputs, %ld allocations\n",
         static_cast<long>(pipeline.stats().arms[0].leader_frames + pipeline.stats().arms[1].leader_frames),
         commands, in_pipeline);

@@ -132,7 +132,12 @@ BridgeRecording::BridgeRecording(const RecordingOptions& options, const BridgeCo
       } catch (const std::exception& e) {
         throw std::runtime_error("camera " + spec.name + " (" + spec.device + "): " + e.what());
       }
-      rings.push_back({&cameras_.back()->ring(), cameras_.back()->max_offset_ns()});
+      // The bound is a frame period and a half, not the matcher's half period: sampling live, the frame
+      // after the sample has not arrived yet (the newest frame is up to a period old, plus the time from
+      // capture to the ring), so a half-period bound would black out about half the samples of a camera
+      // running at its rate. Not yet measured on the robot's cameras (2026-12-22): the per-camera late count
+      // in each episode's figures says how often it is exceeded.
+      rings.push_back({&cameras_.back()->ring(), 3 * cameras_.back()->max_offset_ns()});
       layout_.cameras.push_back({spec.name, h, w});
     }
   if (const std::string why = layout_.problem(); !why.empty()) throw std::runtime_error("layout: " + why);
