@@ -183,11 +183,11 @@ n = f["observations/qpos"].shape[0]
 print("rows ok (%d)" % n if 15 <= n <= 60 and int(f.attrs["episode_steps"]) == 0 else "rows %d" % n)
 PY
 
-# ---- w before all samples are in: refused, the episode goes on and is saved when complete; q with an
-# episode short of its samples leaves it as its .partial, said.
-check "w too early is refused, q leaves the .partial" 0 \
-  "has [0-9]+ of 5000 samples: not saved.*episode 0 was not saved: it stays as its .partial" -- \
+# ---- The status line once a second while recording; w before all samples are in: refused, the episode goes on;
+# q with an episode short of its samples leaves it as its .partial, said.
+check "the status line, w too early refused, q leaves the .partial" 0 \
+  "recording episode 0: 1\.[0-9] s, [0-9]+/5000 samples at (49|50)\.[0-9]/s, dropped 0, late [0-9]+, clipped commands [0-9]+.*has [0-9]+ of 5000 samples: not saved.*episode 0 was not saved: it stays as its .partial" -- \
   "$python" "$work/drive.py" "$airec" bridge --config "$cfg" --record "$work/short" --episode-steps 5000 -- \
-    'wait:x = discard it,key:r,wait:recording episode 0,sleep:0.3,key:w,wait:not saved,key:q'
+    'wait:x = discard it,key:r,wait:recording episode 0,sleep:1.3,key:w,wait:not saved,key:q'
 check "dataset check reports the .partial" 1 "1 interrupted" -- bash -c "'$airec' dataset check '$work/short'"
 finish
