@@ -126,6 +126,7 @@ void EpisodeSampler::on_step(std::uint64_t session_ns, const BridgePipeline& pip
     next_sample_ns_ = session_ns;
     have_baseline_ = false;
     have_previous_state_ = {false, false};
+    have_velocity_ = {false, false};
     samples_ = 0;
     late_samples_ = 0;
     commands_sent_ = clipped_commands_ = stale_holds_ = estops_ = 0;
@@ -185,11 +186,15 @@ void EpisodeSampler::fill(recording::RecordingSample& s, std::uint64_t session_n
                          [&](int k) { return f->position_rad[static_cast<std::size_t>(k)]; });
       if (have_previous_state_[a] && state_ns > previous_state_ns_[a]) {
         const double dt_s = static_cast<double>(state_ns - previous_state_ns_[a]) * 1e-9;
-        place_arm_channels(columns(s.qvel), f->channel_count, [&](int k) {
-          const auto i = static_cast<std::size_t>(k);
-          return (f->position_rad[i] - previous_position_rad_[a][i]) / dt_s;
-        });
+        for (std::size_t i = 0; i < link::kFollowerChannels; ++i)
+          velocity_rad_s_[a][i] = (f->position_rad[i] - previous_position_rad_[a][i]) / dt_s;
+        have_velocity_[a] = true;
       }
+      // No newer state since the previous sample (a follower reporting slower than the recording rate): the
+      // last difference again, as qpos repeats the last state.
+      if (have_velocity_[a])
+        place_arm_channels(columns(s.qvel), f->channel_count,
+                           [&](int k) { return velocity_rad_s_[a][static_cast<std::size_t>(k)]; });
       if (!have_previous_state_[a] || state_ns > previous_state_ns_[a]) {
         have_previous_state_[a] = true;
         previous_state_ns_[a] = state_ns;

@@ -4,10 +4,10 @@
 // what the pipeline last took and sent, and from the cameras' rings:
 //
 //   qpos        the last accepted FollowerState of each arm (channels of a disabled or silent arm: NaN)
-//   qvel        finite difference of the FollowerStates taken at this sample and at the previous one, over
-//               their receive times (NaN for the first sample of an episode and when no newer state came);
-//               at 50 Hz the 1e-4 rad wire resolution then weighs 0.005 rad/s, not the 0.1 rad/s of
-//               successive 1 kHz states
+//   qvel        finite difference of the FollowerStates taken at this sample and at the previous one that
+//               had a newer state, over their receive times (NaN until an episode has two states; repeated
+//               while no newer state comes, as qpos is); at 50 Hz the 1e-4 rad wire resolution then weighs
+//               0.005 rad/s, not the 0.1 rad/s of successive 1 kHz states
 //   effort      NaN: the FollowerState carries no current yet
 //   action      the last FollowerCommand's targets (after the safety stage)
 //   action_raw  the raw targets of that command (the log's RawTargetRecord)
@@ -111,6 +111,8 @@ class EpisodeSampler final : public StepObserver {
   std::array<bool, 2> have_previous_state_{};
   std::array<std::array<double, link::kFollowerChannels>, 2> previous_position_rad_{};
   std::array<std::uint64_t, 2> previous_state_ns_{};
+  std::array<bool, 2> have_velocity_{};
+  std::array<std::array<double, link::kFollowerChannels>, 2> velocity_rad_s_{};
 
   // Written by the loop thread, read by any.
   std::atomic<std::int64_t> samples_{0}, late_samples_{0}, commands_sent_{0}, clipped_commands_{0},

@@ -57,12 +57,13 @@ class EpisodeSamplerTest : public ::testing::Test {
 
   // The loop's work for one millisecond at t: both followers report q_follower, both leaders q_leader, then
   // the sampler looks (as BridgeLoop::run calls it after the pipeline stepped to the wake's time).
-  void step(BridgePipeline& p, EpisodeSampler& s, std::uint64_t t, double q_leader, double q_follower) {
+  void step(BridgePipeline& p, EpisodeSampler& s, std::uint64_t t, double q_leader, double q_follower,
+            bool follower_reports = true) {
     auto drain = [](const OutputFrame&, std::uint64_t) {};
     p.advance_to(t, drain);
     for (const link::Arm arm : {link::Arm::kLeft, link::Arm::kRight}) {
       if (!p.arm_enabled(arm)) continue;
-      p.on_frame(Bus::kFollower, follower_frame(arm, q_follower), t);
+      if (follower_reports) p.on_frame(Bus::kFollower, follower_frame(arm, q_follower), t);
       p.clear_outputs();
       p.on_frame(Bus::kLeader, leader_frame(arm, ++leader_sequence_, q_leader), t);
       p.clear_outputs();
@@ -178,6 +179,35 @@ TEST_F(EpisodeSamplerTest, ALateWakeTakesOneSampleAndCountsTheMissedOnes) {
   EXPECT_EQ(sampler.figures().first_sample_ns, t0 + 203 * kMs);
   sampler.end_episode();
   recorder.discard_episode();
+}
+
+TEST_F(EpisodeSamplerTest, AFollowerSlowerThanTheRecordingRateRepeatsItsLastVelocity) {
+  BridgeConfig config = testing::test_bridge_config();
+  BridgePipeline pipeline(config);
+  recording::EpisodeRecorder recorder(dir_);
+  EpisodeSampler sampler(recorder, 50.0, kOffsetNs, {});
+  const recording::EpisodeLayout layout = bridge_layout(0);
+  recorder.start_episode(layout);
+  sampler.begin_episode(layout);
+  // FollowerStates at 10 Hz (the protocol's least), moving at 0.5 rad/s; samples at 50 Hz.
+  const std::uint64_t t0 = kOffsetNs + 1000 * kMs;
+  for (int k = 0; k <= 300; ++k) step(pipeline, sampler, t0 + k * kMs, 0.0, 0.0005 * k, k % 100 == 0);
+  sampler.end_episode();
+  ASSERT_TRUE(recorder.save_episode({}).ok);
+  recording::EpisodeFileReader reader(dir_ / "episode_0.hdf5");
+  ASSERT_EQ(reader.rows(), 16);
+  recording::SamplePool pool(layout, 1);
+  recording::RecordingSample* s = pool.try_acquire();
+  for (std::int64_t row = 0; row < 16; ++row) {
+    SCOPED_TRACE(row);
+    reader.read_sample(row, *s);
+    // The state of the last 100 ms boundary: held between states, as the follower last said.
+    EXPECT_NEAR(s->qpos[0], 0.05 * static_cast<double>(row / 5), 1e-4);
+    if (row < 5)
+      EXPECT_TRUE(std::isnan(s->qvel[0]));  // one state so far: no difference yet
+    else
+      EXPECT_NEAR(s->qvel[0], 0.5, 2e-3);  // the last difference, repeated until the next state
+  }
 }
 
 TEST_F(EpisodeSamplerTest, RefusesALayoutThatIsNotTheBridges) {
