@@ -6,6 +6,7 @@
 #  - `airec dataset check` finds nothing wrong but the missing cameras (this host has none: the camera path is
 #    EpisodeSampler's unit test), and h5py reads T rows whose arm channels follow the leaders' frames, torso and
 #    head NaN, timestamps ~20 ms apart, actions finite, the per-episode figures present;
+#  - with --record, r records and R resets the e-stop (r does not);
 #  - the refusals (exit 2) and the help.
 # Usage: bridge_record_cli_test.sh AIREC FAKE_SLCAN_LEADERS PYTHON3 SOURCE_DIR
 set -uo pipefail
@@ -52,6 +53,8 @@ fake_pid=$!
 for _ in $(seq 100); do [ -e "$work/slcan-leaders" ] && break; sleep 0.05; done
 [ -e "$work/slcan-leaders" ] || { echo "FAIL: the fake adapter did not start"; cat "$work/fake.out"; exit 1; }
 
+check "--record with --no-keyboard warns that nothing can be recorded" 0 "--no-keyboard: episodes are started and saved with the keys" -- \
+  "$airec" bridge --config "$cfg" --record "$work/nokeys" --no-keyboard --duration 0.3
 check "a camera that cannot be opened: exit 1, named" 1 "--record: camera head \(/nonexistent/video9\)" -- \
   "$airec" bridge --config "$cfg" --record "$work/r" --camera head=/nonexistent/video9 --no-keyboard --duration 1
 
@@ -190,4 +193,16 @@ check "the status line, w too early refused, q leaves the .partial" 0 \
   "$python" "$work/drive.py" "$airec" bridge --config "$cfg" --record "$work/short" --episode-steps 5000 -- \
     'wait:x = discard it,key:r,wait:recording episode 0,sleep:1.3,key:w,wait:not saved,key:q'
 check "dataset check reports the .partial" 1 "1 interrupted" -- bash -c "'$airec' dataset check '$work/short'"
+
+# ---- With --record, r is the recording's and the e-stop reset is R: e latches, r starts an episode and resets
+# nothing, R resets (the log's leader bus shows the local Estop frames: latch E501, reset E500).
+check "e, r (records, no reset), R (resets)" 0 "recording episode 0.*episode 0 discarded \(x\)" -- \
+  "$python" "$work/drive.py" "$airec" bridge --config "$cfg" --record "$work/keys" --log "$work/keys.log" -- \
+    'wait:x = discard it,key:e,sleep:0.3,key:r,wait:recording episode 0,sleep:0.3,key:x,wait:discarded,key:q'
+check "r sent no e-stop reset" 0 "^latch 1 reset 0$" -- bash -c \
+  "echo latch \$(grep -c ' slcan-leaders 001#E501' '$work/keys.log') reset \$(grep -c ' slcan-leaders 001#E500' '$work/keys.log')"
+check "R resets the e-stop" 0 "^latch 1 reset 1$" -- bash -c \
+  "'$python' '$work/drive.py' '$airec' bridge --config '$cfg' --record '$work/keys' --log '$work/keys2.log' -- \
+     'wait:x = discard it,key:e,sleep:0.3,key:R,sleep:0.3,key:q' >/dev/null &&
+   echo latch \$(grep -c ' slcan-leaders 001#E501' '$work/keys2.log') reset \$(grep -c ' slcan-leaders 001#E500' '$work/keys2.log')"
 finish

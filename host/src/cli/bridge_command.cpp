@@ -152,6 +152,9 @@ int run_live(const LoadedConfig& loaded, const BridgeOptions& o) {
       return 1;
     }
     loop.set_step_observer(recording->observer());
+    if (!o.keyboard)
+      std::cerr << "airec bridge: warning: --record with --no-keyboard: episodes are started and saved with "
+                   "the keys r and w, so none will be recorded\n";
   }
   // Two flags: `quit` is the operator's (q, SIGINT, SIGTERM, --duration), the loop thread's stop its own. The
   // loop runs on until the exit report has been taken from it: a loop already stopped answers no report.
