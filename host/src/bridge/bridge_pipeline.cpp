@@ -173,6 +173,8 @@ void BridgePipeline::on_leader_state(ArmRuntime& a, const hal::CanFrame& frame, 
     return;
   }
   s.leader_state_known = true;
+  a.have_leader_state = true;
+  a.last_leader_state = state;
   s.leader_shc_enabled = state.shc_enabled;
   s.leader_shc_transitioning = state.shc_transitioning;
   if (!a.shc_settled) {
@@ -242,6 +244,7 @@ void BridgePipeline::on_follower_state(ArmRuntime& a, const hal::CanFrame& frame
   a.have_follower_sequence = true;
   a.follower_sequence = state.sequence;
   a.last_follower_state_ns = t_ns;
+  a.last_follower_state = state;
   ++s.follower_states;
   s.follower_fault = state.fault;
   s.follower_torque_on = state.torque_on;
@@ -463,7 +466,21 @@ void BridgePipeline::step(ArmRuntime& a, std::uint64_t t_ns, const std::optional
     typed.actuator_count = a.map.config().actuator_count;
     emit(Bus::kFollower, f, typed);
     ++s.commands_sent;
+    if (cmd.state == BridgeState::kEngaged && (cmd.clipped_mask != 0)) {
+      // The acceleration limit smooths every encoder step of the leader (a tick, 1.5 mrad, in a 1 ms step is
+      // 1500 rad/s^2), so a set bit alone is not news: clipped is a target held off by more than the engaged
+      // tolerance, as `airec sim teleop` counts it.
+      const double tolerance_rad = a.safety.config().engaged_tolerance_rad;
+      for (int j = 0; j < a.channels; ++j)
+        if (std::isfinite(cmd.raw_rad[static_cast<std::size_t>(j)]) &&
+            std::fabs(cmd.command_rad[static_cast<std::size_t>(j)] -
+                      cmd.raw_rad[static_cast<std::size_t>(j)]) > tolerance_rad) {
+          ++s.clipped_commands;
+          break;
+        }
+    }
     a.last_command = out;
+    a.last_raw_targets = raw;
   }
   if (link::encode(a.arm, raw, f) == link::LinkStatus::kOk) emit(Bus::kLogOnly, f);
 }
