@@ -15,6 +15,7 @@
 
 #include "airec/sim/camera_renderer.hpp"
 #include "bridge/bridge_config.hpp"
+#include "recording/episode_layout.hpp"
 #include "sim/teleop_session.hpp"
 
 using namespace airec;
@@ -71,7 +72,7 @@ int main(int argc, char** argv) {
   const double seconds = argc > 2 ? std::atof(argv[2]) : 10.0;
   const host::bridge::BridgeConfig config =
       host::bridge::load_bridge_config(std::string(AIREC_CONFIG_DIR) + "/sim.toml");
-  const std::vector<std::string> names = host::SimFollowerRobot::channel_names();
+  const std::vector<std::string> names = host::recording::robot_channel_names();
   bool ok = true;
   double worst_p99 = 0, wall = 0, virt = 0;
   for (int e = 0; e < episodes; ++e) {

@@ -101,7 +101,7 @@ BridgeRecording::BridgeRecording(const RecordingOptions& options, const BridgeCo
     : options_(options) {
   int h = 0, w = 0;
   parse_image_size(options.image_size, h, w);
-  layout_.joint_names = recorded_channel_names();
+  layout_.joint_names = recording::robot_channel_names();
   layout_.leader_channel_count = kRecordedLeaderChannels;
   layout_.rate_Hz = options.rate_Hz;
   layout_.episode_steps = options.episode_steps;

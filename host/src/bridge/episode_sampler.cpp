@@ -28,18 +28,6 @@ void place_arm_channels(std::span<double> out, int count, Value&& value) {
 
 }  // namespace
 
-std::vector<std::string> recorded_channel_names() {
-  std::vector<std::string> names;
-  for (const char* side : {"left", "right"}) {
-    for (int j = 1; j <= 8; ++j) names.push_back(std::string(side) + "_joint" + std::to_string(j));
-    names.push_back(std::string(side) + "_gripper");
-  }
-  names.push_back("torso_lift");
-  names.push_back("head_pan");
-  names.push_back("head_tilt");
-  return names;
-}
-
 EpisodeSampler::EpisodeSampler(recording::EpisodeRecorder& recorder, double rate_Hz,
                                std::uint64_t session_offset_ns, std::vector<SamplerCamera> cameras)
     : recorder_(recorder),

@@ -41,7 +41,6 @@ namespace airec::host::bridge {
 inline constexpr int kRecordedArmChannels = 9;  // 8 joints, then the gripper
 inline constexpr int kRecordedChannels = 2 * kRecordedArmChannels + 3;
 inline constexpr int kRecordedLeaderChannels = 2 * link::kLinkJoints;
-std::vector<std::string> recorded_channel_names();
 
 // One camera as the sampler reads it: the ring of its capture thread and the matcher's bound.
 struct SamplerCamera {

@@ -14,6 +14,7 @@
 
 #include "airec/sim/camera_renderer.hpp"
 #include "airec/sim/posture_metrics.hpp"
+#include "recording/episode_layout.hpp"
 #include "recording/episode_recorder.hpp"
 #include "sim/teleop_session.hpp"
 
@@ -87,7 +88,7 @@ std::vector<std::pair<std::string, double>> figure_list(const TeleopFigures& f, 
       {"estops", static_cast<double>(f.estops)},
       {"real_time_factor", rtf},
   };
-  const std::vector<std::string> names = SimFollowerRobot::channel_names();
+  const std::vector<std::string> names = recording::robot_channel_names();
   for (std::size_t i = 0; i < f.tracking_rms.size(); ++i) {
     v.emplace_back("tracking_rms_rad_" + names[i], f.tracking_rms[i]);
     v.emplace_back("tracking_max_rad_" + names[i], f.tracking_max[i]);
@@ -249,7 +250,7 @@ int run_sim_teleop(const SimTeleopOptions& o) {
   if (o.shc != "off") conditions.push_back(true);
 
   recording::EpisodeLayout layout;
-  layout.joint_names = SimFollowerRobot::channel_names();
+  layout.joint_names = recording::robot_channel_names();
   if (!o.no_cameras)
     for (const char* cam : kCameras) layout.cameras.push_back({cam, size.height_px, size.width_px});
   layout.leader_channel_count = 2 * static_cast<int>(TeleopSession::kLeaderChannels);

@@ -6,6 +6,18 @@
 
 namespace airec::host::recording {
 
+std::vector<std::string> robot_channel_names() {
+  std::vector<std::string> names;
+  for (const char* side : {"left", "right"}) {
+    for (int j = 1; j <= 8; ++j) names.push_back(std::string(side) + "_joint" + std::to_string(j));
+    names.push_back(std::string(side) + "_gripper");
+  }
+  names.push_back("torso_lift");
+  names.push_back("head_pan");
+  names.push_back("head_tilt");
+  return names;
+}
+
 std::string EpisodeLayout::problem() const {
   if (joint_names.empty()) return "the layout has no joint";
   if (joint_names.size() > static_cast<std::size_t>(kMaxChannelCount))

@@ -51,6 +51,11 @@ struct EpisodeAttributes {
   bool operator==(const EpisodeAttributes&) const = default;
 };
 
+// The robot's follower channels in dataset column order (docs/dataset.md, "Channel order"): the left arm's
+// joints 1..8 and gripper, the right arm's, then the torso lift and the head's pan and tilt (the MJCF's joint
+// names of models/follower_robot.xml). Both producers, the simulator and the bridge, record in this order.
+std::vector<std::string> robot_channel_names();
+
 struct EpisodeLayout {
   // The follower's channels, in dataset column order: both arms' joints and grippers, then torso and head.
   std::vector<std::string> joint_names;

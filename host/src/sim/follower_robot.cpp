@@ -45,18 +45,6 @@ std::vector<std::string> SimFollowerRobot::actuator_names() {
   return names;
 }
 
-std::vector<std::string> SimFollowerRobot::channel_names() {
-  std::vector<std::string> names;
-  for (const char* side : kSides) {
-    for (int j = 1; j <= 8; ++j) names.push_back(std::string(side) + "_joint" + std::to_string(j));
-    names.push_back(std::string(side) + "_gripper");
-  }
-  names.push_back("torso_lift");
-  names.push_back("head_pan");
-  names.push_back("head_tilt");
-  return names;
-}
-
 namespace {
 sim::MujocoPlantConfig robot_plant_config(const FollowerRobotOptions& o) {
   sim::MujocoPlantConfig c;

@@ -5,11 +5,12 @@
 // XM540-W150; head pan ID 2 and tilt ID 3, XM430-W350). The bridge's Dynamixel follower sinks drive the arm
 // buses (arm_bus()); hold_body() puts the body servos in Extended Position mode holding where they are.
 //
-// measure() reads what the servos' control tables say (Present Position, Velocity, Current, as a Sync Read
-// would return them) in the recorder's channel order (docs/dataset.md): each arm's joints 1..8 and gripper,
-// then the torso lift and the head's pan and tilt. Joints and grippers in the servo's rad (a tandem joint
-// from its first servo, the mirrored one's sign undone), the torso lift in m through its ball screw; effort
-// is the torque from Present Current and the servo's torque constant (N.m; the torso lift's force in N).
+// measure() reads what the servos' control tables say (in recording::robot_channel_names()'s order) (Present
+// Position, Velocity, Current, as a Sync Read would return them) in the recorder's channel order
+// (docs/dataset.md): each arm's joints 1..8 and gripper, then the torso lift and the head's pan and tilt.
+// Joints and grippers in the servo's rad (a tandem joint from its first servo, the mirrored one's sign
+// undone), the torso lift in m through its ball screw; effort is the torque from Present Current and the
+// servo's torque constant (N.m; the torso lift's force in N).
 #pragma once
 
 #include <array>
@@ -48,9 +49,6 @@ class SimFollowerRobot {
   SimFollowerRobot(const SimFollowerRobot&) = delete;
   SimFollowerRobot& operator=(const SimFollowerRobot&) = delete;
 
-  // The recorder's channel names, in measure()'s order: left_joint1..8, left_gripper, right_..., torso_lift,
-  // head_pan, head_tilt (the MJCF's joint names).
-  static std::vector<std::string> channel_names();
   // The MJCF's actuators in the plant's port order (servo i on port i).
   static std::vector<std::string> actuator_names();
 

@@ -29,7 +29,7 @@ constexpr int kHeight = 24, kWidth = 32;
 
 recording::EpisodeLayout bridge_layout(int cameras) {
   recording::EpisodeLayout l;
-  l.joint_names = recorded_channel_names();
+  l.joint_names = recording::robot_channel_names();
   l.leader_channel_count = kRecordedLeaderChannels;
   l.rate_Hz = 50.0;
   l.episode_steps = 0;
