@@ -33,6 +33,10 @@ check "--rate-hz that does not divide 1 kHz" 2 "--rate-hz 30: must divide the pi
   "$airec" bridge --config "$cfg" --record "$work/r" --rate-hz 30
 check "--rate-hz above the pipeline's" 2 "--rate-hz 2000: must divide" -- \
   "$airec" bridge --config "$cfg" --record "$work/r" --rate-hz 2000
+check "--record-episodes without a fixed length" 2 "--record-episodes needs --episode-steps > 0" -- \
+  "$airec" bridge --config "$cfg" --record "$work/r" --record-episodes 2 --episode-steps 0
+check "--record-episodes without --record" 2 "--record-episodes is a recording option" -- \
+  "$airec" bridge --config "$cfg" --record-episodes 2
 check "negative --episode-steps" 2 "--episode-steps -1: 0 \(save whenever asked\) or 1..180000" -- \
   "$airec" bridge --config "$cfg" --record "$work/r" --episode-steps -1
 check "an unknown camera name" 2 "--camera 'top=/dev/video0': NAME=DEVICE.*head, left_wrist, right_wrist" -- \

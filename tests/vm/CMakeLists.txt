@@ -64,3 +64,10 @@ add_test(NAME vm_camera
                  --binary $<TARGET_FILE:airec> --binary $<TARGET_FILE:camera_probe>
                  --vivid "n_devs=2 node_types=0x1,0x1" --timeout 150)
 set_tests_properties(vm_camera PROPERTIES LABELS vm FIXTURES_REQUIRED vm_kernel RUN_SERIAL TRUE TIMEOUT 180)
+# One boot: `airec bridge --record` on vcan0 -> vcan1 (bridge_probe plays leaders and follower) with vivid's
+# two cameras as head and left_wrist; the head unplugged mid-episode: the episode is saved whole and marked.
+add_test(NAME vm_bridge_record
+         COMMAND ${vm_run} --work-dir ${CMAKE_CURRENT_BINARY_DIR}/bridge_record
+                 --script ${CMAKE_CURRENT_SOURCE_DIR}/scripts/bridge_record.sh ${vm_bridge_args}
+                 --binary $<TARGET_FILE:camera_probe> --vivid "n_devs=2 node_types=0x1,0x1" --timeout 150)
+set_tests_properties(vm_bridge_record PROPERTIES LABELS vm FIXTURES_REQUIRED vm_kernel RUN_SERIAL TRUE TIMEOUT 180)

@@ -83,6 +83,11 @@ std::string recording_options_problem(const RecordingOptions& o, double pipeline
         o.rate_Hz, pipeline_rate_Hz);
     return text;
   }
+  if (o.record_episodes < 0 || o.record_episodes > 100000)
+    return "--record-episodes " + std::to_string(o.record_episodes) +
+           ": 0 (the keys start episodes) or 1..100000";
+  if (o.record_episodes > 0 && o.episode_steps == 0)
+    return "--record-episodes needs --episode-steps > 0: each episode ends when it has its samples";
   int h = 0, w = 0;
   if (std::string why = parse_image_size(o.image_size, h, w); !why.empty()) return why;
   std::vector<std::string> names;
@@ -189,6 +194,9 @@ std::vector<std::pair<std::string, double>> BridgeRecording::episode_figures() c
     v.emplace_back("camera_frames_late_" + layout_.cameras[c].name, static_cast<double>(f.frames_late[c]));
     v.emplace_back("camera_frames_missing_" + layout_.cameras[c].name,
                    static_cast<double>(f.frames_missing[c]));
+    // The episode is marked when a camera was lost (unplugged): its images from then on are black.
+    const bool lost = c < cameras_.size() && cameras_[c]->state() == camera::CaptureState::kLost;
+    v.emplace_back("camera_lost_" + layout_.cameras[c].name, lost ? 1.0 : 0.0);
   }
   return v;
 }
@@ -237,6 +245,16 @@ void BridgeRecording::on_control_tick(std::chrono::steady_clock::time_point now)
   if (requests_.record.exchange(false)) start_episode();
   if (requests_.save.exchange(false)) save_episode(false);
   if (running_ && recorder_->episode_has_all_samples()) save_episode(true);
+  // A camera lost while recording is said once; the recording goes on without it (black images, counted).
+  for (std::size_t c = 0; c < cameras_.size() && c < camera_lost_said_.size(); ++c)
+    if (!camera_lost_said_[c] && cameras_[c]->state() == camera::CaptureState::kLost) {
+      camera_lost_said_[c] = true;
+      std::cerr << "airec bridge: camera " << layout_.cameras[c].name << " lost ("
+                << cameras_[c]->lost_reason()
+                << "): recording goes on without it; its images are black from here on\n";
+    }
+  // --record-episodes: the next one starts as soon as the last was saved.
+  if (!running_ && saved_ < options_.record_episodes) start_episode();
   if (!running_ || now < next_status_) return;
   next_status_ += std::chrono::seconds(1);
   const EpisodeSampleFigures f = sampler_->figures();

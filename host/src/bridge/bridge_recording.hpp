@@ -5,6 +5,7 @@
 // keys only raise EpisodeRequests, which on_control_tick then carries out.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -30,6 +31,9 @@ struct RecordingOptions {
   std::string task;
   std::vector<std::string> cameras;    // --camera NAME=DEVICE[,WxH][,yuyv|mjpeg]
   std::string image_size = "240x320";  // --image-size HxW
+  // --record-episodes N: record N episodes back to back from the start, each saved when it has its
+  // --episode-steps samples, without keys (a session under systemd, a test). 0: the keys start them.
+  int record_episodes = 0;
 };
 
 // One --camera: which dataset, which device, what to ask the driver for.
@@ -90,6 +94,7 @@ class BridgeRecording {
   EpisodeRequests requests_;
   bool running_ = false;
   int saved_ = 0;
+  std::array<bool, 3> camera_lost_said_{};
   std::chrono::steady_clock::time_point episode_start_{};
   std::chrono::steady_clock::time_point next_status_{};
 };

@@ -152,7 +152,7 @@ int run_live(const LoadedConfig& loaded, const BridgeOptions& o) {
       return 1;
     }
     loop.set_step_observer(recording->observer());
-    if (!o.keyboard)
+    if (!o.keyboard && o.recording.record_episodes == 0)
       std::cerr << "airec bridge: warning: --record with --no-keyboard: episodes are started and saved with "
                    "the keys r and w, so none will be recorded\n";
   }
@@ -196,7 +196,8 @@ int run_live(const LoadedConfig& loaded, const BridgeOptions& o) {
 // The recording options that need --record, given without it: named (exit 2), since a session the
 // operator meant to record should not run unrecorded.
 std::string recording_without_record(const CLI::App& cmd) {
-  for (const char* name : {"--episode-steps", "--rate-hz", "--task", "--camera", "--image-size"})
+  for (const char* name :
+       {"--episode-steps", "--rate-hz", "--task", "--camera", "--image-size", "--record-episodes"})
     if (cmd.count(name) > 0) return std::string(name) + " is a recording option: give --record DIR too";
   return {};
 }
@@ -288,6 +289,10 @@ void add_bridge_command(CLI::App& app, int& exit_code) {
       "--episode-steps", r.episode_steps,
       "samples per episode (default 500: 10 s at 50 Hz); the episode is saved as soon as they are in. ACT "
       "stacks a dataset's episodes: keep one length per dataset. 0: no fixed length, saved on w");
+  cmd->add_option("--record-episodes", r.record_episodes,
+                  "record this many episodes back to back from the start, each saved when it has its "
+                  "--episode-steps samples, without keys (a session under systemd); 0 (default): the keys "
+                  "start them");
   cmd->add_option("--rate-hz", r.rate_Hz,
                   "recording rate, Hz (default 50, ACT's 0.02 s); must divide the pipeline's rate "
                   "(1 / period_s: 50, 100, 25... of 1 kHz)");

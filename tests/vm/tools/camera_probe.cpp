@@ -112,6 +112,12 @@ int main(int argc, char** argv) {
   std::vector<std::string> devices;
   int frames_before = 20, frames_after = 15;
   std::string unplug = "control";
+  // --disconnect PATH: only press vivid's Disconnect on PATH (another process streams it: the bridge).
+  if (argc == 3 && std::string(argv[1]) == "--disconnect") {
+    const bool pressed = press_disconnect(argv[2]);
+    std::printf("camera_probe: Disconnect on %s: %s\n", argv[2], pressed ? "pressed" : "FAILED");
+    return pressed ? 0 : 1;
+  }
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--device")
