@@ -214,7 +214,7 @@ int main() {
     camera::FrameRing head(3, 32, 24);
     EpisodeSampler sampler(recorder, 50.0, 0, {{&head, 50'000'000}});  // 1.5 periods, as BridgeRecording
     recording::EpisodeLayout layout;
-    layout.joint_names = recorded_channel_names();
+    layout.joint_names = recording::robot_channel_names();
     layout.leader_channel_count = kRecordedLeaderChannels;
     layout.cameras = {{"head", 24, 32}};
     recorder.start_episode(layout);
