@@ -119,25 +119,26 @@ EpisodeResult run_episode(const SimTeleopOptions& o, const bridge::BridgeConfig&
   session.start_measuring();
   EpisodeResult r;
   const int ms_per_sample = static_cast<int>(std::lround(1000.0 / o.rate_Hz));
-  std::array<double, SimFollowerRobot::kChannels> qpos{}, qvel{}, effort{}, action{}, raw{};
+  std::array<double, SimFollowerRobot::kChannels> qpos{}, qvel{}, effort{};
+  // One sample of the session as it is now: a slot the recorder has free (none: counted as dropped by the
+  // recorder, as a slow disk would; the episode takes the next one).
+  auto record_sample = [&] {
+    recording::RecordingSample* s = recorder->try_acquire();
+    if (s == nullptr) return;
+    s->timestamp_ns = session.now_ns();
+    session.measure_follower(s->qpos, s->qvel, s->effort);
+    session.action(s->action, s->action_raw);
+    session.leader_positions(s->leader_qpos);
+    for (std::size_t cam = 0; cam < renderers.size(); ++cam)
+      renderers[cam]->render(session.robot().plant().data(), layout.cameras[cam].name, s->images[cam]);
+    recorder->commit(s);
+  };
   for (int k = 0; k < o.episode_steps; ++k) {
     session.step_ms(ms_per_sample);
     session.measure_follower(qpos, qvel, effort);
     r.trajectory.append((k + 1) / o.rate_Hz, std::span<const double>(qpos.data(), 18));
     if (recorder == nullptr) continue;
-    recording::RecordingSample* s = recorder->try_acquire();
-    if (s == nullptr) continue;  // counted by the recorder (a slow disk); the episode takes the next one
-    s->timestamp_ns = session.now_ns();
-    std::copy(qpos.begin(), qpos.end(), s->qpos.begin());
-    std::copy(qvel.begin(), qvel.end(), s->qvel.begin());
-    std::copy(effort.begin(), effort.end(), s->effort.begin());
-    session.action(action, raw);
-    std::copy(action.begin(), action.end(), s->action.begin());
-    std::copy(raw.begin(), raw.end(), s->action_raw.begin());
-    session.leader_positions(s->leader_qpos);
-    for (std::size_t cam = 0; cam < renderers.size(); ++cam)
-      renderers[cam]->render(session.robot().plant().data(), layout.cameras[cam].name, s->images[cam]);
-    recorder->commit(s);
+    record_sample();
   }
   r.figures = session.figures();
   r.virtual_s = r.figures.seconds;
@@ -146,15 +147,7 @@ EpisodeResult run_episode(const SimTeleopOptions& o, const bridge::BridgeConfig&
     // Samples dropped by a slow writer leave the episode short: record on until it has all of them.
     while (!recorder->episode_has_all_samples()) {
       session.step_ms(ms_per_sample);
-      recording::RecordingSample* s = recorder->try_acquire();
-      if (s == nullptr) continue;
-      s->timestamp_ns = session.now_ns();
-      session.measure_follower(s->qpos, s->qvel, s->effort);
-      session.action(s->action, s->action_raw);
-      session.leader_positions(s->leader_qpos);
-      for (std::size_t cam = 0; cam < renderers.size(); ++cam)
-        renderers[cam]->render(session.robot().plant().data(), layout.cameras[cam].name, s->images[cam]);
-      recorder->commit(s);
+      record_sample();
     }
     const recording::SaveResult saved =
         recorder->save_episode(figure_list(r.figures, r.virtual_s / r.wall_s));
