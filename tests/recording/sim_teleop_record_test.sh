@@ -24,7 +24,7 @@ b = h5py.File('$tmp/again/episode_0.hdf5')['/observations/qpos'][()]
 print('identical' if np.array_equal(a, b) else 'differ')"
 check bad-rate 2 'divide 1000' -- "$AIREC" sim teleop --rate-hz 30
 check bad-steps 2 'episode-steps must be' -- "$AIREC" sim teleop --episode-steps 0
-check bad-size 2 'image-size is HxW' -- "$AIREC" sim teleop --image-size 1000x10
+check bad-size 2 "--image-size '1000x10': HxW in pixels, 16x16 .. 480x640" -- "$AIREC" sim teleop --image-size 1000x10
 check bad-config 2 'sim.toml|No such|cannot' -- "$AIREC" sim teleop --config /nonexistent/sim.toml
 check wrong-follower 1 'needs \[follower\] kind = "dynamixel"' -- "$AIREC" sim teleop --config "$here/../../config/bridge.toml" \
   --episodes 1 --episode-steps 1

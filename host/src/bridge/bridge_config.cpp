@@ -79,8 +79,8 @@ constexpr KeySchema kGripperKeys[] = {
 constexpr KeySchema kActuatorKeys[] = {{"name"}, {"joint"}, {"sign"}, {"offset_rad"}, {"dynamixel_id"}};
 constexpr KeySchema kSafetyKeys[] = {
     {"engage_speed_rad_s"}, {"engaged_tolerance_rad"}, {"stale_timeout_ms"}, {"follower_state_timeout_ms"}};
-constexpr KeySchema kDynamixelKeys[] = {{"device"},          {"baud"},           {"bus_watchdog_ms"},
-                                        {"position_p_gain"}, {"position_i_gain"}, {"position_d_gain"}};
+constexpr KeySchema kDynamixelKeys[] = {
+    {"device"}, {"baud"}, {"bus_watchdog_ms"}, {"position_p_gain"}, {"position_i_gain"}, {"position_d_gain"}};
 constexpr KeySchema kArmKeys[] = {
     {"enabled"},
     {"joint", Shape::kTableArray, kJointKeys},
@@ -545,9 +545,9 @@ void read_dynamixel(const Section& s, const ArmContext& ctx, ArmBridgeConfig& ar
     s.fail("bus_watchdog_ms", std::to_string(watchdog) + " ms is under two periods (" +
                                   num(2e3 * ctx.period_s) + " ms): the servos would stop between ticks");
   d.bus_watchdog_ms = static_cast<int>(watchdog);
-  for (auto [key, gain] : {std::pair{"position_p_gain", &d.position_p_gain},
-                           std::pair{"position_i_gain", &d.position_i_gain},
-                           std::pair{"position_d_gain", &d.position_d_gain}}) {
+  for (auto [key, gain] :
+       {std::pair{"position_p_gain", &d.position_p_gain}, std::pair{"position_i_gain", &d.position_i_gain},
+        std::pair{"position_d_gain", &d.position_d_gain}}) {
     const std::int64_t g = s.integer(key, *gain);
     if (g != -1 && (g < 0 || g > 16383))
       s.fail(key, std::to_string(g) + " is not a gain register value 0..16383 (or -1: the servo's default)");

@@ -7,13 +7,15 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <iterator>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "airec/sim/camera_renderer.hpp"
 #include "airec/sim/posture_metrics.hpp"
+#include "bridge/bridge_recording.hpp"
+#include "bridge/bridge_replay.hpp"
 #include "recording/episode_layout.hpp"
 #include "recording/episode_recorder.hpp"
 #include "sim/teleop_session.hpp"
@@ -46,21 +48,13 @@ std::vector<std::pair<double, double>> trigger_schedule(double duration_s) {
   return {{0.0, 0.0}, {0.3 * t, 0.0}, {0.42 * t, 0.5}, {0.8 * t, 0.5}, {0.92 * t, 0.0}};
 }
 
-bool parse_image_size(const std::string& text, sim::ImageSize& size) {
-  int h = 0, w = 0;
-  char x = 0;
-  std::istringstream in(text);
-  if (!(in >> h >> x >> w) || x != 'x' || !in.eof() || h < 16 || w < 16 || h > 480 || w > 640) return false;
-  size = {h, w};
-  return true;
-}
-
-std::string file_hash(const std::string& path) {
+// The configuration's identity as the bridge records it (bridge::config_identity of the file's bytes).
+std::string config_hash(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   char text[17];
-  std::snprintf(text, sizeof text, "%016zx", std::hash<std::string>{}(s.str()));
+  std::snprintf(text, sizeof text, "%016llx",
+                static_cast<unsigned long long>(bridge::config_identity(bytes)));
   return text;
 }
 
@@ -227,8 +221,9 @@ int run_sim_teleop(const SimTeleopOptions& o) {
     return 2;
   }
   sim::ImageSize size;
-  if (!parse_image_size(o.image_size, size)) {
-    std::cerr << "airec sim teleop: --image-size is HxW, 16x16 .. 480x640 (e.g. 240x320)\n";
+  if (const std::string why = bridge::parse_image_size(o.image_size, size.height_px, size.width_px);
+      !why.empty()) {
+    std::cerr << "airec sim teleop: " << why << "\n";
     return 2;
   }
   bridge::BridgeConfig config;
@@ -252,7 +247,7 @@ int run_sim_teleop(const SimTeleopOptions& o) {
   layout.sim = true;
   layout.attributes.task = o.task;
   layout.attributes.calibration_id = "sim: models/leader_arm*.urdf nominal";
-  layout.attributes.config_hash = file_hash(o.config_path);
+  layout.attributes.config_hash = config_hash(o.config_path);
 
   std::vector<std::pair<bool, std::vector<sim::JointTrajectory>>> trajectories;
   std::vector<std::string> datasets;

@@ -15,7 +15,6 @@ namespace {
 constexpr std::array<link::Arm, 2> kArms = {link::Arm::kLeft, link::Arm::kRight};
 constexpr int kArmChannels = SimFollowerRobot::kArmChannels;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kClipTolerance_rad = 0.01;
 
 // The follower's pose is read (and its FollowerState sent) every this many commands: 20 Hz at 1 kHz, well
 // inside the follower_state_timeout of the configuration, and one read of 10 servos at 4 Mbit/s (~1.6 ms
@@ -63,8 +62,8 @@ TeleopSession::TeleopSession(const bridge::BridgeConfig& config, const TeleopOpt
     lo.host_bus = &leader_bus_;
     lo.fault_seed = 10 + a;
     leaders_[a] = std::make_unique<LeaderSession>(lo);
-    leader_received_[a].fill(kNaN);
-    raw_target_[a].fill(kNaN);
+    if (leader_maps_[a].configure(config_.arms[a].mapping) != core::Status::kOk)
+      throw std::runtime_error("the arm's joint map of the configuration was refused");
   }
   robot_.hold_body();
   for (const link::Arm arm : kArms) {
@@ -107,7 +106,8 @@ void TeleopSession::step_ms(int ms) {
 void TeleopSession::run_bridge_until(std::uint64_t t_ns) {
   bridge_now_ns_ = t_ns;
   // Leader-bus frames that have ended on the wire by t_ns, in the bus's order (= time order).
-  std::vector<hal::ReceivedCanFrame> frames;
+  std::vector<hal::ReceivedCanFrame>& frames = frame_scratch_;
+  frames.clear();
   hal::ReceivedCanFrame rx;
   while (bridge_port_.receive(rx)) frames.push_back(rx);
   std::size_t next_frame = 0;
@@ -161,29 +161,7 @@ void TeleopSession::dispatch(const bridge::OutputFrame& out, std::uint64_t t_ns,
       bridge_now_ns_ = saved;
       return;
     }
-    case bridge::Bus::kLogOnly:
-      for (const link::Arm arm : kArms) {
-        link::RawTargetRecord record;
-        if (link::decode(arm, out.frame, record) != link::LinkStatus::kOk) continue;
-        auto& raw = raw_target_[static_cast<std::size_t>(arm)];
-        // A clipped command: the safety stage sent something else than the raw target by more than the
-        // engaged tolerance (any smaller difference is its acceleration limit smoothing the leader's encoder
-        // steps: one tick, 1.5 mrad, in 1 ms is 1500 rad/s^2).
-        const link::FollowerCommand& sent = pipeline_.last_command(arm);
-        if (sent.sequence == record.sequence)
-          for (int c = 0; c < record.channel_count && c < sent.channel_count; ++c) {
-            const double r = static_cast<double>(record.raw_rad[static_cast<std::size_t>(c)]);
-            if (std::isfinite(r) &&
-                std::abs(sent.target_rad[static_cast<std::size_t>(c)] - r) > kClipTolerance_rad) {
-              ++clipped_commands_;
-              break;
-            }
-          }
-        for (int c = 0; c < kArmChannels; ++c)
-          raw[static_cast<std::size_t>(c)] =
-              c < record.channel_count ? static_cast<double>(record.raw_rad[static_cast<std::size_t>(c)])
-                                       : kNaN;
-      }
+    case bridge::Bus::kLogOnly:  // the raw targets: the pipeline keeps the last (action())
       return;
     case bridge::Bus::kFollower:
       break;
@@ -213,7 +191,6 @@ void TeleopSession::note_leader_state(const hal::CanFrame& frame, std::uint64_t&
     link::LeaderState s;
     if (link::decode(arm, frame, s) != link::LinkStatus::kOk) continue;
     const auto a = static_cast<std::size_t>(arm);
-    for (std::size_t j = 0; j < kLeaderChannels; ++j) leader_received_[a][j] = static_cast<double>(s.position_rad[j]);
     auto& stamps = tick_stamps_[a];
     while (!stamps.empty() && stamps.front().end_us != s.leader_time_us) stamps.pop_front();
     if (!stamps.empty()) {
@@ -224,30 +201,24 @@ void TeleopSession::note_leader_state(const hal::CanFrame& frame, std::uint64_t&
   }
 }
 
-double TeleopSession::mapped_leader(std::size_t arm, int channel) const {
-  const LeaderSession& leader = *leaders_[arm];
-  const core::JointMapConfig<double>& m = config_.arms[arm].mapping;
-  if (channel < 8) {
-    const auto& e = m.joints[static_cast<std::size_t>(channel)];
-    const double q = leader.joint_positions_rad()[static_cast<std::size_t>(channel)];
-    return std::clamp(e.sign * (q - e.leader_offset_rad) * e.scale + e.follower_offset_rad,
-                      e.follower_lower_rad, e.follower_upper_rad);
-  }
-  const auto& g = m.gripper;
-  const double u = (leader.trigger_position_rad() - g.leader_open) / (g.leader_closed - g.leader_open);
-  return g.follower_open + std::clamp(u, 0.0, 1.0) * (g.follower_closed - g.follower_open);
-}
-
 void TeleopSession::measure_tracking() {
   std::array<double, SimFollowerRobot::kChannels> q{}, dq{}, tau{};
   robot_.measure(q, dq, tau);
-  for (std::size_t a = 0; a < 2; ++a)
+  for (std::size_t a = 0; a < 2; ++a) {
+    // The leader's true joints through the configuration's own map (core::JointMap, as the pipeline maps).
+    const std::array<double, 8> leader_rad = leaders_[a]->joint_positions_rad();
+    core::JointVec<double> leader = core::JointVec<double>::Zero();
+    for (int j = 0; j < 8; ++j) leader[j] = leader_rad[static_cast<std::size_t>(j)];
+    core::FollowerTargets<double> mapped;
+    leader_maps_[a].map(leader, leaders_[a]->trigger_position_rad(), mapped);
     for (int c = 0; c < kArmChannels; ++c) {
       const std::size_t i = a * kArmChannels + static_cast<std::size_t>(c);
-      const double e = std::abs(q[i] - mapped_leader(a, c));
+      const double target = c < kArmChannels - 1 ? mapped.joint_rad[c] : mapped.gripper;
+      const double e = std::abs(q[i] - target);
       tracking_sq_sum_[i] += e * e;
       tracking_max_[i] = std::max(tracking_max_[i], e);
     }
+  }
   ++tracking_samples_;
 }
 
@@ -256,7 +227,6 @@ TeleopSession::Counts TeleopSession::counts_now() const {
   const bridge::PipelineStats& stats = pipeline_.stats();
   c.dropped = bridge_port_.counters().rx_dropped + stats.output_overflows;
   c.estops = stats.estops;
-  c.clipped = clipped_commands_;
   for (const link::Arm arm : kArms) {
     const auto a = static_cast<std::size_t>(arm);
     c.overruns += leaders_[a]->app().loop_statistics().overruns;
@@ -265,6 +235,7 @@ TeleopSession::Counts TeleopSession::counts_now() const {
     c.refused += pipeline_.validator_counters(arm).refused;
     const bridge::SafetyCounters& s = pipeline_.safety_counters(arm);
     c.stale += s.stale_events;
+    c.clipped += stats.arms[a].clipped_commands;
     c.estops += stats.arms[a].leader_estop_states;
   }
   return c;
@@ -355,10 +326,12 @@ void TeleopSession::action(std::span<double> safe, std::span<double> raw) const 
   for (const link::Arm arm : kArms) {
     const auto a = static_cast<std::size_t>(arm);
     const link::FollowerCommand& c = pipeline_.last_command(arm);
+    const link::RawTargetRecord* r = pipeline_.last_raw_targets(arm);
     for (int k = 0; k < kArmChannels; ++k) {
-      const std::size_t i = a * kArmChannels + static_cast<std::size_t>(k);
-      safe[i] = k < c.channel_count ? c.target_rad[static_cast<std::size_t>(k)] : kNaN;
-      raw[i] = raw_target_[a][static_cast<std::size_t>(k)];
+      const auto kk = static_cast<std::size_t>(k);
+      const std::size_t i = a * kArmChannels + kk;
+      safe[i] = k < c.channel_count ? c.target_rad[kk] : kNaN;
+      raw[i] = r != nullptr && k < r->channel_count ? static_cast<double>(r->raw_rad[kk]) : kNaN;
     }
   }
   for (std::size_t i = 0; i < 3; ++i) safe[2 * kArmChannels + i] = raw[2 * kArmChannels + i] = body_hold_[i];
@@ -367,8 +340,12 @@ void TeleopSession::action(std::span<double> safe, std::span<double> raw) const 
 void TeleopSession::leader_positions(std::span<double> q) const {
   if (q.size() != 2 * kLeaderChannels)
     throw std::invalid_argument("TeleopSession::leader_positions: 18 values");
-  for (std::size_t a = 0; a < 2; ++a)
-    for (std::size_t j = 0; j < kLeaderChannels; ++j) q[a * kLeaderChannels + j] = leader_received_[a][j];
+  for (const link::Arm arm : kArms) {
+    const auto a = static_cast<std::size_t>(arm);
+    const link::LeaderState* s = pipeline_.last_leader_state(arm);
+    for (std::size_t j = 0; j < kLeaderChannels; ++j)
+      q[a * kLeaderChannels + j] = s != nullptr ? static_cast<double>(s->position_rad[j]) : kNaN;
+  }
 }
 
 }  // namespace airec::host

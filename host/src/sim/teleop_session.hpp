@@ -30,6 +30,7 @@
 #include <string>
 #include <vector>
 
+#include "airec/core/joint_map.hpp"
 #include "airec/sim/can_bus.hpp"
 #include "airec/sim/operator.hpp"
 #include "airec/sim/virtual_clock.hpp"
@@ -60,7 +61,8 @@ struct TeleopFigures {
   std::uint64_t leader_overruns = 0;  // leader periods that took longer than 1 ms
   std::uint64_t dropped_frames = 0;   // CAN frames lost in a full receive ring, undecodable, or not written
   std::uint64_t refused_states = 0;   // leader states the bridge's validator refused
-  // Commands the safety stage changed by more than 0.01 rad on a channel (limits, velocity, acceleration).
+  // Engaged commands the safety stage held off a raw target by more than the engaged tolerance (0.01 rad in
+  // config/sim.toml; limits, velocity, acceleration): the pipeline's ArmPipelineStats::clipped_commands.
   std::uint64_t clipped_commands = 0;
   std::uint64_t stale_holds = 0;
   std::uint64_t estops = 0;
@@ -128,7 +130,6 @@ class TeleopSession {
   void take_follower_states();
   void note_leader_state(const hal::CanFrame& frame, std::uint64_t& sample_ns);
   void measure_tracking();
-  double mapped_leader(std::size_t arm, int channel) const;
 
   bridge::BridgeConfig config_;
   TeleopOptions options_;
@@ -147,10 +148,9 @@ class TeleopSession {
   std::array<std::deque<TickStamp>, 2> tick_stamps_;
   std::vector<PendingFollowerState> pending_states_;
   std::vector<bridge::OutputFrame> output_scratch_;
-  std::array<std::array<double, link::kFollowerChannels>, 2> raw_target_{};
-  std::array<std::array<double, kLeaderChannels>, 2> leader_received_{};
+  std::array<core::JointMap<double>, 2> leader_maps_{};  // the configuration's, for the tracking error
+  std::vector<hal::ReceivedCanFrame> frame_scratch_;     // run_bridge_until's, kept between calls
   std::array<double, 3> body_hold_{};
-  std::uint64_t clipped_commands_ = 0;
 
   // The measuring window.
   bool measuring_ = false;
