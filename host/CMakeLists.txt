@@ -3,6 +3,8 @@
 find_package(urdfdom REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)  # Debian's libtomlplusplus-dev (3.x, shared library)
+# The gravity calibration's fit and neutral-posture solver (host/src/calibration): Debian's libceres-dev (2.1).
+find_package(Ceres REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)  # Debian's libhdf5-dev (1.10, serial, thread-safe): the recorder
 # host/src/camera decodes the UVC cameras' MJPEG with libjpeg-turbo's TurboJPEG API (Debian's libturbojpeg0-dev).
 find_package(PkgConfig REQUIRED)
@@ -20,6 +22,7 @@ add_library(airec_host STATIC
   src/sim/servo_pty.cpp
   src/calibration/calibration_blob_io.cpp
   src/calibration/joint_calibration.cpp
+  src/calibration/gravity_samples.cpp
   src/bridge/safety_filter.cpp
   src/bridge/leader_validator.cpp
   src/bridge/can_channel.cpp
@@ -65,6 +68,7 @@ target_link_libraries(airec_host PUBLIC airec_sim_hal)
 target_include_directories(airec_host SYSTEM PUBLIC ${urdfdom_INCLUDE_DIRS})
 # host/src/recording writes the episodes with HDF5's C API.
 target_link_libraries(airec_host PUBLIC hdf5::hdf5)
+target_link_libraries(airec_host PUBLIC Ceres::ceres)
 target_link_libraries(airec_host PUBLIC PkgConfig::TURBOJPEG)
 # host/src/sim/servo_pty.cpp: openpty.
 target_link_libraries(airec_host PRIVATE util)

@@ -9,6 +9,9 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   # core, host tools and tests
   libeigen3-dev liburdfdom-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
+  # the offline gravity calibration (`airec calib fit`, `calib neutral`): Ceres Solver's bounded, robust least
+  # squares and its covariance
+  libceres-dev
   # independent gravity references used only by tests; MuJoCo is also the simulator's physics
   liborocos-kdl-dev libmujoco-dev
   # MuJoCo renders the simulated cameras offscreen through OSMesa (sim_hal/src/camera_renderer.cpp)
