@@ -100,7 +100,30 @@ MujocoArmPlant::MujocoArmPlant(const MujocoPlantConfig& config) {
   data_.reset(mj_makeData(m));
   scratch_.reset(mj_makeData(m));
   if (!data_ || !scratch_) refuse("MuJoCo could not allocate mjData");
+  if (config.mass_perturbation.seed != 0) perturb_masses(config.mass_perturbation);
   reset();
+}
+
+void MujocoArmPlant::perturb_masses(const MassPerturbation& p) {
+  mjModel* m = model_.get();
+  std::uint64_t state = p.seed * 0x9E3779B97F4A7C15ull;
+  auto uniform = [&state] {  // splitmix64 -> [-1, 1]
+    state += 0x9E3779B97F4A7C15ull;
+    std::uint64_t z = state;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    return static_cast<double>(z >> 11) * 0x1.0p-52 - 1.0;
+  };
+  for (int b = 1; b < m->nbody; ++b) {  // body 0 is the world
+    if (m->body_mass[b] <= 0.0) continue;
+    m->body_mass[b] *= 1.0 + p.max_fraction * uniform();
+    double* c = m->body_ipos + 3 * b;
+    const double scale = std::max(std::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]), p.min_length_m);
+    for (int k = 0; k < 3; ++k) c[k] += p.max_fraction * uniform() * scale;
+  }
+  // Subtree masses and the other derived constants follow the new masses.
+  mj_setConst(m, data_.get());
 }
 
 MujocoArmPlant::~MujocoArmPlant() = default;

@@ -74,6 +74,7 @@ std::uint32_t baud_rate_bps(std::uint8_t baud_rate_register) {
 }
 
 SimServo::SimServo(const SimServoConfig& config) : model_(config.model), config_(config) {
+  noise_state_ = config.noise_seed * 0x9E3779B97F4A7C15ull + 1u;
   const bool xm540 = model_ == ServoModel::kXm540W150;
   const auto current_limit_max = static_cast<std::int64_t>(actuator_spec(model_).current_limit_lsb);
   items_ = {
@@ -236,6 +237,7 @@ void SimServo::load_ram_defaults() {
   integral_tick_ms_ = 0.0;
   have_previous_error_ = false;
   current_lsb_ = 0;
+  reported_current_lsb_ = 0;
   torque_Nm_ = 0.0;
   overload_running_ = false;
 }
@@ -365,6 +367,7 @@ void SimServo::commit(std::uint64_t now_ns) {
   }
   if (!torque_enabled()) {
     current_lsb_ = 0;
+    reported_current_lsb_ = 0;
     torque_Nm_ = 0.0;
   }
   if (written_[xm::kBusWatchdog.address] && table_[xm::kBusWatchdog.address] == 0) watchdog_expired_ = false;
@@ -709,7 +712,7 @@ void SimServo::refresh_present(std::uint64_t now_ns) {
       static_cast<std::int32_t>(std::lround(rpm / static_cast<double>(xm::kVelocityPerLsb_rpm)));
   store(xm::kPresentPosition.address, 4, static_cast<std::uint32_t>(present_position_ticks()));
   store(xm::kPresentVelocity.address, 4, static_cast<std::uint32_t>(velocity_lsb));
-  store(xm::kPresentCurrent.address, 2, static_cast<std::uint32_t>(current_lsb_) & 0xFFFFu);
+  store(xm::kPresentCurrent.address, 2, static_cast<std::uint32_t>(reported_current_lsb_) & 0xFFFFu);
   store(xm::kRealtimeTick.address, 2, static_cast<std::uint32_t>((now_ns / 1'000'000u) % 32768u));
   const auto moving_threshold = static_cast<std::int32_t>(register_value(xm::Field{24, 4}));
   table_[xm::kMoving.address] = std::abs(velocity_lsb) > moving_threshold ? 1 : 0;
@@ -736,6 +739,7 @@ void SimServo::shut_down(std::uint8_t error_bit) {
   table_[xm::kHardwareErrorStatus.address] |= error_bit;
   table_[xm::kTorqueEnable.address] = 0;
   current_lsb_ = 0;
+  reported_current_lsb_ = 0;
   torque_Nm_ = 0.0;
 }
 
@@ -799,7 +803,25 @@ void SimServo::control_step(std::uint64_t step_start_ns, double dt_s, MotorPort&
     overload_running_ = false;
   }
   port.torque_command_Nm = torque_Nm_;
-  store(xm::kPresentCurrent.address, 2, static_cast<std::uint32_t>(current_lsb_) & 0xFFFFu);
+  reported_current_lsb_ = current_lsb_;
+  if (config_.current_noise_std_lsb > 0.0)
+    reported_current_lsb_ += static_cast<std::int32_t>(std::lround(config_.current_noise_std_lsb * next_gaussian()));
+  store(xm::kPresentCurrent.address, 2, static_cast<std::uint32_t>(reported_current_lsb_) & 0xFFFFu);
+}
+
+// A standard normal draw (Box-Muller over splitmix64): deterministic per servo, no allocation.
+double SimServo::next_gaussian() {
+  auto next_unit = [this] {
+    noise_state_ += 0x9E3779B97F4A7C15ull;
+    std::uint64_t z = noise_state_;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    return (static_cast<double>(z >> 11) + 0.5) * 0x1.0p-53;  // in (0, 1)
+  };
+  const double u1 = next_unit();
+  const double u2 = next_unit();
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
 }
 
 }  // namespace airec::sim

@@ -80,6 +80,7 @@ class ServoChain::HandHeldPlant final : public sim::ArmPlant {
   }
   void release() { held_.clear(); }
   bool held() const { return !held_.empty(); }
+  const sim::MujocoArmPlant* arm() const { return arm_.get(); }
 
  private:
   void pin(std::span<const double> joint_rad) {
@@ -169,6 +170,7 @@ ServoChain::ServoChain(const ServoChainOptions& o) : names_(chain_actuator_names
     c.mjcf_path = std::string(AIREC_MODELS_DIR) +
                   (o.arm == ServoChainArm::kLeader ? "/leader_arm.xml" : "/follower_arm.xml");
     c.actuator_names = names_;
+    c.mass_perturbation = o.mass_perturbation;
     plant_ = std::make_unique<HandHeldPlant>(std::make_unique<sim::MujocoArmPlant>(c));
   }
   world_ = std::make_unique<sim::World>(*plant_);
@@ -179,6 +181,8 @@ ServoChain::ServoChain(const ServoChainOptions& o) : names_(chain_actuator_names
   bus.silent_servo = sim::SilentServoPolicy::kStopAtSilentServo;
   bus_ = std::make_unique<sim::SimServoBus>(*world_, bus);
   for (std::size_t i = 0; i < configs.size(); ++i) {
+    configs[i].current_noise_std_lsb = o.current_noise_std_lsb;
+    configs[i].noise_seed = (o.mass_perturbation.seed + 1) * 1000 + i;
     servos_.push_back(std::make_unique<sim::SimServo>(configs[i]));
     if (!world_->attach(*servos_.back(), ports_[i]))
       throw std::invalid_argument("cannot attach servo " + std::to_string(i));
@@ -244,6 +248,10 @@ std::uint64_t ServoChain::exchange(std::span<const std::uint8_t> request, std::v
   const std::size_t got = bus_->receive(std::span(answer).subspan(start), world_->now_ns() + 1'000'000'000);
   answer.resize(start + got);
   return world_->now_ns();
+}
+
+const sim::MujocoArmPlant* ServoChain::arm_plant() const {
+  return plant_->arm();
 }
 
 }  // namespace airec::host

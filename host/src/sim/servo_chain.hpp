@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "airec/sim/arm_plant.hpp"
+#include "airec/sim/mujoco_plant.hpp"
 #include "airec/sim/servo.hpp"
 #include "airec/sim/servo_bus.hpp"
 #include "airec/sim/world.hpp"
@@ -46,6 +47,11 @@ struct ServoChainOptions {
   // rate (repeated IDs and mixed rates allowed: that is what a bench of new servos is), Operating Mode 3.
   // With no arm, one free shaft per actuator index used (at least one per servo).
   std::vector<BenchServo> bench;
+  // The arm as built (sim::MassPerturbation; seed 0: as drawn) and the Present Current reading's noise
+  // (sim::SimServoConfig::current_noise_std_lsb, each servo its own stream): the gravity calibration's
+  // simulated arm (docs/calibration.md).
+  sim::MassPerturbation mass_perturbation{};
+  double current_noise_std_lsb = 0.0;
 };
 
 // What the options mean for an arm: its actuators' names and the robot's servo models, in port order.
@@ -98,6 +104,9 @@ class ServoChain {
   void hold_pose(std::span<const double> joint_rad);
   void release_pose();
   bool pose_held() const;
+  // The MuJoCo arm (the truth the tests compare with: its gravity_torque_Nm() at the present posture, with
+  // the perturbed masses); nullptr for free servos.
+  const sim::MujocoArmPlant* arm_plant() const;
 
  private:
   class HandHeldPlant;

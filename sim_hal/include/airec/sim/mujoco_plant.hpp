@@ -5,6 +5,7 @@
 // MJCF's (frictionloss, damping, armature). Host only; see docs/operator.md and docs/models.md.
 #pragma once
 
+#include <cstdint>
 #include <initializer_list>
 #include <memory>
 #include <span>
@@ -46,8 +47,20 @@ class PlantLoadError : public std::runtime_error {
 // The leader arm's actuators in the order of ArmPlant::motors() (arm_plant.hpp).
 std::vector<std::string> leader_actuator_names();
 
+// The arm as built rather than as drawn: every body's mass and centre of mass moved off the MJCF's (and so the
+// URDF's) values, the way printed parts, cables and screws move a real arm's. Per body, with u uniform in
+// [-1, 1] drawn from the seed: mass * (1 + max_fraction u), and each centre-of-mass coordinate
+// + max_fraction u' max(|c|, min_length_m) (a centre on an axis moves off it). Inertias are kept (statics do
+// not need them). The gravity calibration's simulated arm (docs/calibration.md).
+struct MassPerturbation {
+  std::uint64_t seed = 0;  // 0: the model as written
+  double max_fraction = 0.3;
+  double min_length_m = 0.02;
+};
+
 struct MujocoPlantConfig {
   std::string mjcf_path = std::string(AIREC_MODELS_DIR) + "/leader_arm.xml";
+  MassPerturbation mass_perturbation{};
   std::vector<std::string> actuator_names = leader_actuator_names();  // one port per name, in this order
   std::string end_effector_site = "ee_site";
 };
@@ -143,6 +156,7 @@ class MujocoArmPlant final : public ArmPlant {
   };
 
   void refresh_derived_state();  // kinematics for the accessors, then the ports
+  void perturb_masses(const MassPerturbation& perturbation);
   void update_ports();
 
   std::unique_ptr<mjModel_, ModelDeleter> model_;

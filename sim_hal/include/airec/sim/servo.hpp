@@ -64,6 +64,12 @@ struct SimServoConfig {
   // Constant readings: the supply and the temperature are not simulated.
   std::uint16_t input_voltage_dV = 120;  // 12.0 V, the e-manual's recommended supply
   std::uint8_t temperature_degC = 32;
+  // Noise on the Present Current reading only (the motor's current, and so its torque, stay exact): a
+  // Gaussian of this standard deviation in LSB (2.69 mA), drawn afresh each physics step from noise_seed, then
+  // rounded. 0: none. A real XM430's reading scatters by a few LSB at rest (the gravity calibration's noise
+  // floor, docs/calibration.md).
+  double current_noise_std_lsb = 0.0;
+  std::uint64_t noise_seed = 1;
   // How the servo is mounted on the joint it drives (the physical side; Drive Mode's reverse bit applies on
   // top). mount_zero_ticks: the servo's multi-turn encoder count when the joint is at 0 rad (2048 + 3 * 4096
   // for a servo several turns off, 1234 for a horn mounted off-centre). mount_direction -1: the servo counts
@@ -153,7 +159,7 @@ class SimServo {
   bool torque_enabled() const { return table_[dxl::xm::kTorqueEnable.address] != 0; }
   std::uint8_t hardware_error_status() const { return table_[dxl::xm::kHardwareErrorStatus.address]; }
   bool bus_watchdog_expired() const { return watchdog_expired_; }
-  std::int32_t present_current_lsb() const { return current_lsb_; }
+  std::int32_t present_current_lsb() const { return current_lsb_; }  // the motor's, without the reading noise
   double output_torque_Nm() const { return torque_Nm_; }
   const SimServoStats& stats() const { return stats_; }
   const dxl::Receiver& receiver() const { return receiver_; }
@@ -205,6 +211,7 @@ class SimServo {
   std::int32_t mount_direction() const { return config_.mount_direction < 0 ? -1 : 1; }
   dxl::xm::OperatingMode operating_mode() const;
   void shut_down(std::uint8_t error_bit);
+  double next_gaussian();
   void reboot(std::uint64_t now_ns);
   // The multi-turn count restarts within one turn from the absolute encoder (power-on, Reboot, a change to
   // Position Control Mode, torque on in it).
@@ -242,6 +249,8 @@ class SimServo {
   double previous_error_ticks_ = 0.0;
   bool have_previous_error_ = false;
   std::int32_t current_lsb_ = 0;
+  std::int32_t reported_current_lsb_ = 0;  // current_lsb_ with the reading's noise: Present Current
+  std::uint64_t noise_state_ = 1;
   double torque_Nm_ = 0.0;
   std::uint64_t overload_since_ns_ = 0;
   bool overload_running_ = false;
