@@ -26,3 +26,9 @@ target_link_libraries(airec_camera_bench PRIVATE airec_sim_hal benchmark::benchm
 # The whole robot in simulation against its latency/tracking/overrun targets, and its real-time factor.
 add_executable(airec_sim_teleop_bench sim_teleop_bench.cpp)
 target_link_libraries(airec_sim_teleop_bench PRIVATE airec_sim_teleop airec_warnings)
+
+# The gravity fit at the issue's size: 2 arms x 200 poses x 2 directions (target < 0.5 s; scripts/bench.sh).
+add_executable(airec_calib_bench calib_bench.cpp)
+target_include_directories(airec_calib_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_link_libraries(airec_calib_bench PRIVATE airec_host airec_sim_hal benchmark::benchmark airec_warnings)
+target_compile_definitions(airec_calib_bench PRIVATE AIREC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")

@@ -95,6 +95,7 @@ add_executable(airec
   src/cli/sim_teleop_command.cpp
   src/cli/calib_command.cpp
   src/cli/calib_joints_command.cpp
+  src/cli/calib_fit_command.cpp
   src/cli/bridge_command.cpp
   src/cli/dataset_command.cpp
   src/cli/camera_command.cpp

@@ -13,6 +13,8 @@ echo "== bridge (pipeline cost per frame: Google Benchmark, 5 repetitions; then 
 "$build/bench/airec_bridge_bench" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true || status=1
 echo "== camera rendering: the follower robot's head and wrist cameras, OSMesa (Google Benchmark, 5 repetitions)"
 "$build/bench/airec_camera_bench" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true || status=1
+echo "== gravity calibration fit: 2 arms x 200 poses x 2 directions, Ceres (Google Benchmark, 5 repetitions; target < 0.5 s)"
+"$build/bench/airec_calib_bench" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true || status=1
 echo "== recorder: 10 s at 50 Hz, three 480x640 cameras, to this machine's disk (target: 0 dropped samples)"
 "$build/bench/airec_recorder_bench" 10 || status=1
 echo "== the whole robot in simulation: latency, tracking, overruns in virtual time; real-time factor (targets: p99 <= 2 ms)"

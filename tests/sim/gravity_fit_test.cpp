@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "airec/sim/mujoco_plant.hpp"
 #include "calibration/gravity_fit.hpp"
 #include "model/urdf_arm_loader.hpp"
+#include "synthetic_gravity_samples.hpp"
 
 namespace airec::host {
 namespace {
@@ -20,46 +20,18 @@ constexpr double kNoise_Nm = 0.01;
 constexpr double kFriction_Nm = 0.08;  // models/leader_arm.xml's frictionloss
 
 UrdfArm leader_arm() {
-  const UrdfLoadResult r = load_urdf_arm_file(std::string(AIREC_MODELS_DIR) + "/leader_arm.urdf");
-  if (!r.ok) throw std::runtime_error(r.error);
-  return r.arm;
+  return testing::load_test_arm(std::string(AIREC_MODELS_DIR) + "/leader_arm.urdf");
 }
 
 // `poses` postures, each approached from both directions, measured on the built arm of `seed`.
 GravitySampleSet synthetic_samples(const UrdfArm& arm, std::uint64_t seed, int poses, std::uint64_t pose_seed) {
-  sim::MujocoPlantConfig config;
-  config.mass_perturbation.seed = seed;
-  sim::MujocoArmPlant plant(config);
-  std::mt19937_64 rng(pose_seed);
-  std::normal_distribution<double> noise(0.0, kNoise_Nm);
-  const std::size_t n = arm.joint_names.size();
-  std::vector<double> offset_Nm(n);
-  std::mt19937_64 offset_rng(seed);
-  for (double& o : offset_Nm) o = std::uniform_real_distribution<double>(-0.02, 0.02)(offset_rng);
-  GravitySampleSet set;
-  set.joint_names = arm.joint_names;
-  for (int p = 0; p < poses; ++p) {
-    std::vector<double> q(n);
-    std::vector<sim::JointAngle> posture;
-    for (std::size_t j = 0; j < n; ++j) {
-      const auto& spec = arm.model.joints[j];
-      q[j] = std::uniform_real_distribution<double>(spec.lower_rad + 0.15, spec.upper_rad - 0.15)(rng);
-      posture.push_back({arm.joint_names[j], q[j]});
-    }
-    plant.set_posture(posture);
-    const Eigen::VectorXd tau_g = plant.gravity_torque_Nm();
-    for (const int direction : {1, -1}) {
-      GravitySample s;
-      s.pose = p;
-      s.direction = direction;
-      s.q_rad = q;
-      for (std::size_t j = 0; j < n; ++j)
-        s.tau_Nm.push_back(tau_g[plant.dof_of_joint(arm.joint_names[j])] + offset_Nm[j] + direction * kFriction_Nm +
-                           noise(rng));
-      set.samples.push_back(std::move(s));
-    }
-  }
-  return set;
+  testing::SyntheticGravityOptions o;
+  o.perturbation_seed = seed;
+  o.poses = poses;
+  o.pose_seed = pose_seed;
+  o.noise_Nm = kNoise_Nm;
+  o.friction_Nm = kFriction_Nm;
+  return testing::synthetic_gravity_samples(arm, o);
 }
 
 TEST(GravityFit, PredictsHeldOutPosesOfAPerturbedArmWithinTheNoiseFloor) {
