@@ -38,11 +38,22 @@ airec_fuzz_target(slcan_decoder_fuzz line_protocol_fuzz_driver.cpp)
 airec_fuzz_target(candump_line_fuzz line_protocol_fuzz_driver.cpp)
 airec_fuzz_target(bridge_config_fuzz toml_fuzz_driver.cpp)
 airec_fuzz_target(joint_calibration_fuzz toml_fuzz_driver.cpp)
+# The gravity calibration's two readers (docs/calibration.md): under libFuzzer seeded with the samples (read
+# only: -seed_inputs, not a corpus directory libFuzzer would write into); the line-mutating driver serves the
+# CSV as well as the TOML.
+airec_fuzz_target(gravity_calibration_fuzz toml_fuzz_driver.cpp
+                  -seed_inputs=${CMAKE_CURRENT_SOURCE_DIR}/samples/gravity_calibration.toml)
+airec_fuzz_target(gravity_samples_fuzz toml_fuzz_driver.cpp
+                  -seed_inputs=${CMAKE_CURRENT_SOURCE_DIR}/samples/gravity_samples.csv)
 if(NOT AIREC_LIBFUZZER)
   target_compile_definitions(bridge_config_fuzz_driver PRIVATE
                              AIREC_FUZZ_TOML_SAMPLE="${PROJECT_SOURCE_DIR}/config/bridge.toml")
   target_compile_definitions(joint_calibration_fuzz_driver PRIVATE
                              AIREC_FUZZ_TOML_SAMPLE="${CMAKE_CURRENT_SOURCE_DIR}/samples/joint_calibration.toml")
+  target_compile_definitions(gravity_calibration_fuzz_driver PRIVATE
+                             AIREC_FUZZ_TOML_SAMPLE="${CMAKE_CURRENT_SOURCE_DIR}/samples/gravity_calibration.toml")
+  target_compile_definitions(gravity_samples_fuzz_driver PRIVATE
+                             AIREC_FUZZ_TOML_SAMPLE="${CMAKE_CURRENT_SOURCE_DIR}/samples/gravity_samples.csv")
 endif()
 # Structure-aware: its input describes an episode file, built with HDF5's C API, read by `airec dataset`'s
 # checks and EpisodeFileReader (docs/dataset.md, "Fuzzing"). Not raw bytes: those would fuzz libhdf5.
