@@ -24,6 +24,7 @@ add_library(airec_host STATIC
   src/calibration/joint_calibration.cpp
   src/calibration/gravity_samples.cpp
   src/calibration/gravity_calibration.cpp
+  src/calibration/neutral_posture_solver.cpp
   src/bridge/safety_filter.cpp
   src/bridge/leader_validator.cpp
   src/bridge/can_channel.cpp
