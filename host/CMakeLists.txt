@@ -25,6 +25,7 @@ add_library(airec_host STATIC
   src/calibration/gravity_samples.cpp
   src/calibration/gravity_calibration.cpp
   src/calibration/neutral_posture_solver.cpp
+  src/calibration/gravity_calibration_blob.cpp
   src/bridge/safety_filter.cpp
   src/bridge/leader_validator.cpp
   src/bridge/can_channel.cpp
@@ -96,6 +97,7 @@ add_executable(airec
   src/cli/sim_teleop_command.cpp
   src/cli/calib_command.cpp
   src/cli/calib_joints_command.cpp
+  src/cli/calib_neutral_command.cpp
   src/cli/bridge_command.cpp
   src/cli/dataset_command.cpp
   src/cli/camera_command.cpp

@@ -6,14 +6,18 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "airec/core/actuator.hpp"
 #include "calibration/calibration_blob_io.hpp"
+#include "calibration/gravity_calibration.hpp"
+#include "calibration/gravity_calibration_blob.hpp"
 #include "calibration/joint_calibration.hpp"
 #include "cli/calib_joints_command.hpp"
+#include "cli/calib_neutral_command.hpp"
 
 namespace airec::host {
 namespace {
@@ -31,11 +35,14 @@ struct CalibOptions {
   std::int64_t serial = -1;  // -1: the current Unix time
   std::string blob_path;
   std::string joints_path;  // a leader joint calibration (`calib joints`): its servos' IDs, zeros, directions
+  std::string calib_path;   // a gravity calibration (`calib fit`, `calib neutral`): gravity, neutral, L
 };
 
 // The command that reproduces a blob, every option spelled out: the provenance line of a generated header.
 std::string reproducing_command(const CalibOptions& o, std::uint64_t serial) {
-  std::string c = "airec calib blob --urdf " + o.urdf_path + " --neutral " + o.neutral_text;
+  std::string c = "airec calib blob --urdf " + o.urdf_path;
+  if (!o.neutral_text.empty()) c += " --neutral " + o.neutral_text;
+  if (!o.calib_path.empty()) c += " --calib " + o.calib_path;
   if (o.feedforward) c += " --feedforward";
   char alpha[32];
   std::snprintf(alpha, sizeof alpha, "%.9g", o.alpha);
@@ -107,9 +114,37 @@ bool apply_leader_joint_calibration(const std::string& path, core::CalibrationDa
 int run_blob(const CalibOptions& o) {
   CalibrationBlobOptions options;
   std::string error;
-  if (!parse_angles(o.neutral_text, options.neutral_rad, error)) {
+  if (o.neutral_text.empty() && o.calib_path.empty()) {
+    std::cerr << "airec calib blob: --neutral is required (or --calib with a [neutral] table)\n";
+    return 2;
+  }
+  if (!o.neutral_text.empty() && !parse_angles(o.neutral_text, options.neutral_rad, error)) {
     std::cerr << "airec calib blob: " << error << "\n";
     return 2;
+  }
+  // The gravity calibration, if any: checked against the URDF before anything is built from either.
+  UrdfLoadResult loaded = load_urdf_arm_file(o.urdf_path);
+  if (!loaded.ok) {
+    std::cerr << "airec calib blob: " << loaded.error << "\n";
+    return 2;
+  }
+  std::optional<GravityCalibration> gravity_calibration;
+  if (!o.calib_path.empty()) {
+    try {
+      gravity_calibration = load_gravity_calibration(o.calib_path);
+      check_matches_arm(*gravity_calibration, loaded.arm, o.calib_path);
+    } catch (const std::exception& e) {
+      std::cerr << "airec calib blob: " << e.what() << "\n";
+      return 2;
+    }
+    if (o.neutral_text.empty()) {
+      if (!gravity_calibration->neutral) {
+        std::cerr << "airec calib blob: " << o.calib_path
+                  << " has no [neutral]: run `airec calib neutral` on it, or give --neutral\n";
+        return 2;
+      }
+      options.neutral_rad = gravity_calibration->neutral->q_rad;
+    }
   }
   if (o.format != "bin" && o.format != "cpp") {
     std::cerr << "airec calib blob: --format is bin or cpp, not '" << o.format << "'\n";
@@ -125,10 +160,26 @@ int run_blob(const CalibOptions& o) {
   options.first_servo_id = o.first_id;
   options.created_serial =
       o.serial >= 0 ? static_cast<std::uint64_t>(o.serial) : static_cast<std::uint64_t>(std::time(nullptr));
-  const CalibrationBuildResult built = calibration_data_from_urdf(o.urdf_path, options);
+  CalibrationBuildResult built = calibration_data_from_arm(loaded.arm, options);
   if (!built.ok) {
-    std::cerr << "airec calib blob: " << built.error << "\n";
+    std::cerr << "airec calib blob: " << o.urdf_path << ": " << built.error << "\n";
     return 2;
+  }
+  if (gravity_calibration) {
+    // The URDF's note on gravity neutrality is about the nominal masses: the calibrated model's replaces it.
+    std::erase_if(built.notes,
+                  [](const std::string& n) { return n.rfind("the neutral posture is not gravity neutral", 0) == 0; });
+    try {
+      const auto notes = apply_gravity_calibration(
+          *gravity_calibration, loaded.arm, o.calib_path,
+          o.neutral_text.empty() ? BlobNeutralSource::kCalibration : BlobNeutralSource::kGiven, built.data);
+      built.notes.insert(built.notes.begin(), notes.begin(), notes.end());
+    } catch (const std::exception& e) {
+      std::cerr << "airec calib blob: " << e.what() << "\n";
+      return 2;
+    }
+    std::cerr << "note: gravity parameters from " << o.calib_path << " (calibrated)"
+              << (o.neutral_text.empty() ? ", neutral posture and SHC limits from its [neutral]" : "") << "\n";
   }
   for (const auto& note : built.notes) std::cerr << "note: " << note << "\n";
   CalibrationBuildResult calibrated = built;
@@ -241,14 +292,18 @@ void add_calib_command(CLI::App& app, int& exit_code) {
                                          "Write a calibration blob from a URDF: the arm, its nominal gravity "
                                          "parameters, the paper's SHC defaults\n"
                                          "(L = 5 % of stall torque), the neutral posture, one servo per "
-                                         "joint (IDs first-id.., zero at tick 2048).\n"
-                                         "Example:\n"
+                                         "joint (IDs first-id.., zero at tick 2048). With --calib: the "
+                                         "calibrated gravity\n"
+                                         "parameters, and its neutral posture and SHC limits.\n"
+                                         "Examples:\n"
                                          "  airec calib blob --urdf models/leader_arm.urdf --neutral "
-                                         "0,0,0,0,0,0,0,0 --feedforward --out arm.blob");
+                                         "0,0,0,0,0,0,0,0 --feedforward --out arm.blob\n"
+                                         "  airec calib blob --urdf models/leader_arm.urdf --calib "
+                                         "leader_gravity.toml --feedforward --out arm.blob");
   blob->add_option("--urdf", options->urdf_path, "URDF file of one arm")->required();
   blob->add_option("--neutral", options->neutral_text,
-                   "Neutral posture in rad, one per joint, comma-separated")
-      ->required();
+                   "Neutral posture in rad, one per joint, comma-separated (required without --calib; "
+                   "default with --calib: its [neutral] posture and SHC limits)");
   blob->add_option("--out", options->out_path, "Output file")->required();
   blob->add_flag("--feedforward", options->feedforward, "Gravity feed-forward on (the weightless leader)");
   blob->add_option("--alpha", options->alpha, "SHC band shift by tau_g(qn), 0..1 (default 0)");
@@ -264,6 +319,10 @@ void add_calib_command(CLI::App& app, int& exit_code) {
   blob->add_option("--joints", options->joints_path,
                    "A leader joint calibration file (`airec calib joints --leader-blob`): each joint's servo "
                    "ID, zero and direction from it instead of the defaults (default: none)");
+  blob->add_option("--calib", options->calib_path,
+                   "A gravity calibration file (`airec calib fit`): the blob's gravity parameters from it, and "
+                   "its [neutral] unless --neutral is given; refused if made for another URDF (default: none, "
+                   "the URDF's nominal masses)");
   blob->callback([options, &exit_code] { exit_code = run_blob(*options); });
 
   CLI::App* show = calib->add_subcommand(
@@ -272,6 +331,7 @@ void add_calib_command(CLI::App& app, int& exit_code) {
   show->callback([options, &exit_code] { exit_code = run_show(*options); });
 
   add_calib_joints_commands(*calib, exit_code);
+  add_calib_neutral_command(*calib, exit_code);
 }
 
 }  // namespace airec::host

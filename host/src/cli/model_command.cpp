@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "airec/core/gravity_model.hpp"
+#include "calibration/gravity_calibration.hpp"
 #include "model/urdf_arm_loader.hpp"
 
 namespace airec::host {
@@ -16,6 +17,7 @@ namespace {
 struct ModelOptions {
   std::string urdf_path;
   std::string q_text;
+  std::string calib_path;  // a gravity calibration (`airec calib fit`): its parameters instead of the URDF's
   bool json = false;
 };
 
@@ -161,6 +163,17 @@ int run_gravity(const ModelOptions& o) {
     std::cerr << "airec model gravity: " << core::to_string(s) << "\n";
     return 2;
   }
+  const bool calibrated = !o.calib_path.empty();
+  if (calibrated) {
+    try {
+      const GravityCalibration calibration = load_gravity_calibration(o.calib_path);
+      check_matches_arm(calibration, arm, o.calib_path);
+      gravity = calibrated_gravity_model(arm, calibration);
+    } catch (const std::exception& e) {
+      std::cerr << "airec model gravity: " << e.what() << "\n";
+      return 2;
+    }
+  }
   core::JointVec<double> q = core::JointVec<double>::Zero();
   for (int i = 0; i < n; ++i) q[i] = values[static_cast<std::size_t>(i)];
   // The torque is computed anyway (the model is defined everywhere), but a posture the arm cannot take is
@@ -175,13 +188,17 @@ int run_gravity(const ModelOptions& o) {
   core::JointVec<double> tau;
   gravity.torques_Nm(q, tau);
   if (o.json) {
-    std::cout << "{\"unit\": \"N.m\", \"gravity_torque\": {";
+    std::cout << "{\"unit\": \"N.m\", \"model\": \""
+              << (calibrated ? "calibrated: " + json_escape(o.calib_path) : std::string("urdf nominal"))
+              << "\", \"gravity_torque\": {";
     for (int i = 0; i < n; ++i) {
       std::cout << (i ? ", " : "") << "\"" << json_escape(arm.joint_names[static_cast<std::size_t>(i)])
                 << "\": " << fmt(tau[i]);
     }
     std::cout << "}}\n";
   } else {
+    std::printf("# tau_g from %s\n",
+                calibrated ? ("the calibrated model in " + o.calib_path).c_str() : "the URDF's nominal masses");
     for (int i = 0; i < n; ++i)
       std::printf("%s %.9g N·m\n", arm.joint_names[static_cast<std::size_t>(i)].c_str(), tau[i]);
   }
@@ -215,6 +232,9 @@ void add_model_command(CLI::App& app, int& exit_code) {
       ->add_option("--q", options->q_text,
                    "Joint angles in rad, comma-separated, one per joint in chain order")
       ->required();
+  gravity->add_option("--calib", options->calib_path,
+                      "A gravity calibration file (`airec calib fit`): the calibrated tau_g, refused if made "
+                      "for another URDF (default: none, the URDF's nominal masses)");
   gravity->add_flag("--json", options->json, "Machine-readable output");
   gravity->callback([options, &exit_code] { exit_code = run_gravity(*options); });
 }
