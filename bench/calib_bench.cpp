@@ -44,6 +44,20 @@ BENCHMARK(BM_FitTwoArms)->Name("calib_fit/2_arms_x_200_poses_x_2_directions")->U
 }  // namespace
 
 int main(int argc, char** argv) {
+  // --write-samples DIR: the benchmark's data as CSV files (DIR/leader_fit.csv, leader_held_out.csv, ...), to
+  // run `airec calib fit` / `validate` on by hand; then exit.
+  if (argc == 3 && std::string(argv[1]) == "--write-samples") {
+    const std::string dir = argv[2];
+    const ArmData leader = make_arm("leader_arm.urdf", "leader_arm.xml", 3);
+    airec::testing::SyntheticGravityOptions held_out;
+    held_out.pose_seed = 2;
+    held_out.poses = 100;
+    airec::host::save_gravity_samples(leader.samples, dir + "/leader_fit.csv");
+    airec::host::save_gravity_samples(airec::testing::synthetic_gravity_samples(leader.arm, held_out),
+                                      dir + "/leader_held_out.csv");
+    std::printf("wrote %s/leader_fit.csv and leader_held_out.csv\n", dir.c_str());
+    return 0;
+  }
   benchmark::Initialize(&argc, argv);
   airec::bench::SummaryReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);

@@ -122,7 +122,7 @@ void print_fit_report(const GravityFitResult& r, const UrdfArm& arm, const Gravi
   std::printf("\n%-8s %12s %12s %s\n", "param", "value", "std_dev", "");
   for (const IdentifiedParameter& p : c.report.parameters)
     std::printf("%-8s %+12.5f %12.5f %s\n", p.name.c_str(), p.value, p.std_dev,
-                p.identifiable ? "" : "(prior: not seen by the data)");
+                p.identifiable ? "" : "(in a combination the data cannot see: leans on the URDF prior)");
 }
 
 int run_fit(const FitOptions& o) {
