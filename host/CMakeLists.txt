@@ -23,6 +23,10 @@ add_library(airec_host STATIC
   src/calibration/calibration_blob_io.cpp
   src/calibration/joint_calibration.cpp
   src/calibration/gravity_samples.cpp
+  src/calibration/gravity_pose_set.cpp
+  src/calibration/gravity_capture.cpp
+  src/dxl/servo_transport.cpp
+  src/sim/servo_chain_transport.cpp
   src/bridge/safety_filter.cpp
   src/bridge/leader_validator.cpp
   src/bridge/can_channel.cpp
@@ -94,6 +98,7 @@ add_executable(airec
   src/cli/sim_teleop_command.cpp
   src/cli/calib_command.cpp
   src/cli/calib_joints_command.cpp
+  src/cli/calib_capture_command.cpp
   src/cli/bridge_command.cpp
   src/cli/dataset_command.cpp
   src/cli/camera_command.cpp

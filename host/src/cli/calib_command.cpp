@@ -13,6 +13,7 @@
 #include "airec/core/actuator.hpp"
 #include "calibration/calibration_blob_io.hpp"
 #include "calibration/joint_calibration.hpp"
+#include "cli/calib_capture_command.hpp"
 #include "cli/calib_joints_command.hpp"
 
 namespace airec::host {
@@ -272,6 +273,7 @@ void add_calib_command(CLI::App& app, int& exit_code) {
   show->callback([options, &exit_code] { exit_code = run_show(*options); });
 
   add_calib_joints_commands(*calib, exit_code);
+  add_calib_capture_command(*calib, exit_code);
 }
 
 }  // namespace airec::host
