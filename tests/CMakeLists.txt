@@ -133,6 +133,12 @@ add_test(NAME cli_calib_joints COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_D
                                        $<TARGET_FILE:airec> ${PROJECT_SOURCE_DIR}/config ${AIREC_MODELS_DIR}
                                        ${CMAKE_CURRENT_BINARY_DIR}/calib_joints_work)
 set_tests_properties(cli_calib_joints PROPERTIES LABELS "cli;sim" TIMEOUT 300)
+# Gravity samples captured on the simulated leader (--sim, virtual time) and over a pseudo-terminal (--port),
+# stopped and resumed (docs/calibration.md, "Capturing gravity samples").
+add_test(NAME cli_calib_capture COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli/calib_capture_check.py
+                                        $<TARGET_FILE:airec> ${AIREC_MODELS_DIR}
+                                        ${CMAKE_CURRENT_BINARY_DIR}/calib_capture_work)
+set_tests_properties(cli_calib_capture PROPERTIES LABELS "cli;sim" TIMEOUT 300)
 
 # The demonstration recorder: no-allocation proof, crash test, h5py loader check, `airec dataset`.
 add_subdirectory(recording)
