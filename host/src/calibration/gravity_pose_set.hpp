@@ -34,8 +34,8 @@ struct PoseSetOptions {
   int pose_count = 200;
   std::uint64_t seed = 1;
   double margin_rad = 0.15;  // candidates stay this far inside each joint's limits
-  // Candidates drawn per pose wanted (at least kMinCandidates in all). 2026-12-22: 10 gives a condition
-  // number within a few % of 40 on the leader arm, at a quarter of the time (~1 s for 200 poses).
+  // Candidates drawn per pose wanted (at least kMinCandidates in all). 2026-12-22: 10 (2000 for 200 poses)
+  // selects the leader's default set in ~4 s on a loaded 2-core machine, condition number ~290.
   int candidates_per_pose = 10;
   double ridge = 1e-3;  // on the unit-scaled information matrix: keeps unidentifiable directions finite
   double base_clearance_m = 0.05;
