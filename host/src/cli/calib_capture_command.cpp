@@ -370,11 +370,11 @@ void add_calib_capture_command(CLI::App& calib, int& exit_code) {
   c->add_option("--poses", o->poses, "Poses in the set, each measured from both directions (default 200)");
   c->add_option("--seed", o->seed, "Seed of the pose set's random candidates (default 1)");
   c->add_option("--margin-rad", o->margin_rad, "Poses stay this far inside every joint limit (default 0.15)");
-  c->add_option("--port", o->port, "Serial device of a real Dynamixel adapter (U2D2); real time");
+  c->add_option("--port", o->port, "Serial device of a real Dynamixel adapter (U2D2); real time (default: none, give it or --sim)");
   c->add_option("--baud", o->baud, "Bus rate in bit/s (default 4000000)");
   c->add_option("--sim", o->sim,
                 "leader or follower: the simulated arm (MuJoCo and simulated servos) in virtual time, instead of "
-                "--port");
+                "--port (default: none)");
   c->add_option("--perturb-seed", o->perturb_seed,
                 "--sim: the simulated arm as built, every body's mass and centre of mass off the model's by up "
                 "to 30 % by this seed (0: as drawn; default 1)");
