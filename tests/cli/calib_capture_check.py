@@ -37,6 +37,8 @@ def run(args, timeout=300):
 def rows_of(path):
     """(header, rows) of a gravity samples CSV, comments skipped."""
     lines = [l.rstrip("\n") for l in open(path) if not l.startswith("#") and l.strip()]
+    if not lines:  # created, its first bytes not written yet
+        return [], []
     return lines[0].split(","), [l.split(",") for l in lines[1:]]
 
 

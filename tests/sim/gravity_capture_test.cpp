@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -17,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "airec/dxl/control_table.hpp"
 #include "calibration/gravity_pose_set.hpp"
 #include "calibration/gravity_samples.hpp"
 #include "model/urdf_arm_loader.hpp"
@@ -36,12 +38,13 @@ struct Rig {
   CaptureArm arm;
   PoseSet poses;
 
-  explicit Rig(int pose_count) {
-    const UrdfLoadResult r = load_urdf_arm_file(std::string(AIREC_SOURCE_DIR) + "/models/leader_arm.urdf");
+  explicit Rig(int pose_count, bool follower = false) {
+    const UrdfLoadResult r = load_urdf_arm_file(
+        std::string(AIREC_SOURCE_DIR) + (follower ? "/models/follower_arm.urdf" : "/models/leader_arm.urdf"));
     EXPECT_TRUE(r.ok) << r.error;
     urdf = r.arm;
     ServoChainOptions c;
-    c.arm = ServoChainArm::kLeader;
+    c.arm = follower ? ServoChainArm::kFollower : ServoChainArm::kLeader;
     c.baud_bps = 4'000'000;
     c.mass_perturbation.seed = 3;
     c.current_noise_std_lsb = 2.0;
@@ -52,7 +55,7 @@ struct Rig {
       arm.lower_rad.push_back(urdf.model.joints[static_cast<std::size_t>(j)].lower_rad);
       arm.upper_rad.push_back(urdf.model.joints[static_cast<std::size_t>(j)].upper_rad);
     }
-    arm.servos = sim_capture_servos(false);
+    arm.servos = sim_capture_servos(follower);
     PoseSetOptions o;
     o.pose_count = pose_count;
     poses = choose_gravity_poses(urdf.model, o);
@@ -115,6 +118,63 @@ TEST(GravityCapture, RowsAreTheTrueGravityWithinFrictionAndNoiseAndTheDirections
   EXPECT_NEAR(back.samples[5].tau_Nm[1], set.samples[5].tau_Nm[1], 1e-6);
 }
 
+TEST(GravityCapture, TheFollowersTandemShoulderServosTorquesAdd) {
+  Rig rig(3, true);
+  GravityCapture capture(*rig.transport, rig.arm, CaptureSettings{});
+  capture.bring_up();
+  int rows = 0;
+  capture.run(
+      rig.poses.q_rad, {},
+      [&](const GravitySample& s) {
+        ++rows;
+        const std::vector<double> truth = rig.truth();
+        // models/follower_arm.xml's frictionloss: 0.2 N.m on the shoulder, 0.1 on joints 2-4, 0.08 beyond.
+        for (std::size_t j = 0; j < truth.size(); ++j)
+          EXPECT_NEAR(s.tau_Nm[j], truth[j], (j == 0 ? 0.2 : 0.1) + 0.04) << rig.urdf.joint_names[j];
+      },
+      nullptr, nullptr);
+  EXPECT_EQ(rows, 6);
+}
+
+TEST(GravityCapture, NoGoalLeavesTheLimitsWhateverIsAsked) {
+  Rig rig(2);
+  GravityCapture capture(*rig.transport, rig.arm, CaptureSettings{});
+  capture.bring_up();
+  capture.move_to(std::vector<double>(rig.arm.joint_names.size(), 10.0), nullptr);
+  for (std::size_t i = 0; i + 1 < rig.arm.servos.size(); ++i) {  // the joints' servos (the trigger is held)
+    const CaptureServo& s = rig.arm.servos[i];
+    const auto j = static_cast<std::size_t>(s.joint);
+    const double goal =
+        core::ticks_to_rad<double>(s.map, rig.chain->servo(i).register_signed(dxl::xm::kGoalPosition));
+    EXPECT_LE(goal, rig.arm.upper_rad[j] + 1e-3) << rig.arm.joint_names[j];
+    EXPECT_NEAR(capture.commanded_rad()[j], rig.arm.upper_rad[j], 1e-12);
+  }
+}
+
+TEST(GravityCapture, AServoThatShutsDownIsARuntimeFailureNamingItsHardwareError) {
+  Rig rig(2);
+  GravityCapture capture(*rig.transport, rig.arm, CaptureSettings{});
+  capture.bring_up();
+  // A hand holds the arm where it is while joint2 is sent 1.4 rad away: the servo saturates and, after 2 s at
+  // its largest current, shuts down on overload (sim::kOverloadTime_ns).
+  const auto q = rig.chain->arm_plant()->joint_positions_rad();
+  std::vector<double> here(q.begin(), q.end());
+  here.back() = std::clamp(here.back(), 0.0, 0.6);  // the trigger resting a hair past its stop
+  rig.chain->hold_pose(here);
+  std::vector<double> far = capture.commanded_rad();
+  far[1] = far[1] > 0.0 ? far[1] - 1.4 : far[1] + 1.4;
+  try {
+    capture.move_to(far, nullptr);
+    capture.move_to(std::vector<double>(capture.commanded_rad().size(), 0.0), nullptr);
+    FAIL() << "the overload was not reported";
+  } catch (const CaptureError& e) {
+    EXPECT_EQ(e.exit_status(), 1);
+    const std::string what = e.what();
+    EXPECT_NE(what.find("servo ID 2 (joint2) reports a hardware error"), std::string::npos) << what;
+    EXPECT_NE(what.find("overload"), std::string::npos) << what;
+  }
+}
+
 TEST(GravityCapture, AStopKeepsTheFinishedRowsAndAResumedRunMeasuresOnlyTheRest) {
   Rig rig(3);
   std::atomic<bool> stop{false};
@@ -140,8 +200,11 @@ TEST(GravityCapture, AStopKeepsTheFinishedRowsAndAResumedRunMeasuresOnlyTheRest)
   resumed.bring_up();
   std::vector<std::pair<int, int>> second;
   const CaptureOutcome rest = resumed.run(
-      rig.poses.q_rad, rows, [&](const GravitySample& s) { second.push_back({s.pose, s.direction}); }, nullptr,
-      nullptr);
+      rig.poses.q_rad, rows,
+      [&](const GravitySample& s) {
+        second.push_back({s.pose, s.direction});
+      },
+      nullptr, nullptr);
   EXPECT_FALSE(rest.stopped);
   EXPECT_EQ(rest.rows_measured, 3);
   for (const auto& row : second) EXPECT_EQ(rows.count(row), 0u) << "row measured twice";

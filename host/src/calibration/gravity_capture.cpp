@@ -25,8 +25,7 @@ constexpr int kBadInput = 2;
 constexpr double kLimitReadingTolerance_rad = 0.05;
 // Two servos of one joint (a tandem) that read further apart than this do not drive the same joint.
 constexpr double kTandemAgreement_rad = 0.05;
-constexpr int kReadAttempts = 3;
-constexpr int kDefaultPositionDGain = 0;  // a lost reply is retried; three in a row is a silent servo
+constexpr int kReadAttempts = 3;  // a lost reply is retried; three in a row is a silent servo
 
 std::uint64_t ns_of(double s) {
   return static_cast<std::uint64_t>(std::llround(s * 1e9));
@@ -34,10 +33,12 @@ std::uint64_t ns_of(double s) {
 
 std::string hardware_error_text(std::uint8_t bits) {
   static constexpr std::array<const char*, 8> kNames = {
-      "input voltage", "bit 1", "overheating", "motor encoder", "electrical shock", "overload", "bit 6", "bit 7"};
+      "input voltage",    "bit 1",    "overheating", "motor encoder",
+      "electrical shock", "overload", "bit 6",       "bit 7"};
   std::string text;
   for (int b = 0; b < 8; ++b)
-    if (bits & (1u << b)) text += (text.empty() ? "" : ", ") + std::string(kNames[static_cast<std::size_t>(b)]);
+    if (bits & (1u << b))
+      text += (text.empty() ? "" : ", ") + std::string(kNames[static_cast<std::size_t>(b)]);
   return text.empty() ? "none" : text;
 }
 
@@ -79,7 +80,11 @@ std::vector<CaptureServo> capture_servos_from_calibration(const JointCalibration
 class GravityCapture::Bus {
  public:
   Bus(ServoTransport& transport, std::vector<std::uint8_t> ids, std::uint32_t reply_timeout_ns)
-      : bus_{transport}, clock_{transport}, ids_(std::move(ids)), arm_(bus_, clock_), setup_(bus_, clock_, reply_timeout_ns),
+      : bus_{transport},
+        clock_{transport},
+        ids_(std::move(ids)),
+        arm_(bus_, clock_),
+        setup_(bus_, clock_, reply_timeout_ns),
         timeout_ns_(reply_timeout_ns) {
     dxl::ArmBusConfig c;
     c.ids = ids_;
@@ -97,8 +102,8 @@ class GravityCapture::Bus {
   bool write_one(std::uint8_t id, dxl::xm::Field field, std::uint32_t value) {
     std::array<std::uint8_t, 4> data{};
     dxl::write_le(data, 0, field.size_bytes, value);
-    const dxl::EncodeResult e =
-        dxl::encode_write(id, field.address, std::span<const std::uint8_t>(data.data(), field.size_bytes), tx_);
+    const dxl::EncodeResult e = dxl::encode_write(
+        id, field.address, std::span<const std::uint8_t>(data.data(), field.size_bytes), tx_);
     return e.ok() && transact(std::span<const std::uint8_t>(tx_.data(), e.size_bytes), {id}, 0, nullptr);
   }
 
@@ -117,14 +122,15 @@ class GravityCapture::Bus {
   std::vector<std::int64_t> sync_read(dxl::xm::Field field, const std::vector<std::uint8_t>& ids) {
     std::vector<std::int64_t> values(ids.size(), -1);
     const dxl::EncodeResult e = dxl::encode_sync_read(field.address, field.size_bytes, ids, tx_);
-    if (e.ok()) transact(std::span<const std::uint8_t>(tx_.data(), e.size_bytes), ids, field.size_bytes, &values);
+    if (e.ok())
+      transact(std::span<const std::uint8_t>(tx_.data(), e.size_bytes), ids, field.size_bytes, &values);
     return values;
   }
 
  private:
   // Sends the request and collects a good status of every servo in ids (the params into values, when given).
-  bool transact(std::span<const std::uint8_t> request, const std::vector<std::uint8_t>& ids, std::size_t bytes,
-                std::vector<std::int64_t>* values) {
+  bool transact(std::span<const std::uint8_t> request, const std::vector<std::uint8_t>& ids,
+                std::size_t bytes, std::vector<std::int64_t>* values) {
     rx_.reset();
     if (!bus_.send(request)) return false;
     const std::uint64_t deadline = clock_.now_ns() + timeout_ns_;
@@ -134,7 +140,8 @@ class GravityCapture::Bus {
     while (got < ids.size() && bus_.receive(byte, deadline) == 1) {
       for (dxl::RxEvent ev = rx_.push_byte(byte[0]); ev != dxl::RxEvent::kNone; ev = rx_.poll()) {
         dxl::StatusPacket status;
-        if (ev != dxl::RxEvent::kPacketReady || dxl::decode_status(rx_.packet(), params_, status) != dxl::Result::kOk ||
+        if (ev != dxl::RxEvent::kPacketReady ||
+            dxl::decode_status(rx_.packet(), params_, status) != dxl::Result::kOk ||
             dxl::error_number(status.error) != dxl::ErrorNumber::kNone)
           continue;
         for (std::size_t k = 0; k < ids.size(); ++k) {
@@ -182,8 +189,10 @@ GravityCapture::GravityCapture(ServoTransport& transport, CaptureArm arm, Captur
       throw CaptureError("servo ID " + std::to_string(s.id) + " is given twice", kBadInput);
     ids.push_back(s.id);
   }
-  if (!(settings_.speed_rad_s > 0.0) || !(settings_.window_s > 0.0) || !(settings_.delta_rad >= 0.0))
-    throw CaptureError("speed and window must be > 0, delta >= 0", kBadInput);
+  if (!(settings_.speed_rad_s > 0.0) || !(settings_.approach_speed_rad_s > 0.0) ||
+      !(settings_.window_s > 0.0) || !(settings_.read_period_s > 0.0) ||
+      !(settings_.command_period_s > 0.0) || !(settings_.delta_rad >= 0.0))
+    throw CaptureError("speeds, window and periods must be > 0, delta >= 0", kBadInput);
   bus_ = std::make_unique<Bus>(transport_, ids, settings_.reply_timeout_ns);
 }
 
@@ -191,7 +200,8 @@ GravityCapture::~GravityCapture() = default;
 
 static std::string servo_name(const CaptureArm& arm, const CaptureServo& s) {
   return "servo ID " + std::to_string(s.id) + " (" +
-         (s.joint == kCalibrationGripper ? std::string("gripper") : arm.joint_names[static_cast<std::size_t>(s.joint)]) +
+         (s.joint == kCalibrationGripper ? std::string("gripper")
+                                         : arm.joint_names[static_cast<std::size_t>(s.joint)]) +
          ")";
 }
 
@@ -201,8 +211,8 @@ GravityCapture::Reading GravityCapture::read_once(const char* during) {
     if (bus_->read(r.feedback)) break;
   for (std::size_t i = 0; i < arm_.servos.size(); ++i)
     if (!r.feedback.servos[i].valid)
-      throw CaptureError(servo_name(arm_, arm_.servos[i]) + " did not answer " + std::to_string(kReadAttempts) +
-                             " reads in a row while " + during +
+      throw CaptureError(servo_name(arm_, arm_.servos[i]) + " did not answer " +
+                             std::to_string(kReadAttempts) + " reads in a row while " + during +
                              " (power, wiring, baud rate: `airec dxl scan --baud all`)",
                          kRuntimeFailure);
   if (r.feedback.alert_mask != 0) {
@@ -232,13 +242,15 @@ void GravityCapture::bring_up() {
     s.torque_on = false;
     const dxl::SetupResult r = bus_->configure(s);
     if (!r.ok)
-      throw CaptureError(servo_name(arm_, arm_.servos[i]) + " failed at " + dxl::to_string(r.failed_step) +
-                             (r.no_reply ? " (no reply: power, wiring, baud rate, ID? `airec dxl scan --baud all`)"
-                                         : " (error reply)"),
-                         kRuntimeFailure);
+      throw CaptureError(
+          servo_name(arm_, arm_.servos[i]) + " failed at " + dxl::to_string(r.failed_step) +
+              (r.no_reply ? " (no reply: power, wiring, baud rate, ID? `airec dxl scan --baud all`)"
+                          : " (error reply)"),
+          kRuntimeFailure);
     specs_[i] = core::find_actuator_spec(r.model_number);
     if (specs_[i] == nullptr)
-      throw CaptureError(servo_name(arm_, arm_.servos[i]) + " is Model Number " + std::to_string(r.model_number) +
+      throw CaptureError(servo_name(arm_, arm_.servos[i]) + " is Model Number " +
+                             std::to_string(r.model_number) +
                              ", which the core has no torque constant for (core/actuator.hpp)",
                          kBadInput);
   }
@@ -258,13 +270,15 @@ void GravityCapture::bring_up() {
     s.map = core::resolve_turn(s.map, ticks, 0.5 * (arm_.lower_rad[j] + arm_.upper_rad[j]));
     const double q = core::ticks_to_rad<double>(s.map, ticks);
     char text[160];
-    if (q < arm_.lower_rad[j] - kLimitReadingTolerance_rad || q > arm_.upper_rad[j] + kLimitReadingTolerance_rad) {
+    if (q < arm_.lower_rad[j] - kLimitReadingTolerance_rad ||
+        q > arm_.upper_rad[j] + kLimitReadingTolerance_rad) {
       std::snprintf(text, sizeof text, " reads %+.3f rad, outside the URDF's limits [%+.3f, %+.3f]", q,
                     arm_.lower_rad[j], arm_.upper_rad[j]);
-      throw CaptureError(servo_name(arm_, s) + text +
-                             ": a joint calibration (--joints) that does not fit this arm, or the arm is past its "
-                             "range (move it inside by hand; torque is off)",
-                         kBadInput);
+      throw CaptureError(
+          servo_name(arm_, s) + text +
+              ": a joint calibration (--joints) that does not fit this arm, or the arm is past its "
+              "range (move it inside by hand; torque is off)",
+          kBadInput);
     }
     if (seen[j] > 0 && std::fabs(q - commanded_[j]) > kTandemAgreement_rad) {
       std::snprintf(text, sizeof text, " reads %+.3f rad, its joint's other servo %+.3f", q, commanded_[j]);
@@ -272,11 +286,6 @@ void GravityCapture::bring_up() {
     }
     if (seen[j]++ == 0) commanded_[j] = std::clamp(q, arm_.lower_rad[j], arm_.upper_rad[j]);
   }
-  const int d_gain = settings_.position_d_gain >= 0 ? settings_.position_d_gain : kDefaultPositionDGain;
-  for (std::size_t i = 0; i < arm_.servos.size(); ++i)
-    if (!bus_->write_one(arm_.servos[i].id, dxl::xm::kPositionDGain, static_cast<std::uint32_t>(d_gain)))
-      throw CaptureError(servo_name(arm_, arm_.servos[i]) + " refused Position D Gain " + std::to_string(d_gain),
-                         kRuntimeFailure);
   // Goal := Present, then torque on: switching on moves nothing.
   for (std::size_t i = 0; i < arm_.servos.size(); ++i) {
     const std::uint8_t id = arm_.servos[i].id;
@@ -287,7 +296,8 @@ void GravityCapture::bring_up() {
 }
 
 std::vector<double> GravityCapture::clamped(std::vector<double> q_rad) const {
-  for (std::size_t j = 0; j < q_rad.size(); ++j) q_rad[j] = std::clamp(q_rad[j], arm_.lower_rad[j], arm_.upper_rad[j]);
+  for (std::size_t j = 0; j < q_rad.size(); ++j)
+    q_rad[j] = std::clamp(q_rad[j], arm_.lower_rad[j], arm_.upper_rad[j]);
   return q_rad;
 }
 
@@ -305,19 +315,22 @@ void GravityCapture::write_goals(const std::vector<double>& q_rad) {
       throw CaptureError("refused a goal outside joint " + arm_.joint_names[j] + "'s limits", kBadInput);
     ticks[i] = core::rad_to_ticks(s.map, q_rad[j]);
   }
-  if (!bus_->write_goal_positions(ticks)) throw CaptureError("the Goal Position write could not be sent", kRuntimeFailure);
+  if (!bus_->write_goal_positions(ticks))
+    throw CaptureError("the Goal Position write could not be sent", kRuntimeFailure);
 }
 
 void GravityCapture::move_to(const std::vector<double>& q_rad, const std::atomic<bool>* stop) {
   move_at(q_rad, settings_.speed_rad_s, stop);
 }
 
-void GravityCapture::move_at(const std::vector<double>& q_rad, double speed_rad_s, const std::atomic<bool>* stop) {
+void GravityCapture::move_at(const std::vector<double>& q_rad, double speed_rad_s,
+                             const std::atomic<bool>* stop) {
   if (q_rad.size() != commanded_.size()) throw CaptureError("a pose has one angle per joint", kBadInput);
   const std::vector<double> target = clamped(q_rad);
   const std::vector<double> start = commanded_;
   double largest = 0.0;
-  for (std::size_t j = 0; j < target.size(); ++j) largest = std::max(largest, std::fabs(target[j] - start[j]));
+  for (std::size_t j = 0; j < target.size(); ++j)
+    largest = std::max(largest, std::fabs(target[j] - start[j]));
   if (largest < 1e-9) return;
   // (1 - cos(pi t / T)) / 2: zero speed at both ends, peak (pi / 2) * largest / T = speed_rad_s.
   const double duration_s = 0.5 * std::numbers::pi * largest / speed_rad_s;
@@ -339,7 +352,8 @@ void GravityCapture::move_at(const std::vector<double>& q_rad, double speed_rad_
 }
 
 void GravityCapture::settle(const std::atomic<bool>* stop) {
-  const auto window = static_cast<std::size_t>(std::max(2.0, std::ceil(settings_.settle_window_s / settings_.read_period_s)));
+  const auto window =
+      static_cast<std::size_t>(std::max(2.0, std::ceil(settings_.settle_window_s / settings_.read_period_s)));
   std::deque<Reading> recent;
   const std::uint64_t t0 = transport_.now_ns();
   while (stop == nullptr || !stop->load()) {
@@ -360,15 +374,16 @@ void GravityCapture::settle(const std::atomic<bool>* stop) {
     }
     if (recent.size() == window && moving.empty()) return;
     if (transport_.now_ns() - t0 > ns_of(settings_.settle_timeout_s))
-      throw CaptureError("not still within " + std::to_string(settings_.settle_timeout_s) +
-                             " s: " + moving + " (a joint oscillating or pushed: check the arm is free to move)",
+      throw CaptureError("not still within " + std::to_string(settings_.settle_timeout_s) + " s: " + moving +
+                             " (a joint oscillating or pushed: check the arm is free to move)",
                          kRuntimeFailure);
     transport_.sleep_ns(ns_of(settings_.read_period_s));
   }
 }
 
 GravitySample GravityCapture::measure() {
-  const auto count = static_cast<int>(std::max(1.0, std::round(settings_.window_s / settings_.read_period_s)));
+  const auto count =
+      static_cast<int>(std::max(1.0, std::round(settings_.window_s / settings_.read_period_s)));
   std::vector<double> current_sum(arm_.servos.size(), 0.0), ticks_sum(arm_.servos.size(), 0.0);
   for (int n = 0; n < count; ++n) {
     if (n > 0) transport_.sleep_ns(ns_of(settings_.read_period_s));
@@ -393,13 +408,16 @@ GravitySample GravityCapture::measure() {
     const CaptureServo& s = arm_.servos[i];
     if (s.joint == kCalibrationGripper) continue;
     if (temperature[m] < 0)
-      throw CaptureError(servo_name(arm_, s) + " did not answer the Present Temperature read", kRuntimeFailure);
+      throw CaptureError(servo_name(arm_, s) + " did not answer the Present Temperature read",
+                         kRuntimeFailure);
     const auto j = static_cast<std::size_t>(s.joint);
     const double mean_ticks = ticks_sum[i] / count;
     // The mean position through the servo's map (ticks_to_rad's formula on a fractional tick count).
-    sample.q_rad[j] += s.map.direction * (mean_ticks - s.map.zero_ticks) * 2.0 * std::numbers::pi / s.map.ticks_per_rev;
+    sample.q_rad[j] +=
+        s.map.direction * (mean_ticks - s.map.zero_ticks) * 2.0 * std::numbers::pi / s.map.ticks_per_rev;
     const double current_A = current_sum[i] / count * static_cast<double>(specs_[i]->current_lsb_mA) / 1000.0;
-    sample.tau_Nm[j] += s.map.direction * current_A * static_cast<double>(specs_[i]->torque_constant_Nm_per_A);
+    sample.tau_Nm[j] +=
+        s.map.direction * current_A * static_cast<double>(specs_[i]->torque_constant_Nm_per_A);
     sample.temperature_degC[j] = std::max(sample.temperature_degC[j], static_cast<double>(temperature[m]));
     ++servos_of[j];
     ++m;

@@ -1,8 +1,8 @@
 // `airec calib capture`'s measuring (docs/calibration.md, "Capturing gravity samples"): an arm driven over
 // its servo bus through a pose set (gravity_pose_set.hpp), each pose approached from below and from above,
 // held until still, its Present Current and Position averaged over a window: one GravitySample per pose and
-// direction. Bytes only through a ServoTransport (a real adapter or the simulated servos), encoded and decoded
-// by the project's Dynamixel code (dxl::ServoConfigurator, dxl::ArmBus, the packet encoders).
+// direction. Bytes only through a ServoTransport (a real adapter or the simulated servos), encoded and
+// decoded by the project's Dynamixel code (dxl::ServoConfigurator, dxl::ArmBus, the packet encoders).
 //
 // The servos run in Extended Position mode (4) while capturing: each holds its Goal Position with its own
 // loop, so the current it draws at rest is the torque that holds the joint against gravity and against the
@@ -49,7 +49,7 @@ class CaptureError : public std::runtime_error {
 
 struct CaptureServo {
   std::uint8_t id = 1;
-  int joint = 0;  // index in the URDF chain, or kCalibrationGripper (held, not measured)
+  int joint = 0;              // index in the URDF chain, or kCalibrationGripper (held, not measured)
   core::ServoAngleMap map{};  // joint angle = map(ticks); torque in the joint's sense = direction * current
 };
 
@@ -70,15 +70,15 @@ std::vector<CaptureServo> capture_servos_from_calibration(const JointCalibration
                                                           int joint_count);
 
 struct CaptureSettings {
-  double delta_rad = 0.1;     // the approach: via q - delta (direction +1) or q + delta (-1) on every joint
-  double speed_rad_s = 0.5;   // the largest joint speed of a move
+  double delta_rad = 0.1;    // the approach: via q - delta (direction +1) or q + delta (-1) on every joint
+  double speed_rad_s = 0.5;  // the largest joint speed of a move
   // The last stretch, via point to pose: slow, so that the joint arrives without overshoot (an overshoot
   // would leave it held from the other side) and moving the approach's way. 2026-12-22, the simulated
   // leader (--perturb-seed 3, 12 poses): 0.5 rad/s overshoots and the two directions' torques differ by
   // -0.01 N.m on average; 0.1 gives +0.04..+0.09 (twice the 0.08 N.m friction, less what creeps away
   // during the window), 0.05 no better and slower.
   double approach_speed_rad_s = 0.1;
-  double window_s = 0.5;      // Present Current and Position averaged over this, at rest
+  double window_s = 0.5;           // Present Current and Position averaged over this, at rest
   double read_period_s = 0.01;     // readings in the window and while settling
   double command_period_s = 0.01;  // goals streamed during a move
   // Still: over settle_window_s, every measured servo's position within settle_spread_ticks and its
@@ -89,10 +89,6 @@ struct CaptureSettings {
   double settle_timeout_s = 10.0;
   std::uint32_t reply_timeout_ns = 20'000'000;  // generous: a USB adapter's latency
   int max_rows = -1;                            // stop after this many new rows (-1: no limit)
-  // Position D Gain (register 80) while capturing: damps each servo's position loop so that the last motion
-  // of an approach is the approach's own (an underdamped loop overshoots and the friction then holds the
-  // joint from the other side). See kDefaultPositionDGain.
-  int position_d_gain = -1;  // -1: kDefaultPositionDGain
 };
 
 struct CaptureProgress {

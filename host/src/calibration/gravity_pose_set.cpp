@@ -89,7 +89,8 @@ std::vector<Eigen::Vector3d> arm_points(const core::ArmModel<double>& model, con
   core::ChainPose<double> pose;
   core::compute_chain_pose(model, joint_vec(q), pose, true);
   std::vector<Eigen::Vector3d> points;
-  for (int i = 0; i < model.joint_count; ++i) points.push_back(pose.origin_world_m[static_cast<std::size_t>(i)]);
+  for (int i = 0; i < model.joint_count; ++i)
+    points.push_back(pose.origin_world_m[static_cast<std::size_t>(i)]);
   points.push_back(pose.com_world_m[static_cast<std::size_t>(model.joint_count - 1)]);
   return points;
 }
@@ -172,7 +173,8 @@ bool pose_clear_of_collisions(const core::ArmModel<double>& model, const std::ve
     const double side = zero[i].z() > 0.0 ? 1.0 : -1.0;
     if (side * points[i].z() < options.base_clearance_m) {
       if (why != nullptr)
-        *why = (i + 1 < points.size() ? "joint " + std::to_string(i + 1) + "'s origin" : std::string("the hand")) +
+        *why = (i + 1 < points.size() ? "joint " + std::to_string(i + 1) + "'s origin"
+                                      : std::string("the hand")) +
                " comes within the base plane's clearance";
       return false;
     }
@@ -185,9 +187,11 @@ bool pose_clear_of_collisions(const core::ArmModel<double>& model, const std::ve
     for (std::size_t b = a + 2; b + 1 < merged.size(); ++b) {
       between_m += (merged[b] - merged[b - 1]).norm();
       if (between_m < options.chain_gap_m) continue;
-      if (segment_distance(merged[a], merged[a + 1], merged[b], merged[b + 1]) < options.segment_clearance_m) {
+      if (segment_distance(merged[a], merged[a + 1], merged[b], merged[b + 1]) <
+          options.segment_clearance_m) {
         if (why != nullptr)
-          *why = "arm segments " + std::to_string(a + 1) + " and " + std::to_string(b + 1) + " come too close";
+          *why =
+              "arm segments " + std::to_string(a + 1) + " and " + std::to_string(b + 1) + " come too close";
         return false;
       }
     }
@@ -243,8 +247,9 @@ PoseSet choose_gravity_poses(const core::ArmModel<double>& model, const PoseSetO
   for (int j = 0; j < n; ++j) {
     const auto& spec = model.joints[static_cast<std::size_t>(j)];
     if (spec.upper_rad - spec.lower_rad <= 2.0 * options.margin_rad)
-      throw std::invalid_argument(std::string("joint ") + spec.name.c_str() + "'s range is narrower than twice the " +
-                                  "margin (" + std::to_string(options.margin_rad) + " rad)");
+      throw std::invalid_argument(std::string("joint ") + spec.name.c_str() +
+                                  "'s range is narrower than twice the " + "margin (" +
+                                  std::to_string(options.margin_rad) + " rad)");
   }
   const core::GravityModel<double> gravity = configured(model);
 
@@ -308,8 +313,9 @@ PoseSet choose_gravity_poses(const core::ArmModel<double>& model, const PoseSetO
   std::uint64_t h = 14695981039346656037ull;
   char text[256];
   std::snprintf(text, sizeof text, "%d %llu %.9g %d %.9g %.9g %.9g %.9g;", options.pose_count,
-                static_cast<unsigned long long>(options.seed), options.margin_rad, options.candidates_per_pose,
-                options.ridge, options.base_clearance_m, options.segment_clearance_m, options.chain_gap_m);
+                static_cast<unsigned long long>(options.seed), options.margin_rad,
+                options.candidates_per_pose, options.ridge, options.base_clearance_m,
+                options.segment_clearance_m, options.chain_gap_m);
   fnv1a(h, text);
   for (const auto& q : poses)
     for (const double v : q) {

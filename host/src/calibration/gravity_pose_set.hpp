@@ -49,8 +49,8 @@ inline constexpr int kMinCandidates = 400;
 // How well a pose set identifies the parameters: from the singular values of the stacked, column-scaled rows
 // ([Y I +I] and [Y I -I] per pose, columns scaled to unit RMS over these poses, zero columns dropped).
 struct PoseSetQuality {
-  int columns = 0;  // the non-zero columns
-  int rank = 0;     // singular values above 1e-8 of the largest: the identifiable combinations
+  int columns = 0;                // the non-zero columns
+  int rank = 0;                   // singular values above 1e-8 of the largest: the identifiable combinations
   double condition_number = 0.0;  // largest / smallest of those
   double log_det = 0.0;           // log det(Phi^T Phi + ridge I), the selection's criterion
 };

@@ -2,15 +2,15 @@
 // (calibration/gravity_pose_set.hpp), the arm driven through it over a real adapter or the simulated servos
 // (calibration/gravity_capture.hpp), each row appended to the CSV as it is measured. The file is the resume
 // point: rerun the same command and the rows already in it are skipped; a file from another pose set is
-// refused. SIGINT: no new move, the arm holds where it is (torque on), the rows measured are on disk; a second
-// SIGINT during the rest move (--rest) stops that too.
+// refused. SIGINT: no new move, the arm holds where it is (torque on), the rows measured are on disk; a
+// second SIGINT during the rest move (--rest) stops that too.
 #include "cli/calib_capture_command.hpp"
 
 #include <unistd.h>
 
 #include <atomic>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
@@ -25,6 +25,7 @@
 #include "calibration/gravity_pose_set.hpp"
 #include "calibration/gravity_samples.hpp"
 #include "calibration/joint_calibration.hpp"
+#include "dxl/serial_port.hpp"
 #include "model/urdf_arm_loader.hpp"
 #include "sim/servo_chain.hpp"
 #include "sim/servo_chain_transport.hpp"
@@ -48,6 +49,7 @@ struct CaptureOptions {
   double current_noise_lsb = 2.0;
   std::string joints_path;
   double speed_rad_s = 0.5;
+  double approach_speed_rad_s = 0.1;
   double delta_rad = 0.1;
   double window_s = 0.5;
   double settle_timeout_s = 10.0;
@@ -94,8 +96,7 @@ class ProgressBar {
  public:
   ProgressBar() : tty_(isatty(STDERR_FILENO) == 1), start_(std::chrono::steady_clock::now()) {}
   void show(const CaptureProgress& p, const GravitySample& last) {
-    const double elapsed =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     const double eta = elapsed / p.rows_this_run * (p.rows_total - p.rows_done);
     if (tty_) {
       constexpr int kWidth = 30;
@@ -169,25 +170,28 @@ std::set<std::pair<int, int>> rows_already_captured(const CaptureOptions& o,
   }
   for (const GravitySample& s : existing.samples) {
     if (s.pose >= o.poses)
-      throw CaptureError(o.out_path + ": pose " + std::to_string(s.pose) + " is not in a set of " +
-                             std::to_string(o.poses),
-                         kBadInput);
+      throw CaptureError(
+          o.out_path + ": pose " + std::to_string(s.pose) + " is not in a set of " + std::to_string(o.poses),
+          kBadInput);
     done.insert({s.pose, s.direction});
   }
   return done;
 }
 
 int run_capture(const CaptureOptions& o) {
-  if (o.port.empty() == o.sim.empty()) return fail("give --port DEV (a real adapter) or --sim leader|follower", kBadInput);
+  if (o.port.empty() == o.sim.empty())
+    return fail("give --port DEV (a real adapter) or --sim leader|follower", kBadInput);
   if (!o.sim.empty() && o.sim != "leader" && o.sim != "follower")
     return fail("--sim is leader or follower, not '" + o.sim + "'", kBadInput);
   if (!o.port.empty() && o.joints_path.empty())
     return fail("--port needs --joints FILE (the arm's joint calibration, `airec calib joints`)", kBadInput);
-  if (o.poses < 1 || !(o.speed_rad_s > 0.0) || !(o.window_s > 0.0) || !(o.delta_rad >= 0.0) ||
-      !(o.current_noise_lsb >= 0.0) || !(o.settle_timeout_s > 0.0))
-    return fail("--poses >= 1, --speed-rad-s, --window-s and --settle-timeout-s > 0, --delta-rad and "
-                "--current-noise-lsb >= 0",
-                kBadInput);
+  if (o.poses < 1 || !(o.speed_rad_s > 0.0) || !(o.approach_speed_rad_s > 0.0) || !(o.window_s > 0.0) ||
+      !(o.delta_rad >= 0.0) || !(o.current_noise_lsb >= 0.0) || !(o.settle_timeout_s > 0.0))
+    return fail(
+        "--poses >= 1, --speed-rad-s, --approach-speed-rad-s, --window-s and --settle-timeout-s > 0, "
+        "--delta-rad and "
+        "--current-noise-lsb >= 0",
+        kBadInput);
 
   const UrdfLoadResult urdf = load_urdf_arm_file(o.urdf_path);
   if (!urdf.ok) return fail(urdf.error, kBadInput);
@@ -201,12 +205,14 @@ int run_capture(const CaptureOptions& o) {
   std::vector<double> rest;
   if (!o.rest_text.empty()) {
     if (!parse_angles(o.rest_text, rest) || rest.size() != arm.joint_names.size())
-      return fail("--rest needs " + std::to_string(arm.joint_names.size()) + " angles in rad, comma-separated",
-                  kBadInput);
+      return fail(
+          "--rest needs " + std::to_string(arm.joint_names.size()) + " angles in rad, comma-separated",
+          kBadInput);
     for (std::size_t j = 0; j < rest.size(); ++j)
       if (rest[j] < arm.lower_rad[j] || rest[j] > arm.upper_rad[j])
-        return fail("--rest: " + arm.joint_names[j] + " = " + fixed(rest[j], 3) + " rad is outside its limits [" +
-                        fixed(arm.lower_rad[j], 3) + ", " + fixed(arm.upper_rad[j], 3) + "]",
+        return fail("--rest: " + arm.joint_names[j] + " = " + fixed(rest[j], 3) +
+                        " rad is outside its limits [" + fixed(arm.lower_rad[j], 3) + ", " +
+                        fixed(arm.upper_rad[j], 3) + "]",
                     kBadInput);
   }
 
@@ -220,10 +226,11 @@ int run_capture(const CaptureOptions& o) {
   } catch (const std::exception& e) {
     return fail(std::string("pose set: ") + e.what(), kBadInput);
   }
-  std::printf("pose set: %d poses from %d collision-free candidates, condition number %.1f (%d identifiable "
-              "combinations of %d scaled columns), fingerprint %s\n",
-              o.poses, poses.candidates, poses.quality.condition_number, poses.quality.rank,
-              poses.quality.columns, poses.fingerprint.c_str());
+  std::printf(
+      "pose set: %d poses from %d collision-free candidates, condition number %.1f (%d identifiable "
+      "combinations of %d scaled columns), fingerprint %s\n",
+      o.poses, poses.candidates, poses.quality.condition_number, poses.quality.rank, poses.quality.columns,
+      poses.fingerprint.c_str());
   std::fflush(stdout);
 
   // The transport and the servo layout.
@@ -245,6 +252,9 @@ int run_capture(const CaptureOptions& o) {
       auto serial = std::make_unique<SerialServoTransport>();
       std::string error;
       if (!serial->open(o.port, o.baud, error)) return fail(error, kRuntimeFailure);
+      // Each read waits for the adapter's latency timer: a 16 ms one makes the capture slow, not wrong.
+      if (const std::string warning = usb_latency_warning(o.port); !warning.empty())
+        std::cerr << "warning: " << warning << "\n";
       transport = std::move(serial);
     }
     if (!o.joints_path.empty())
@@ -282,6 +292,7 @@ int run_capture(const CaptureOptions& o) {
   CaptureSettings settings;
   settings.delta_rad = o.delta_rad;
   settings.speed_rad_s = o.speed_rad_s;
+  settings.approach_speed_rad_s = o.approach_speed_rad_s;
   settings.window_s = o.window_s;
   settings.settle_timeout_s = o.settle_timeout_s;
   settings.max_rows = o.max_rows;
@@ -299,6 +310,7 @@ int run_capture(const CaptureOptions& o) {
   try {
     capture = std::make_unique<GravityCapture>(*transport, arm, settings);
     capture->bring_up();
+    const std::uint64_t start_ns = transport->now_ns();
     const CaptureOutcome outcome = capture->run(
         poses.q_rad, done,
         [&](const GravitySample& s) {
@@ -310,19 +322,21 @@ int run_capture(const CaptureOptions& o) {
           }
         },
         [&](const CaptureProgress& p) {
-bar.show(p, last_row);  // run() calls on_row just before
+          bar.show(p, last_row);  // run() calls on_row just before
         },
         &g_stop);
     bar.end_line();
     stopped = outcome.stopped;
     const int in_file = static_cast<int>(done.size()) + outcome.rows_measured;
+    const double arm_time_s = static_cast<double>(transport->now_ns() - start_ns) * 1e-9;
     if (stopped) {
-      std::printf("stopped after %d new rows (%d of %d in %s). The arm holds its posture, torque on. To resume, "
-                  "run the same command again.\n",
-                  outcome.rows_measured, in_file, total, o.out_path.c_str());
+      std::printf(
+          "stopped after %d new rows (%d of %d in %s). The arm holds its posture, torque on. To resume, "
+          "run the same command again.\n",
+          outcome.rows_measured, in_file, total, o.out_path.c_str());
     } else {
-      std::printf("captured %d rows (%d of %d in %s)\n", outcome.rows_measured, in_file, total,
-                  o.out_path.c_str());
+      std::printf("captured %d rows (%d of %d in %s) in %s of the arm's time\n", outcome.rows_measured,
+                  in_file, total, o.out_path.c_str(), duration_text(arm_time_s).c_str());
     }
   } catch (const CaptureError& e) {
     bar.end_line();
@@ -340,7 +354,8 @@ bar.show(p, last_row);  // run() calls on_row just before
         capture->torque_off();
         std::printf("torque off\n");
       } else {
-        std::printf("torque stays on: the servos hold (--torque-off releases them; a leader arm then falls)\n");
+        std::printf(
+            "torque stays on: the servos hold (--torque-off releases them; a leader arm then falls)\n");
       }
     } catch (const CaptureError& e) {
       status = fail(e.what(), e.exit_status());
@@ -356,43 +371,58 @@ void add_calib_capture_command(CLI::App& calib, int& exit_code) {
   auto o = std::make_shared<CaptureOptions>();
   CLI::App* c = calib.add_subcommand(
       "capture",
-      "Drive an arm through a pose set chosen to identify its gravity terms and record, per pose and direction\n"
-      "of approach, the joint angles and holding torques (docs/calibration.md, \"Capturing gravity samples\").\n"
-      "Rows are appended to --out as they are measured; rerun the same command to resume. Ctrl-C stops safely:\n"
+      "Drive an arm through a pose set chosen to identify its gravity terms and record, per pose and "
+      "direction\n"
+      "of approach, the joint angles and holding torques (docs/calibration.md, \"Capturing gravity "
+      "samples\").\n"
+      "Rows are appended to --out as they are measured; rerun the same command to resume. Ctrl-C stops "
+      "safely:\n"
       "the arm holds where it is, torque on.\n"
       "Examples:\n"
       "  airec calib capture --urdf models/leader_arm.urdf --port /dev/ttyUSB0 --joints leader_left.toml "
       "--out g.csv\n"
-      "  airec calib capture --urdf models/leader_arm.urdf --sim leader --perturb-seed 3 --poses 12 --out g.csv");
-  c->add_option("--urdf", o->urdf_path, "URDF of the arm (its joints, limits and nominal masses)")->required();
+      "  airec calib capture --urdf models/leader_arm.urdf --sim leader --perturb-seed 3 --poses 12 --out "
+      "g.csv");
+  c->add_option("--urdf", o->urdf_path, "URDF of the arm (its joints, limits and nominal masses)")
+      ->required();
   c->add_option("--out", o->out_path, "The gravity samples CSV (appended to; resumed from if it exists)")
       ->required();
   c->add_option("--poses", o->poses, "Poses in the set, each measured from both directions (default 200)");
   c->add_option("--seed", o->seed, "Seed of the pose set's random candidates (default 1)");
   c->add_option("--margin-rad", o->margin_rad, "Poses stay this far inside every joint limit (default 0.15)");
-  c->add_option("--port", o->port, "Serial device of a real Dynamixel adapter (U2D2); real time (default: none, give it or --sim)");
+  c->add_option(
+      "--port", o->port,
+      "Serial device of a real Dynamixel adapter (U2D2); real time (default: none, give it or --sim)");
   c->add_option("--baud", o->baud, "Bus rate in bit/s (default 4000000)");
-  c->add_option("--sim", o->sim,
-                "leader or follower: the simulated arm (MuJoCo and simulated servos) in virtual time, instead of "
-                "--port (default: none)");
-  c->add_option("--perturb-seed", o->perturb_seed,
-                "--sim: the simulated arm as built, every body's mass and centre of mass off the model's by up "
-                "to 30 % by this seed (0: as drawn; default 1)");
-  c->add_option("--current-noise-lsb", o->current_noise_lsb,
-                "--sim: standard deviation of the Present Current reading's noise, in LSB of 2.69 mA (default 2)");
+  c->add_option(
+      "--sim", o->sim,
+      "leader or follower: the simulated arm (MuJoCo and simulated servos) in virtual time, instead of "
+      "--port (default: none)");
+  c->add_option(
+      "--perturb-seed", o->perturb_seed,
+      "--sim: the simulated arm as built, every body's mass and centre of mass off the model's by up "
+      "to 30 % by this seed (0: as drawn; default 1)");
+  c->add_option(
+      "--current-noise-lsb", o->current_noise_lsb,
+      "--sim: standard deviation of the Present Current reading's noise, in LSB of 2.69 mA (default 2)");
   c->add_option("--joints", o->joints_path,
                 "Joint calibration (`airec calib joints`): which servo drives which joint, zero, direction "
                 "(required with --port; --sim defaults to the simulated arm's own layout)");
   c->add_option("--speed-rad-s", o->speed_rad_s, "Largest joint speed of a move (default 0.5)");
-  c->add_option("--delta-rad", o->delta_rad,
-                "Approach: via q - delta (from below) and q + delta (from above) on every joint (default 0.1)");
+  c->add_option("--approach-speed-rad-s", o->approach_speed_rad_s,
+                "Speed of the last stretch, via point to pose: slow enough not to overshoot (default 0.1)");
+  c->add_option(
+      "--delta-rad", o->delta_rad,
+      "Approach: via q - delta (from below) and q + delta (from above) on every joint (default 0.1)");
   c->add_option("--window-s", o->window_s, "Present Current averaged over this at rest (default 0.5)");
   c->add_option("--settle-timeout-s", o->settle_timeout_s,
                 "A joint not still within this after a move is an error (default 10)");
-  c->add_option("--max-rows", o->max_rows, "Stop after this many new rows, as Ctrl-C would (default: no limit)");
-  c->add_option("--rest", o->rest_text,
-                "After the capture (or a stop): move to this posture, rad per joint, comma-separated (default: "
-                "stay)");
+  c->add_option("--max-rows", o->max_rows,
+                "Stop after this many new rows, as Ctrl-C would (default: no limit)");
+  c->add_option(
+      "--rest", o->rest_text,
+      "After the capture (or a stop): move to this posture, rad per joint, comma-separated (default: "
+      "stay)");
   c->add_flag("--torque-off", o->torque_off,
               "After the capture and the rest move: torque off (a leader arm falls: support it)");
   c->callback([o, &exit_code] { exit_code = run_capture(*o); });

@@ -1,10 +1,10 @@
 // One servo bus as a tool that is not on a real-time path sees it (`airec calib capture`): send a request's
-// bytes, take the reply bytes that arrive before a deadline, wait. The same code then writes the same bytes to
-// a real adapter in real time (SerialServoTransport) and to the simulated servos in virtual time
+// bytes, take the reply bytes that arrive before a deadline, wait. The same code then writes the same bytes
+// to a real adapter in real time (SerialServoTransport) and to the simulated servos in virtual time
 // (ServoChainTransport, host/src/sim/servo_chain_transport.hpp), so a test runs faster than real time.
-// TransportBus and TransportClock wrap a transport as hal::ServoBus and hal::MonotonicClock, for the project's
-// Dynamixel code (dxl::ArmBus, dxl::ServoConfigurator). Virtual dispatch once per packet: coarse, as the
-// style allows at host boundaries.
+// TransportBus and TransportClock wrap a transport as hal::ServoBus and hal::MonotonicClock, for the
+// project's Dynamixel code (dxl::ArmBus, dxl::ServoConfigurator). Virtual dispatch once per packet: coarse,
+// as the style allows at host boundaries.
 #pragma once
 
 #include <cstddef>

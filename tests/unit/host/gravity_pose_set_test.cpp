@@ -65,7 +65,8 @@ TEST(GravityPoseSet, BetterConditionedThanAsManyRandomPoses) {
       std::vector<double> q;
       for (int j = 0; j < model.joint_count; ++j) {
         const auto& spec = model.joints[static_cast<std::size_t>(j)];
-        std::uniform_real_distribution<double> u(spec.lower_rad + o.margin_rad, spec.upper_rad - o.margin_rad);
+        std::uniform_real_distribution<double> u(spec.lower_rad + o.margin_rad,
+                                                 spec.upper_rad - o.margin_rad);
         q.push_back(u(rng));
       }
       if (pose_clear_of_collisions(model, q, o)) random.push_back(q);
