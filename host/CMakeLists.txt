@@ -27,6 +27,10 @@ add_library(airec_host STATIC
   src/calibration/gravity_calibration.cpp
   src/calibration/neutral_posture_solver.cpp
   src/calibration/gravity_calibration_blob.cpp
+  src/calibration/gravity_pose_set.cpp
+  src/calibration/gravity_capture.cpp
+  src/dxl/servo_transport.cpp
+  src/sim/servo_chain_transport.cpp
   src/bridge/safety_filter.cpp
   src/bridge/leader_validator.cpp
   src/bridge/can_channel.cpp
@@ -100,6 +104,7 @@ add_executable(airec
   src/cli/calib_joints_command.cpp
   src/cli/calib_fit_command.cpp
   src/cli/calib_neutral_command.cpp
+  src/cli/calib_capture_command.cpp
   src/cli/bridge_command.cpp
   src/cli/dataset_command.cpp
   src/cli/camera_command.cpp

@@ -17,6 +17,7 @@
 #include "calibration/gravity_calibration_blob.hpp"
 #include "calibration/joint_calibration.hpp"
 #include "cli/calib_fit_command.hpp"
+#include "cli/calib_capture_command.hpp"
 #include "cli/calib_joints_command.hpp"
 #include "cli/calib_neutral_command.hpp"
 
@@ -334,6 +335,7 @@ void add_calib_command(CLI::App& app, int& exit_code) {
   add_calib_joints_commands(*calib, exit_code);
   add_calib_fit_commands(*calib, exit_code);
   add_calib_neutral_command(*calib, exit_code);
+  add_calib_capture_command(*calib, exit_code);
 }
 
 }  // namespace airec::host
