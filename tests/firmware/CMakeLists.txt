@@ -28,11 +28,16 @@ gtest_discover_tests(airec_fw_arm_table_test TEST_PREFIX firmware_ PROPERTIES LA
 
 # The boot decision (firmware/app/boot.hpp) with the real LeaderApp, and the committed calibration blob against
 # its generator and the table it replaced.
-add_executable(airec_fw_boot_test boot_test.cpp calibration_blob_image_test.cpp systick_time_test.cpp)
+# And a gravity calibration's blob, as `airec calib neutral` and `calib blob --calib` write it (the binary runs).
+add_executable(airec_fw_boot_test boot_test.cpp calibration_blob_image_test.cpp systick_time_test.cpp
+                                  gravity_calibration_boot_test.cpp)
+target_include_directories(airec_fw_boot_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_link_libraries(airec_fw_boot_test PRIVATE airec_core airec_host airec_leader_test_tables GTest::gtest_main
                                                  airec_warnings)
 target_compile_definitions(airec_fw_boot_test PRIVATE AIREC_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
-                                                      AIREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+                                                      AIREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                      AIREC_BINARY="$<TARGET_FILE:airec>")
+add_dependencies(airec_fw_boot_test airec)
 gtest_discover_tests(airec_fw_boot_test TEST_PREFIX firmware_ PROPERTIES LABELS firmware DISCOVERY_TIMEOUT 60)
 
 # A dead servo bus (the no-servos state), the boot report on the link, torque off in the safe state: LeaderApp,

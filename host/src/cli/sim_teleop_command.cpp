@@ -1,5 +1,6 @@
 #include "cli/sim_teleop_command.hpp"
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -9,13 +10,16 @@
 #include <iostream>
 #include <iterator>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "airec/sim/camera_renderer.hpp"
 #include "airec/sim/posture_metrics.hpp"
 #include "bridge/bridge_recording.hpp"
+#include "calibration/gravity_calibration.hpp"
 #include "bridge/bridge_replay.hpp"
+#include "model/urdf_arm_loader.hpp"
 #include "recording/episode_layout.hpp"
 #include "recording/episode_recorder.hpp"
 #include "sim/teleop_session.hpp"
@@ -34,7 +38,52 @@ struct SimTeleopOptions {
   bool no_cameras = false;
   std::string image_size = "240x320";
   std::string task = "reach forward, close the grippers, lift, move aside and come back";
+  std::vector<std::string> calib_paths;  // gravity calibrations, each of the left or the right leader
+  std::array<std::optional<GravityCalibration>, 2> calibrations{};  // from calib_paths, per leader
 };
+
+// Each --calib file to the leader whose URDF it was made for (left: models/leader_arm.urdf, right: its mirror);
+// false with a message if a file fits neither or two fit the same leader.
+bool assign_leader_calibrations(SimTeleopOptions& o, std::string& error) {
+  const char* const urdfs[2] = {"/leader_arm.urdf", "/leader_arm_right.urdf"};
+  std::array<std::string, 2> from{};
+  for (const std::string& path : o.calib_paths) {
+    GravityCalibration c;
+    try {
+      c = load_gravity_calibration(path);
+    } catch (const std::exception& e) {
+      error = e.what();
+      return false;
+    }
+    std::string why;
+    bool placed = false;
+    for (std::size_t a = 0; a < 2 && !placed; ++a) {
+      const UrdfLoadResult arm = load_urdf_arm_file(std::string(AIREC_MODELS_DIR) + urdfs[a]);
+      if (!arm.ok) {
+        error = arm.error;
+        return false;
+      }
+      try {
+        check_matches_arm(c, arm.arm, path);
+      } catch (const std::exception& e) {
+        if (a == 0) why = e.what();
+        continue;
+      }
+      if (o.calibrations[a]) {
+        error = path + " and " + from[a] + " are both for the " + (a == 0 ? "left" : "right") + " leader";
+        return false;
+      }
+      o.calibrations[a] = c;
+      from[a] = path;
+      placed = true;
+    }
+    if (!placed) {
+      error = why + "; it fits neither simulated leader (models/leader_arm.urdf, models/leader_arm_right.urdf)";
+      return false;
+    }
+  }
+  return true;
+}
 
 // The operator's task, as offsets of the hand from where it starts (m), over duration_s: reach forward and
 // down, close the grippers (the trigger schedule), lift, move aside, come back.
@@ -98,6 +147,7 @@ EpisodeResult run_episode(const SimTeleopOptions& o, const bridge::BridgeConfig&
   const double duration_s = o.episode_steps / o.rate_Hz;
   TeleopOptions to;
   to.seed = o.seed + static_cast<std::uint64_t>(index);
+  to.leader_calibration = o.calibrations;
   to.trigger_schedule = {trigger_schedule(duration_s), trigger_schedule(duration_s)};
   TeleopSession session(c, to);
   if (!session.engage()) throw std::runtime_error("the arms did not engage within 20 s of virtual time");
@@ -206,7 +256,12 @@ void print_consistency(const std::vector<std::pair<bool, std::vector<sim::JointT
   }
 }
 
-int run_sim_teleop(const SimTeleopOptions& o) {
+int run_sim_teleop(const SimTeleopOptions& given) {
+  SimTeleopOptions o = given;
+  if (std::string error; !assign_leader_calibrations(o, error)) {
+    std::cerr << "airec sim teleop: " << error << "\n";
+    return 2;
+  }
   if (o.episodes < 1 || o.episodes > 1000) {
     std::cerr << "airec sim teleop: --episodes must be 1..1000\n";
     return 2;
@@ -247,6 +302,10 @@ int run_sim_teleop(const SimTeleopOptions& o) {
   layout.sim = true;
   layout.attributes.task = o.task;
   layout.attributes.calibration_id = "sim: models/leader_arm*.urdf nominal";
+  for (std::size_t a = 0; a < 2; ++a)
+    if (o.calibrations[a])
+      layout.attributes.calibration_id += std::string(a == 0 ? "; left" : "; right") + " leader gravity " +
+                                          o.calibrations[a]->data_source;
   layout.attributes.config_hash = config_hash(o.config_path);
 
   std::vector<std::pair<bool, std::vector<sim::JointTrajectory>>> trajectories;
@@ -317,6 +376,11 @@ void add_sim_teleop_command(CLI::App& sim, int& exit_code) {
   cmd->add_option("--image-size", o->image_size,
                   "Camera images, HxW pixels (default 240x320, at most 480x640)");
   cmd->add_option("--task", o->task, "The task text stored in each episode (default: empty)");
+  cmd->add_option("--calib", o->calib_paths,
+                  "A leader's gravity calibration file (`airec calib fit`; give one per leader): its gravity "
+                  "parameters, and its [neutral] posture and SHC limits if it has one, in that leader's blob; "
+                  "each goes to the leader whose URDF it was made for (default: none, the URDFs' nominal "
+                  "masses)");
   cmd->callback([o, &exit_code] { exit_code = run_sim_teleop(*o); });
 }
 

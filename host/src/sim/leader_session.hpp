@@ -4,12 +4,14 @@
 // virtual time on a simulated board (sim_leader_board.hpp) through the HAL only: simulated XM430 servos
 // answering real protocol bytes on a half-duplex bus with wire time, moving the MuJoCo leader arm, held by a
 // simulated operator. The blob is made from the URDF with the session's neutral posture, as `airec calib
-// blob` makes the boards'. Deterministic: the same seeds give bit-identical traces.
+// blob` makes the boards' (with a gravity calibration, as `calib blob --calib` does). Deterministic: the same
+// seeds give bit-identical traces.
 #pragma once
 
 #include <array>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -23,6 +25,8 @@
 #include "app/leader_main.hpp"
 #include "app/leader_trigger.hpp"
 #include "calibration/calibration_blob_io.hpp"
+#include "calibration/gravity_calibration.hpp"
+#include "calibration/gravity_calibration_blob.hpp"
 #include "sim/sim_leader_board.hpp"
 
 namespace airec::host {
@@ -53,6 +57,10 @@ struct LeaderSessionOptions {
   // What a trigger reading may be: the firmware's bounds unless a test narrows them.
   firmware::TriggerBounds trigger_bounds = firmware::leader_trigger_bounds(
       firmware::AppSettings{}.reach_margin_rad, firmware::AppSettings{}.velocity_bound_factor);
+  // A gravity calibration of this leader (`airec calib fit`, made for its URDF: refused otherwise): the
+  // blob's gravity parameters from it instead of the URDF's and, if it has a [neutral], its neutral posture
+  // and SHC limits instead of kWorkPosture_rad and the paper's L. Empty: the URDF's nominal model.
+  std::optional<GravityCalibration> gravity_calibration;
 };
 
 class LeaderSession {
@@ -156,15 +164,28 @@ class LeaderSession {
   }
 
   // The session's calibration blob: the leader URDF's arm and nominal gravity parameters, the paper's SHC
-  // defaults about the working posture, an XM430-W350 at IDs 1..8 (as `airec calib blob` makes it).
+  // defaults about the working posture, an XM430-W350 at IDs 1..8 (as `airec calib blob` makes it); with a
+  // gravity calibration, its parameters and [neutral] (as `calib blob --calib` makes it).
   static std::vector<std::uint8_t> make_blob(const LeaderSessionOptions& o) {
+    const std::string urdf = model_path(o, "urdf");
+    const UrdfLoadResult loaded = load_urdf_arm_file(urdf);
+    if (!loaded.ok) throw std::runtime_error(loaded.error);
+    const GravityCalibration* calibration = o.gravity_calibration ? &*o.gravity_calibration : nullptr;
+    const bool file_neutral = calibration != nullptr && calibration->neutral.has_value();
     CalibrationBlobOptions b;
-    b.neutral_rad.assign(kWorkPosture_rad.begin(), kWorkPosture_rad.end());
+    if (file_neutral)
+      b.neutral_rad = calibration->neutral->q_rad;
+    else
+      b.neutral_rad.assign(kWorkPosture_rad.begin(), kWorkPosture_rad.end());
     b.gravity_feedforward = o.gravity_feedforward;
     b.servo_model_number = core::kXm430W350.model_number;
     b.first_servo_id = 1;
-    const CalibrationBuildResult r = calibration_data_from_urdf(model_path(o, "urdf"), b);
-    if (!r.ok) throw std::runtime_error(r.error);
+    CalibrationBuildResult r = calibration_data_from_arm(loaded.arm, b);
+    if (!r.ok) throw std::runtime_error(urdf + ": " + r.error);
+    if (calibration != nullptr)
+      apply_gravity_calibration(*calibration, loaded.arm, "the leader's gravity calibration",
+                                file_neutral ? BlobNeutralSource::kCalibration : BlobNeutralSource::kGiven,
+                                r.data);
     core::BlobStatus status = core::BlobStatus::kOk;
     std::vector<std::uint8_t> bytes = encode_calibration_blob_bytes(r.data, status);
     if (bytes.empty()) throw std::runtime_error("the session's calibration blob was refused");

@@ -26,6 +26,7 @@
 #include <cstdint>
 #include <deque>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -48,6 +49,8 @@ struct TeleopOptions {
   sim::CanWireTiming leader_bus{1'000'000, 5'000'000};
   // The operator's trigger fingers: (path time s, trigger angle rad) per leader; empty: released.
   std::array<std::vector<std::pair<double, double>>, 2> trigger_schedule{};
+  // Per leader (left, right): its gravity calibration (LeaderSessionOptions::gravity_calibration), if any.
+  std::array<std::optional<GravityCalibration>, 2> leader_calibration{};
 };
 
 // One measuring window's figures.
