@@ -26,6 +26,7 @@ add_library(airec_host STATIC
   src/calibration/gravity_calibration.cpp
   src/calibration/neutral_posture_solver.cpp
   src/calibration/gravity_calibration_blob.cpp
+  src/calibration/leader_calibrations.cpp
   src/bridge/safety_filter.cpp
   src/bridge/leader_validator.cpp
   src/bridge/can_channel.cpp

@@ -725,6 +725,14 @@ void validate(const BridgeConfig& config) {
           num(arm.safety.engage_speed_rad_s) + " is above " + channel_key(slower) + "'s max velocity (" +
               num(arm.safety.joints[static_cast<std::size_t>(slower)].max_velocity_rad_s) +
               "); the bumpless ramp must be slower than every channel");
+    if (arm.leader_limits)
+      for (std::size_t j = 0; j < arm.leader_limits->limit_Nm.size(); ++j) {
+        const float l = arm.leader_limits->limit_Nm[j];
+        if (!(l >= 0.0f && l <= link::kMaxLimit_Nm))
+          throw BridgeConfigError(arm_key(i) + ".leader_limits[" + std::to_string(j) + "]",
+                                  "SHC limit " + num(static_cast<double>(l)) + " N.m beyond the LimitsUpdate's 0.." +
+                                      num(static_cast<double>(link::kMaxLimit_Nm)) + " N.m");
+      }
   }
 }
 

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -70,6 +71,10 @@ struct ArmBridgeConfig {
   // No newer FollowerState for this long: the follower is silent; engage is refused and a moving arm is
   // disengaged ([arm.*.safety] follower_state_timeout_ms; default and bounds in bridge_config.cpp).
   std::uint64_t follower_state_timeout_ns = 250'000'000;
+  // SHC limits L per joint sent to this arm's leader in a LimitsUpdate when it first reports, after the
+  // start's ShcCommand: a gravity calibration's [neutral] shc_limit_Nm (`airec bridge --calib`, not a TOML
+  // key; docs/bridge.md). Empty: the leader keeps the limits it booted with.
+  std::optional<link::LimitsUpdate> leader_limits;
 };
 
 struct RealtimeConfig {

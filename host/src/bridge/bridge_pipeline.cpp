@@ -180,6 +180,7 @@ void BridgePipeline::on_leader_state(ArmRuntime& a, const hal::CanFrame& frame, 
   if (!a.shc_settled) {
     a.shc_settled = true;
     if (config_.leader_shc != LeaderShc::kLeave) send_shc(a, config_.leader_shc == LeaderShc::kOn);
+    if (const auto& limits = config_.arms[index(a.arm)].leader_limits) send_limits(a, *limits);
   }
   // The leader says it is e-stopped (or fault-stopped), whether or not the bridge saw its Estop frame (it
   // may have latched while the bridge was not running): engage_on_start no longer applies, and a moving arm
@@ -319,6 +320,14 @@ void BridgePipeline::send_shc(ArmRuntime& a, bool on) {
   ++s.shc_commands;
   s.shc_requested = true;
   s.shc_requested_on = on;
+}
+
+void BridgePipeline::send_limits(ArmRuntime& a, const link::LimitsUpdate& limits) {
+  hal::CanFrame f;
+  // validate() checked every limit against the wire's range, so this encodes.
+  if (link::encode(a.arm, limits, f) != link::LinkStatus::kOk) return;
+  emit(Bus::kLeader, f);
+  ++stats_.arms[index(a.arm)].limits_updates;
 }
 
 FollowerHealth BridgePipeline::follower_health(const ArmRuntime& a, std::uint64_t t_ns) const {

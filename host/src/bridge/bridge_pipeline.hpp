@@ -109,6 +109,7 @@ struct ArmPipelineStats {
   bool shc_requested = false;  // a ShcCommand was sent; shc_requested_on says which
   bool shc_requested_on = false;
   std::uint64_t shc_commands = 0;
+  std::uint64_t limits_updates = 0;  // LimitsUpdate frames sent (config leader_limits, at the first report)
   // Leader clock offset from the time sync (leader_us - host_us), valid once a reply arrived.
   bool clock_offset_known = false;
   std::int64_t leader_minus_host_us = 0;
@@ -264,6 +265,7 @@ class BridgePipeline {
   FollowerHealth follower_health(const ArmRuntime& a, std::uint64_t t_ns) const;
   static void count(FollowerHealthCounts& counts, FollowerHealth h);
   void send_shc(ArmRuntime& a, bool on);
+  void send_limits(ArmRuntime& a, const link::LimitsUpdate& limits);
   void on_time_sync_reply(ArmRuntime& a, const link::TimeSyncReply& reply, std::uint64_t t_ns);
   // A time jump (advance_to): the bridge was away for skipped_ns. Every clock that judges the leader or the
   // follower by their silence, and the safety stage's step clock, move on by it (SafetyFilter::skip_time).

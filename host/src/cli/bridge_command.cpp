@@ -24,6 +24,8 @@
 #include "bridge/loop_thread.hpp"
 #include "bridge/operator_input.hpp"
 #include "bridge/session_report.hpp"
+#include "calibration/gravity_calibration.hpp"
+#include "calibration/leader_calibrations.hpp"
 
 namespace airec::host {
 namespace {
@@ -39,7 +41,32 @@ struct BridgeOptions {
   bool engage = false;
   bool keyboard = true;
   RecordingOptions recording;  // --record and its options
+  std::vector<std::string> calib_paths;  // leaders' gravity calibrations: their SHC limits to the leaders
 };
+
+// Each --calib file's [neutral] SHC limits into the configuration of the arm whose leader URDF it was made
+// for (docs/bridge.md, "Gravity calibration"). Throws std::runtime_error naming the file and why.
+void apply_leader_calibrations(const std::vector<std::string>& paths, BridgeConfig& config) {
+  const auto calibrations = assign_leader_calibrations(paths);
+  for (std::size_t a = 0; a < calibrations.size(); ++a) {
+    if (!calibrations[a]) continue;
+    const GravityCalibration& c = *calibrations[a];
+    const char* side = a == 0 ? "left" : "right";
+    if (!config.arms[a].enabled)
+      throw std::runtime_error(std::string("a calibration of the ") + side + " leader (" + c.data_source +
+                               ") was given, but arm." + side + " is not enabled in the configuration");
+    if (!c.neutral)
+      throw std::runtime_error(std::string("the ") + side +
+                               " leader's calibration has no [neutral] (its SHC limits): run `airec calib "
+                               "neutral` on it first");
+    link::LimitsUpdate limits{};
+    if (c.neutral->shc_limit_Nm.size() > limits.limit_Nm.size())
+      throw std::runtime_error(std::string("the ") + side + " leader's calibration has more joints than the link");
+    for (std::size_t j = 0; j < c.neutral->shc_limit_Nm.size(); ++j)
+      limits.limit_Nm[j] = static_cast<float>(c.neutral->shc_limit_Nm[j]);
+    config.arms[a].leader_limits = limits;
+  }
+}
 
 // What run_bridge knows about the configuration beyond its values: its file's identity (for the session
 // record).
@@ -208,6 +235,12 @@ int run_bridge(const BridgeOptions& o) {
   BridgeConfig& config = loaded.config;
   try {
     config = load_bridge_config(o.config_path);
+    try {
+      apply_leader_calibrations(o.calib_paths, config);
+    } catch (const std::runtime_error& e) {
+      std::cerr << "airec bridge: " << e.what() << "\n";
+      return 2;
+    }
     std::ifstream file(o.config_path, std::ios::binary);
     const std::string bytes((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
     loaded.identity = config_identity(bytes);
@@ -325,6 +358,11 @@ void add_bridge_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--image-size", r.image_size,
                   "recorded image size, HxW pixels (default 240x320, at most 480x640): every camera's frame "
                   "is resized to it");
+  cmd->add_option("--calib", o->calib_paths,
+                  "a leader's gravity calibration file with a [neutral] (`airec calib neutral`; one per "
+                  "leader, matched to models/leader_arm*.urdf, refused if it fits neither): its SHC limits "
+                  "are sent to that leader in a LimitsUpdate when it first reports (default: none, the "
+                  "leaders keep their blob's)");
   cmd->footer(
       "Recording (--record DIR): press r to start an episode, w to save it (automatic after "
       "--episode-steps samples), x to discard it. Then `airec dataset check DIR`.\n"

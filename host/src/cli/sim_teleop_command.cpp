@@ -18,8 +18,8 @@
 #include "airec/sim/posture_metrics.hpp"
 #include "bridge/bridge_recording.hpp"
 #include "calibration/gravity_calibration.hpp"
+#include "calibration/leader_calibrations.hpp"
 #include "bridge/bridge_replay.hpp"
-#include "model/urdf_arm_loader.hpp"
 #include "recording/episode_layout.hpp"
 #include "recording/episode_recorder.hpp"
 #include "sim/teleop_session.hpp"
@@ -42,48 +42,6 @@ struct SimTeleopOptions {
   std::array<std::optional<GravityCalibration>, 2> calibrations{};  // from calib_paths, per leader
 };
 
-// Each --calib file to the leader whose URDF it was made for (left: models/leader_arm.urdf, right: its mirror);
-// false with a message if a file fits neither or two fit the same leader.
-bool assign_leader_calibrations(SimTeleopOptions& o, std::string& error) {
-  const char* const urdfs[2] = {"/leader_arm.urdf", "/leader_arm_right.urdf"};
-  std::array<std::string, 2> from{};
-  for (const std::string& path : o.calib_paths) {
-    GravityCalibration c;
-    try {
-      c = load_gravity_calibration(path);
-    } catch (const std::exception& e) {
-      error = e.what();
-      return false;
-    }
-    std::string why;
-    bool placed = false;
-    for (std::size_t a = 0; a < 2 && !placed; ++a) {
-      const UrdfLoadResult arm = load_urdf_arm_file(std::string(AIREC_MODELS_DIR) + urdfs[a]);
-      if (!arm.ok) {
-        error = arm.error;
-        return false;
-      }
-      try {
-        check_matches_arm(c, arm.arm, path);
-      } catch (const std::exception& e) {
-        if (a == 0) why = e.what();
-        continue;
-      }
-      if (o.calibrations[a]) {
-        error = path + " and " + from[a] + " are both for the " + (a == 0 ? "left" : "right") + " leader";
-        return false;
-      }
-      o.calibrations[a] = c;
-      from[a] = path;
-      placed = true;
-    }
-    if (!placed) {
-      error = why + "; it fits neither simulated leader (models/leader_arm.urdf, models/leader_arm_right.urdf)";
-      return false;
-    }
-  }
-  return true;
-}
 
 // The operator's task, as offsets of the hand from where it starts (m), over duration_s: reach forward and
 // down, close the grippers (the trigger schedule), lift, move aside, come back.
@@ -258,8 +216,10 @@ void print_consistency(const std::vector<std::pair<bool, std::vector<sim::JointT
 
 int run_sim_teleop(const SimTeleopOptions& given) {
   SimTeleopOptions o = given;
-  if (std::string error; !assign_leader_calibrations(o, error)) {
-    std::cerr << "airec sim teleop: " << error << "\n";
+  try {
+    o.calibrations = assign_leader_calibrations(o.calib_paths);
+  } catch (const std::exception& e) {
+    std::cerr << "airec sim teleop: " << e.what() << "\n";
     return 2;
   }
   if (o.episodes < 1 || o.episodes > 1000) {
