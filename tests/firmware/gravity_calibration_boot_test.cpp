@@ -98,7 +98,8 @@ TEST_F(GravityCalibrationBoot, TheBlobCalibBlobWroteBootsWithTheCalibratedGravit
     EXPECT_FLOAT_EQ(booted.mass_kg, static_cast<float>(file.mass_kg)) << k;
     for (int a = 0; a < 3; ++a)
       EXPECT_FLOAT_EQ(booted.first_moment_kg_m[a], static_cast<float>(file.first_moment_kg_m[a])) << k;
-    EXPECT_NEAR(static_cast<double>(booted.mass_kg), 1.3 * nominal.links[k].mass_kg, 1e-6) << "not the URDF's";
+    EXPECT_NEAR(static_cast<double>(booted.mass_kg), 1.3 * nominal.links[k].mass_kg, 1e-6)
+        << "not the URDF's";
     // The neutral posture and L of the file's [neutral].
     EXPECT_FLOAT_EQ(boot_calibration_.config.shc.neutral_rad[static_cast<int>(k)],
                     static_cast<float>(calibration_.neutral->q_rad[k]));

@@ -1,8 +1,8 @@
-// Fuzz target: arbitrary bytes as a gravity calibration file (`airec calib fit` writes it; docs/calibration.md,
-// "Gravity calibration file"). Invariants: nothing but std::runtime_error escapes the parser (anything else
-// reaches std::terminate and fails the run), every error names the file; a file that parses has one link and
-// one joint per joint name, finite non-negative masses, positive torque scales, non-negative Coulomb terms,
-// and writes back to a file that parses to the same text.
+// Fuzz target: arbitrary bytes as a gravity calibration file (`airec calib fit` writes it;
+// docs/calibration.md, "Gravity calibration file"). Invariants: nothing but std::runtime_error escapes the
+// parser (anything else reaches std::terminate and fails the run), every error names the file; a file that
+// parses has one link and one joint per joint name, finite non-negative masses, positive torque scales,
+// non-negative Coulomb terms, and writes back to a file that parses to the same text.
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
@@ -29,7 +29,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       require(t.torque_scale > 0.0 && t.coulomb_Nm >= 0.0 && std::isfinite(t.offset_Nm), "torque terms");
     if (c.neutral) require(c.neutral->q_rad.size() == n && c.neutral->shc_limit_Nm.size() == n, "neutral");
     const std::string written = airec::host::gravity_calibration_toml(c);
-    const airec::host::GravityCalibration again = airec::host::parse_gravity_calibration(written, "again.toml");
+    const airec::host::GravityCalibration again =
+        airec::host::parse_gravity_calibration(written, "again.toml");
     require(airec::host::gravity_calibration_toml(again) == written, "written and read back, the same file");
   } catch (const std::runtime_error& e) {
     require(std::string(e.what()).find("toml") != std::string::npos, "an error names the file");

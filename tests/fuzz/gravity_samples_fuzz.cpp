@@ -1,8 +1,8 @@
-// Fuzz target: arbitrary bytes as a gravity samples CSV (`airec calib capture` writes it; docs/calibration.md,
-// "Gravity samples, CSV"). Invariants: nothing but GravitySampleError escapes the reader (anything else
-// reaches std::terminate or the require below and fails the run), and its message is "file:line[:column]:
-// reason"; a file that reads has, per row, one finite q and tau per joint and a direction of +-1, and
-// written back reads to the same CSV.
+// Fuzz target: arbitrary bytes as a gravity samples CSV (`airec calib capture` writes it;
+// docs/calibration.md, "Gravity samples, CSV"). Invariants: nothing but GravitySampleError escapes the reader
+// (anything else reaches std::terminate or the require below and fails the run), and its message is
+// "file:line[:column]: reason"; a file that reads has, per row, one finite q and tau per joint and a
+// direction of +-1, and written back reads to the same CSV.
 #include <cmath>
 #include <cstdint>
 #include <string>

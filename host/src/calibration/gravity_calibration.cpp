@@ -80,7 +80,8 @@ const IdentifiedParameter* find_parameter(const GravityFitReport& report, const 
 }
 
 // The report's uncertainties for link k, if the report has all four of its parameters.
-bool link_uncertainties(const GravityFitReport& report, int k, std::array<const IdentifiedParameter*, 4>& out) {
+bool link_uncertainties(const GravityFitReport& report, int k,
+                        std::array<const IdentifiedParameter*, 4>& out) {
   const char* const quantities[4] = {"m", "hx", "hy", "hz"};
   for (int q = 0; q < 4; ++q) {
     out[static_cast<std::size_t>(q)] = find_parameter(report, link_parameter_name(quantities[q], k));
@@ -95,7 +96,8 @@ const toml::array& array_of(const Section& s, std::string_view key) {
   const toml::node* n = s.node(key);
   if (n == nullptr) s.fail_missing(key);
   const toml::array* a = n->as_array();
-  if (a == nullptr) s.fail(key, std::string("expected an array, found ") + bridge::config_detail::type_name(*n));
+  if (a == nullptr)
+    s.fail(key, std::string("expected an array, found ") + bridge::config_detail::type_name(*n));
   return *a;
 }
 
@@ -213,8 +215,10 @@ std::string kinematics_hash(const UrdfArm& arm) {
 std::string gravity_calibration_toml(const GravityCalibration& c) {
   const int n = static_cast<int>(c.joint_names.size());
   std::ostringstream out;
-  out << "# An arm's identified gravity model, written by `airec calib fit` (`calib neutral` adds [neutral]).\n"
-         "# docs/calibration.md, \"Gravity calibration file\". Per joint i, with the servo's measured torque:\n"
+  out << "# An arm's identified gravity model, written by `airec calib fit` (`calib neutral` adds "
+         "[neutral]).\n"
+         "# docs/calibration.md, \"Gravity calibration file\". Per joint i, with the servo's measured "
+         "torque:\n"
          "#   torque_scale * tau_measured = tau_g(q) + offset_Nm + direction * coulomb_Nm\n"
          "# tau_g from the links' masses and first moments (m * centre of mass, in the link's own frame).\n"
          "# Applied only to the URDF it names (robot, joints, kinematics_hash).\n";
@@ -242,7 +246,8 @@ std::string gravity_calibration_toml(const GravityCalibration& c) {
       out << "first_moment_std_kg_m = " << number_list({p[1]->std_dev, p[2]->std_dev, p[3]->std_dev})
           << "  # kg.m\n";
       out << "identifiable = [" << (p[0]->identifiable ? "true" : "false");
-      for (int q = 1; q < 4; ++q) out << ", " << (p[static_cast<std::size_t>(q)]->identifiable ? "true" : "false");
+      for (int q = 1; q < 4; ++q)
+        out << ", " << (p[static_cast<std::size_t>(q)]->identifiable ? "true" : "false");
       out << "]  # m, hx, hy, hz: false = not seen by the data, the URDF prior's value\n";
     }
   }
@@ -273,7 +278,8 @@ std::string gravity_calibration_toml(const GravityCalibration& c) {
 
   if (c.neutral) {
     const NeutralPostureResult& p = *c.neutral;
-    out << "\n# Written by `airec calib neutral`: the gravity-neutral posture nearest preferred_rad.\n[neutral]\n";
+    out << "\n# Written by `airec calib neutral`: the gravity-neutral posture nearest "
+           "preferred_rad.\n[neutral]\n";
     out << "q_rad = " << number_list(p.q_rad) << "  # rad, per joint\n";
     out << "preferred_rad = " << number_list(p.preferred_rad) << "  # rad, what was asked for\n";
     out << "lambda = " << number(p.lambda) << "  # N.m^2/rad^2, the weight of |q - preferred|^2\n";
@@ -286,9 +292,9 @@ std::string gravity_calibration_toml(const GravityCalibration& c) {
 GravityCalibration parse_gravity_calibration(const std::string& toml_text, const std::string& source_name) {
   static constexpr KeySchema kArmKeys[] = {
       {"robot"}, {"joints"}, {"kinematics_hash"}, {"created_utc"}, {"data_source"}};
-  static constexpr KeySchema kLinkKeys[] = {{"joint"},        {"mass_kg"},
-                                            {"first_moment_kg_m"}, {"mass_std_kg"},
-                                            {"first_moment_std_kg_m"}, {"identifiable"}};
+  static constexpr KeySchema kLinkKeys[] = {
+      {"joint"},       {"mass_kg"}, {"first_moment_kg_m"}, {"mass_std_kg"}, {"first_moment_std_kg_m"},
+      {"identifiable"}};
   static constexpr KeySchema kJointKeys[] = {
       {"name"}, {"offset_Nm"}, {"coulomb_Nm"}, {"torque_scale"}, {"residual_rms_Nm"}};
   static constexpr KeySchema kReportKeys[] = {
@@ -335,8 +341,8 @@ GravityCalibration parse_gravity_calibration(const std::string& toml_text, const
 
     const std::vector<Section> links = top.table_array("link");
     if (links.size() != n)
-      top.fail("link", "has " + std::to_string(links.size()) + " [[link]] table(s), expected one per joint (" +
-                           std::to_string(n) + ")");
+      top.fail("link", "has " + std::to_string(links.size()) +
+                           " [[link]] table(s), expected one per joint (" + std::to_string(n) + ")");
     c.gravity.link_count = static_cast<int>(n);
     int links_with_uncertainties = 0;
     for (std::size_t k = 0; k < n; ++k) {
@@ -461,14 +467,16 @@ void check_matches_arm(const GravityCalibration& calibration, const UrdfArm& arm
   }
   const std::string hash = kinematics_hash(arm);
   if (calibration.kinematics_hash != hash)
-    throw std::runtime_error(refused + "kinematics " + calibration.kinematics_hash + ", the URDF's are " + hash +
+    throw std::runtime_error(refused + "kinematics " + calibration.kinematics_hash + ", the URDF's are " +
+                             hash +
                              " (its joint origins, axes or limits were edited since the fit: fit again)");
   if (calibration.gravity.link_count != arm.model.joint_count ||
       calibration.joints.size() != static_cast<std::size_t>(arm.model.joint_count))
     throw std::runtime_error(source + ": the calibration's link or joint count does not match the URDF's");
 }
 
-core::GravityModel<double> calibrated_gravity_model(const UrdfArm& arm, const GravityCalibration& calibration) {
+core::GravityModel<double> calibrated_gravity_model(const UrdfArm& arm,
+                                                    const GravityCalibration& calibration) {
   core::GravityModel<double> model;
   core::Status s = model.configure(arm.model);
   if (s != core::Status::kOk) throw std::runtime_error(std::string("the arm model: ") + core::to_string(s));

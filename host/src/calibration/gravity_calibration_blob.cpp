@@ -36,8 +36,8 @@ std::vector<std::string> apply_gravity_calibration(const GravityCalibration& cal
   const core::BlobStatus checked = core::check_calibration_data(data, &joint);
   if (checked != core::BlobStatus::kOk) {
     const std::string name = joint >= 0 ? arm.joint_names[static_cast<std::size_t>(joint)] : "";
-    throw std::runtime_error(source + ": the calibrated blob would be refused: " +
-                             describe_blob_status(checked, joint, name));
+    throw std::runtime_error(
+        source + ": the calibrated blob would be refused: " + describe_blob_status(checked, joint, name));
   }
   std::vector<std::string> notes;
   const core::GravityModel<double> gravity = calibrated_gravity_model(arm, calibration);

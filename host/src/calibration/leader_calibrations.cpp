@@ -11,7 +11,8 @@ std::array<std::string, 2> leader_urdf_paths() {
           std::string(AIREC_MODELS_DIR) + "/leader_arm_right.urdf"};
 }
 
-std::array<std::optional<GravityCalibration>, 2> assign_leader_calibrations(const std::vector<std::string>& paths) {
+std::array<std::optional<GravityCalibration>, 2> assign_leader_calibrations(
+    const std::vector<std::string>& paths) {
   std::array<std::optional<GravityCalibration>, 2> out{};
   if (paths.empty()) return out;
   const std::array<std::string, 2> urdfs = leader_urdf_paths();
@@ -34,13 +35,14 @@ std::array<std::optional<GravityCalibration>, 2> assign_leader_calibrations(cons
         continue;
       }
       if (out[a])
-        throw std::runtime_error(path + " and " + from[a] + " are both for the " + (a == 0 ? "left" : "right") +
-                                 " leader");
+        throw std::runtime_error(path + " and " + from[a] + " are both for the " +
+                                 (a == 0 ? "left" : "right") + " leader");
       out[a] = std::move(c);
       from[a] = path;
       placed = true;
     }
-    if (!placed) throw std::runtime_error(why + "; it fits neither leader (" + urdfs[0] + ", " + urdfs[1] + ")");
+    if (!placed)
+      throw std::runtime_error(why + "; it fits neither leader (" + urdfs[0] + ", " + urdfs[1] + ")");
   }
   return out;
 }

@@ -17,6 +17,7 @@ namespace airec::host {
 std::array<std::string, 2> leader_urdf_paths();
 
 // Throws std::runtime_error naming the file and why.
-std::array<std::optional<GravityCalibration>, 2> assign_leader_calibrations(const std::vector<std::string>& paths);
+std::array<std::optional<GravityCalibration>, 2> assign_leader_calibrations(
+    const std::vector<std::string>& paths);
 
 }  // namespace airec::host

@@ -108,7 +108,8 @@ NeutralSolveOutcome solve_neutral_posture(const UrdfArm& arm, const GravityCalib
     q = start;
     out.solver_summary = summary.BriefReport();
   }
-  if (!std::isfinite(best_cost)) throw std::runtime_error("the neutral posture solver found no usable solution");
+  if (!std::isfinite(best_cost))
+    throw std::runtime_error("the neutral posture solver found no usable solution");
 
   core::JointVec<double> q_rad = core::JointVec<double>::Zero();
   for (int i = 0; i < n; ++i) q_rad[i] = q[static_cast<std::size_t>(i)];

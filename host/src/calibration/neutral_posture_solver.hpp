@@ -39,14 +39,15 @@ struct NeutralSolveOutcome {
   std::vector<bool> at_bound;                // joint i ended on a bound (within 1e-9 rad)
   std::vector<int> not_neutral;              // joints with |tau_g| > kGravityNeutralTolerance_Nm
   std::vector<int> limit_capped;             // joints whose L wanted more than the servo's stall torque
-  int iterations = 0;  // over every start
-  std::string solver_summary;  // Ceres' one-line report
+  int iterations = 0;                        // over every start
+  std::string solver_summary;                // Ceres' one-line report
 };
 
-// L_i for SHC about a posture with gravity torque tau_g,i there: the paper's default (kDefaultShcLimitFraction
-// of the stall torque) plus |tau_g,i|, at most the stall torque. With alpha = 0 (symmetric band) the joint
-// holds its own gravity torque out of L and still has the default pull left toward neutral both ways; a
-// gravity-neutral joint gets the default. capped (if given) lists the joints held at the stall torque.
+// L_i for SHC about a posture with gravity torque tau_g,i there: the paper's default
+// (kDefaultShcLimitFraction of the stall torque) plus |tau_g,i|, at most the stall torque. With alpha = 0
+// (symmetric band) the joint holds its own gravity torque out of L and still has the default pull left toward
+// neutral both ways; a gravity-neutral joint gets the default. capped (if given) lists the joints held at the
+// stall torque.
 std::vector<double> shc_limits_about(const std::vector<double>& tau_g_Nm, const core::ActuatorSpec& actuator,
                                      std::vector<int>* capped = nullptr);
 

@@ -85,7 +85,8 @@ int run_neutral(const NeutralOptions& o) {
   }
   std::printf("gravity-neutral posture of %s (calibrated, %s), lambda %g, margin %g rad:\n",
               arm.robot_name.c_str(), o.calib_path.c_str(), options.lambda, options.limit_margin_rad);
-  std::printf("%-3s %-10s %-10s %-10s %-13s %-8s %s\n", "#", "joint", "pref_rad", "q_rad", "tau_g_Nm", "L_Nm", "");
+  std::printf("%-3s %-10s %-10s %-10s %-13s %-8s %s\n", "#", "joint", "pref_rad", "q_rad", "tau_g_Nm", "L_Nm",
+              "");
   for (int i = 0; i < n; ++i) {
     const auto k = static_cast<std::size_t>(i);
     std::printf("q%-2d %-10s %-+10.5f %-+10.5f %-+13.3e %-8.4f %s\n", i + 1, arm.joint_names[k].c_str(),
@@ -94,8 +95,8 @@ int run_neutral(const NeutralOptions& o) {
   }
   for (const int i : out.not_neutral)
     std::printf(
-        "note: joint %d is not gravity neutral there (|tau_g| %.4f N.m > %.0e N.m; %s): its L holds it\n", i + 1,
-        std::fabs(out.result.tau_g_Nm[static_cast<std::size_t>(i)]), kGravityNeutralTolerance_Nm,
+        "note: joint %d is not gravity neutral there (|tau_g| %.4f N.m > %.0e N.m; %s): its L holds it\n",
+        i + 1, std::fabs(out.result.tau_g_Nm[static_cast<std::size_t>(i)]), kGravityNeutralTolerance_Nm,
         out.at_bound[static_cast<std::size_t>(i)] ? "zero is beyond its limit" : "zero not reached");
   for (const int i : out.limit_capped)
     std::printf("note: joint %d's L is the servo's stall torque (%.2f N.m): SHC cannot hold gravity there\n",
@@ -120,7 +121,8 @@ bool parse_angle_list(const std::string& text, const std::string& option, std::v
     char* end = nullptr;
     const double v = std::strtod(trimmed.c_str(), &end);
     if (trimmed.empty() || end == nullptr || *end != '\0' || !std::isfinite(v)) {
-      error = "value " + std::to_string(index) + " of " + option + " ('" + trimmed + "') is not a finite number";
+      error =
+          "value " + std::to_string(index) + " of " + option + " ('" + trimmed + "') is not a finite number";
       return false;
     }
     values.push_back(v);
@@ -143,7 +145,8 @@ void add_calib_neutral_command(CLI::App& calib, int& exit_code) {
       "  airec calib neutral --urdf models/leader_arm.urdf --calib leader_gravity.toml");
   neutral->add_option("--urdf", options->urdf_path, "URDF file of the arm the calibration was fitted for")
       ->required();
-  neutral->add_option("--calib", options->calib_path, "Gravity calibration file (`airec calib fit`)")->required();
+  neutral->add_option("--calib", options->calib_path, "Gravity calibration file (`airec calib fit`)")
+      ->required();
   neutral->add_option("--preferred", options->preferred_text,
                       "Preferred posture in rad, one per joint, comma-separated (default: the file's "
                       "[neutral] preferred_rad, else all zero)");

@@ -51,7 +51,8 @@ std::vector<SentLimits> feed(BridgePipeline& p, const hal::CanFrame& f, std::uin
 TEST(BridgePipelineLimits, TheCalibrationsLimitsGoToTheirLeaderOnceWhenItFirstReports) {
   BridgeConfig config = testing::test_bridge_config();
   link::LimitsUpdate limits{};
-  for (std::size_t j = 0; j < limits.limit_Nm.size(); ++j) limits.limit_Nm[j] = 0.205f + 0.01f * static_cast<float>(j);
+  for (std::size_t j = 0; j < limits.limit_Nm.size(); ++j)
+    limits.limit_Nm[j] = 0.205f + 0.01f * static_cast<float>(j);
   config.arms[1].leader_limits = limits;  // the right leader only
   BridgePipeline p(config);
   std::uint64_t t = 0;

@@ -80,7 +80,8 @@ void expect_same(const GravityCalibration& a, const GravityCalibration& b) {
 
 // The text with the first line that starts with `prefix` after the `skip`-th such line replaced (or
 // removed, if replacement is empty).
-std::string edited(std::string text, const std::string& prefix, const std::string& replacement, int skip = 0) {
+std::string edited(std::string text, const std::string& prefix, const std::string& replacement,
+                   int skip = 0) {
   std::size_t at = 0;
   for (;;) {
     at = text.find("\n" + prefix, at);
@@ -157,14 +158,18 @@ TEST_F(GravityCalibrationFile, BadValuesAreRefusedWithFileLineAndKey) {
       {edited(text_, "q_rad = ", "q_rad = [0.0, 0.0, 0.0]"), "neutral.q_rad: has 3 value(s), expected 8"},
       {edited(text_, "shc_limit_Nm = ", "shc_limit_Nm = [0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.2, 0.0]"),
        "neutral.shc_limit_Nm: value 8 is 0.0 N.m"},
-      {edited(text_, "offset_Nm = ", "ofset_Nm = 0.0"), "joint[0].ofset_Nm: unknown key; did you mean offset_Nm?"},
+      {edited(text_, "offset_Nm = ", "ofset_Nm = 0.0"),
+       "joint[0].ofset_Nm: unknown key; did you mean offset_Nm?"},
       {edited(text_, "offset_Nm = ", ""), "joint[0].offset_Nm: required key is missing"},
       {edited(text_, "kinematics_hash = ", "kinematics_hash = \"xyz\""), "arm.kinematics_hash: must be 16"},
       {edited(text_, "name = ", "name = \"joint9\"", 1), "joint[1].name: is \"joint9\", expected \"joint2\""},
-      {edited(text_, "joint = ", "joint = \"joint3\"", 1), "link[1].joint: is \"joint3\", expected \"joint2\""},
+      {edited(text_, "joint = ", "joint = \"joint3\"", 1),
+       "link[1].joint: is \"joint3\", expected \"joint2\""},
       {edited(text_, "sample_count = ", "sample_count = 1.5"), "report.sample_count: expected an integer"},
-      {edited(text_, "identifiable = ", "identifiable = [true, true]"), "link[0].identifiable: has 2 value(s)"},
-      {edited(text_, "joints = ", "joints = [\"joint1\", \"joint1\"]"), "arm.joints: \"joint1\" is listed twice"},
+      {edited(text_, "identifiable = ", "identifiable = [true, true]"),
+       "link[0].identifiable: has 2 value(s)"},
+      {edited(text_, "joints = ", "joints = [\"joint1\", \"joint1\"]"),
+       "arm.joints: \"joint1\" is listed twice"},
       {edited(text_, "lambda = ", "lambda = -1.0"), "neutral.lambda: is -1.0"},
       {edited(text_, "mass_kg = ", "mass_kg = [1"), "arm.toml:"},
   };
@@ -178,7 +183,8 @@ TEST_F(GravityCalibrationFile, BadValuesAreRefusedWithFileLineAndKey) {
   // One [[joint]] table too few.
   const std::size_t last_joint = text_.rfind("[[joint]]");
   const std::string fewer = text_.substr(0, last_joint) + text_.substr(text_.find("[report]"));
-  EXPECT_NE(refusal(fewer).find("joint: has 7 [[joint]] table(s), expected one per joint (8)"), std::string::npos)
+  EXPECT_NE(refusal(fewer).find("joint: has 7 [[joint]] table(s), expected one per joint (8)"),
+            std::string::npos)
       << refusal(fewer);
 }
 
@@ -224,7 +230,8 @@ TEST_F(GravityCalibrationFile, CalibratedGravityIsTheFilesParameters) {
 
 // The fuzz target's seed and the CLI tests' calibration: a file for the leader URDF as it is now.
 TEST(GravityCalibrationSample, IsForTheLeaderUrdfAsItIsNow) {
-  const std::string sample = std::string(AIREC_MODELS_DIR) + "/../tests/fuzz/samples/gravity_calibration.toml";
+  const std::string sample =
+      std::string(AIREC_MODELS_DIR) + "/../tests/fuzz/samples/gravity_calibration.toml";
   const GravityCalibration c = load_gravity_calibration(sample);
   EXPECT_NO_THROW(check_matches_arm(c, testing::load_test_arm(kLeaderUrdf), sample))
       << "regenerate tests/fuzz/samples/gravity_calibration.toml (docs/calibration.md)";

@@ -1,5 +1,5 @@
-// The gravity samples' CSV reader (docs/calibration.md, "Gravity samples, CSV"): what it refuses, and where it
-// says the problem is; and that a written set reads back the same.
+// The gravity samples' CSV reader (docs/calibration.md, "Gravity samples, CSV"): what it refuses, and where
+// it says the problem is; and that a written set reads back the same.
 #include "calibration/gravity_samples.hpp"
 
 #include <gtest/gtest.h>
@@ -38,14 +38,16 @@ TEST(GravitySamples, RefusalsSayFileLineAndColumn) {
       {kHeader + "0,1,0.1,0.2,0.3,0.4\n0,-1,0.1,nan,0.3,0.4\n", "s.csv:3:4: ", "not a finite number"},
       {kHeader + "0,1,0.1,0.2,0.3,inf\n", "s.csv:2:6: ", "not a finite number"},
       {kHeader + "0,1,0.1,0.2,0.3,0.4x\n", "s.csv:2:6: ", "not a finite number"},
-      {"pose,direction,q_joint1,q_joint2,tau_joint1,tau_joint2,speed\n", "s.csv:1:7: ", "unknown column 'speed'"},
-      {"pose,direction,q_joint1,q_joint2,tau_joint1,tau_joint3\n", "s.csv:1:6: ", "names no joint of the arm"},
+      {"pose,direction,q_joint1,q_joint2,tau_joint1,tau_joint2,speed\n",
+       "s.csv:1:7: ", "unknown column 'speed'"},
+      {"pose,direction,q_joint1,q_joint2,tau_joint1,tau_joint3\n",
+       "s.csv:1:6: ", "names no joint of the arm"},
       {"pose,direction,q_joint1,q_joint2,tau_joint1,q_joint1\n", "s.csv:1:6: ", "appears twice"},
       {kHeader + "0,1,0.1,0.2,0.3\n", "s.csv:2:6: ", "field"},
       {kHeader + "0,1,0.1,0.2,0.3,0.4,0.5\n", "s.csv:2:", "field"},
       {kHeader + "0,0,0.1,0.2,0.3,0.4\n", "s.csv:2:2: ", "direction '0' is not +1 or -1"},
-      {kHeader + "3,1,0.1,0.2,0.3,0.4\n3,-1,0.1,0.2,0.3,0.4\n3,1,0.5,0.2,0.3,0.4\n", "s.csv:4:1: ",
-       "pose 3 direction 1 again (first on line 2)"},
+      {kHeader + "3,1,0.1,0.2,0.3,0.4\n3,-1,0.1,0.2,0.3,0.4\n3,1,0.5,0.2,0.3,0.4\n",
+       "s.csv:4:1: ", "pose 3 direction 1 again (first on line 2)"},
       {kHeader + "-1,1,0.1,0.2,0.3,0.4\n", "s.csv:2:1: ", "not a whole number >= 0"},
       {"pose,direction,q_joint1,q_joint2,current_joint1,current_joint2\n", "s.csv:1:5: ", "torque constant"},
   };

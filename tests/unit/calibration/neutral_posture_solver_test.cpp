@@ -53,7 +53,8 @@ TEST_F(NeutralPostureSolver, FindsAGravityNeutralPostureInsideTheLimits) {
     ++checked;
     EXPECT_LT(std::fabs(out.result.tau_g_Nm[k]), kNeutralTolerance_Nm) << "joint " << i + 1;
   }
-  EXPECT_EQ(checked, 8) << "the leader hangs gravity neutral without touching a bound; " << out.solver_summary;
+  EXPECT_EQ(checked, 8) << "the leader hangs gravity neutral without touching a bound; "
+                        << out.solver_summary;
   // The result's tau_g is the model's there.
   for (int i = 0; i < 8; ++i) q[i] = out.result.q_rad[static_cast<std::size_t>(i)];
   gravity.torques_Nm(q, tau);
