@@ -730,7 +730,8 @@ void validate(const BridgeConfig& config) {
         const float l = arm.leader_limits->limit_Nm[j];
         if (!(l >= 0.0f && l <= link::kMaxLimit_Nm))
           throw BridgeConfigError(arm_key(i) + ".leader_limits[" + std::to_string(j) + "]",
-                                  "SHC limit " + num(static_cast<double>(l)) + " N.m beyond the LimitsUpdate's 0.." +
+                                  "SHC limit " + num(static_cast<double>(l)) +
+                                      " N.m beyond the LimitsUpdate's 0.." +
                                       num(static_cast<double>(link::kMaxLimit_Nm)) + " N.m");
       }
   }

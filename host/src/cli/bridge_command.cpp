@@ -61,7 +61,8 @@ void apply_leader_calibrations(const std::vector<std::string>& paths, BridgeConf
                                "neutral` on it first");
     link::LimitsUpdate limits{};
     if (c.neutral->shc_limit_Nm.size() > limits.limit_Nm.size())
-      throw std::runtime_error(std::string("the ") + side + " leader's calibration has more joints than the link");
+      throw std::runtime_error(std::string("the ") + side +
+                               " leader's calibration has more joints than the link carries");
     for (std::size_t j = 0; j < c.neutral->shc_limit_Nm.size(); ++j)
       limits.limit_Nm[j] = static_cast<float>(c.neutral->shc_limit_Nm[j]);
     config.arms[a].leader_limits = limits;

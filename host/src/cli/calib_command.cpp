@@ -167,8 +167,9 @@ int run_blob(const CalibOptions& o) {
   }
   if (gravity_calibration) {
     // The URDF's note on gravity neutrality is about the nominal masses: the calibrated model's replaces it.
-    std::erase_if(built.notes,
-                  [](const std::string& n) { return n.rfind("the neutral posture is not gravity neutral", 0) == 0; });
+    std::erase_if(built.notes, [](const std::string& n) {
+      return n.rfind("the neutral posture is not gravity neutral", 0) == 0;
+    });
     try {
       const auto notes = apply_gravity_calibration(
           *gravity_calibration, loaded.arm, o.calib_path,
@@ -179,7 +180,8 @@ int run_blob(const CalibOptions& o) {
       return 2;
     }
     std::cerr << "note: gravity parameters from " << o.calib_path << " (calibrated)"
-              << (o.neutral_text.empty() ? ", neutral posture and SHC limits from its [neutral]" : "") << "\n";
+              << (o.neutral_text.empty() ? ", neutral posture and SHC limits from its [neutral]" : "")
+              << "\n";
   }
   for (const auto& note : built.notes) std::cerr << "note: " << note << "\n";
   CalibrationBuildResult calibrated = built;
@@ -320,9 +322,9 @@ void add_calib_command(CLI::App& app, int& exit_code) {
                    "A leader joint calibration file (`airec calib joints --leader-blob`): each joint's servo "
                    "ID, zero and direction from it instead of the defaults (default: none)");
   blob->add_option("--calib", options->calib_path,
-                   "A gravity calibration file (`airec calib fit`): the blob's gravity parameters from it, and "
-                   "its [neutral] unless --neutral is given; refused if made for another URDF (default: none, "
-                   "the URDF's nominal masses)");
+                   "A gravity calibration file (`airec calib fit`): the blob's gravity parameters from it, "
+                   "and its [neutral] unless --neutral is given; refused if made for another URDF (default: "
+                   "none, the URDF's nominal masses)");
   blob->callback([options, &exit_code] { exit_code = run_blob(*options); });
 
   CLI::App* show = calib->add_subcommand(

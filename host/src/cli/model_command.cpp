@@ -197,8 +197,9 @@ int run_gravity(const ModelOptions& o) {
     }
     std::cout << "}}\n";
   } else {
-    std::printf("# tau_g from %s\n",
-                calibrated ? ("the calibrated model in " + o.calib_path).c_str() : "the URDF's nominal masses");
+    const std::string source =
+        calibrated ? "the calibrated model in " + o.calib_path : std::string("the URDF's nominal masses");
+    std::printf("# tau_g from %s\n", source.c_str());
     for (int i = 0; i < n; ++i)
       std::printf("%s %.9g N·m\n", arm.joint_names[static_cast<std::size_t>(i)].c_str(), tau[i]);
   }

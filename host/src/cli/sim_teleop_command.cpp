@@ -337,8 +337,9 @@ void add_sim_teleop_command(CLI::App& sim, int& exit_code) {
                   "Camera images, HxW pixels (default 240x320, at most 480x640)");
   cmd->add_option("--task", o->task, "The task text stored in each episode (default: empty)");
   cmd->add_option("--calib", o->calib_paths,
-                  "A leader's gravity calibration file (`airec calib fit`; give one per leader): its gravity "
-                  "parameters, and its [neutral] posture and SHC limits if it has one, in that leader's blob; "
+                  "A leader's gravity calibration file (`airec calib fit`; give one per leader): its "
+                  "gravity parameters, and its [neutral] posture and SHC limits if it has one, in that "
+                  "leader's blob; "
                   "each goes to the leader whose URDF it was made for (default: none, the URDFs' nominal "
                   "masses)");
   cmd->callback([o, &exit_code] { exit_code = run_sim_teleop(*o); });
