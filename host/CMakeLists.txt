@@ -31,6 +31,7 @@ add_library(airec_host STATIC
   src/calibration/gravity_capture.cpp
   src/dxl/servo_transport.cpp
   src/sim/servo_chain_transport.cpp
+  src/calibration/leader_calibrations.cpp
   src/bridge/safety_filter.cpp
   src/bridge/leader_validator.cpp
   src/bridge/can_channel.cpp

@@ -1,5 +1,6 @@
 #include "cli/sim_teleop_command.hpp"
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -9,12 +10,15 @@
 #include <iostream>
 #include <iterator>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "airec/sim/camera_renderer.hpp"
 #include "airec/sim/posture_metrics.hpp"
 #include "bridge/bridge_recording.hpp"
+#include "calibration/gravity_calibration.hpp"
+#include "calibration/leader_calibrations.hpp"
 #include "bridge/bridge_replay.hpp"
 #include "recording/episode_layout.hpp"
 #include "recording/episode_recorder.hpp"
@@ -34,7 +38,10 @@ struct SimTeleopOptions {
   bool no_cameras = false;
   std::string image_size = "240x320";
   std::string task = "reach forward, close the grippers, lift, move aside and come back";
+  std::vector<std::string> calib_paths;  // gravity calibrations, each of the left or the right leader
+  std::array<std::optional<GravityCalibration>, 2> calibrations{};  // from calib_paths, per leader
 };
+
 
 // The operator's task, as offsets of the hand from where it starts (m), over duration_s: reach forward and
 // down, close the grippers (the trigger schedule), lift, move aside, come back.
@@ -98,6 +105,7 @@ EpisodeResult run_episode(const SimTeleopOptions& o, const bridge::BridgeConfig&
   const double duration_s = o.episode_steps / o.rate_Hz;
   TeleopOptions to;
   to.seed = o.seed + static_cast<std::uint64_t>(index);
+  to.leader_calibration = o.calibrations;
   to.trigger_schedule = {trigger_schedule(duration_s), trigger_schedule(duration_s)};
   TeleopSession session(c, to);
   if (!session.engage()) throw std::runtime_error("the arms did not engage within 20 s of virtual time");
@@ -206,7 +214,14 @@ void print_consistency(const std::vector<std::pair<bool, std::vector<sim::JointT
   }
 }
 
-int run_sim_teleop(const SimTeleopOptions& o) {
+int run_sim_teleop(const SimTeleopOptions& given) {
+  SimTeleopOptions o = given;
+  try {
+    o.calibrations = assign_leader_calibrations(o.calib_paths);
+  } catch (const std::exception& e) {
+    std::cerr << "airec sim teleop: " << e.what() << "\n";
+    return 2;
+  }
   if (o.episodes < 1 || o.episodes > 1000) {
     std::cerr << "airec sim teleop: --episodes must be 1..1000\n";
     return 2;
@@ -247,6 +262,10 @@ int run_sim_teleop(const SimTeleopOptions& o) {
   layout.sim = true;
   layout.attributes.task = o.task;
   layout.attributes.calibration_id = "sim: models/leader_arm*.urdf nominal";
+  for (std::size_t a = 0; a < 2; ++a)
+    if (o.calibrations[a])
+      layout.attributes.calibration_id += std::string(a == 0 ? "; left" : "; right") + " leader gravity " +
+                                          o.calibrations[a]->data_source;
   layout.attributes.config_hash = config_hash(o.config_path);
 
   std::vector<std::pair<bool, std::vector<sim::JointTrajectory>>> trajectories;
@@ -317,6 +336,12 @@ void add_sim_teleop_command(CLI::App& sim, int& exit_code) {
   cmd->add_option("--image-size", o->image_size,
                   "Camera images, HxW pixels (default 240x320, at most 480x640)");
   cmd->add_option("--task", o->task, "The task text stored in each episode (default: empty)");
+  cmd->add_option("--calib", o->calib_paths,
+                  "A leader's gravity calibration file (`airec calib fit`; give one per leader): its "
+                  "gravity parameters, and its [neutral] posture and SHC limits if it has one, in that "
+                  "leader's blob; "
+                  "each goes to the leader whose URDF it was made for (default: none, the URDFs' nominal "
+                  "masses)");
   cmd->callback([o, &exit_code] { exit_code = run_sim_teleop(*o); });
 }
 
