@@ -20,6 +20,7 @@ add_library(airec_host STATIC
   src/dxl/servo_commissioning.cpp
   src/sim/servo_chain.cpp
   src/sim/servo_pty.cpp
+  src/sim/gravity_oracle.cpp
   src/calibration/calibration_blob_io.cpp
   src/calibration/joint_calibration.cpp
   src/calibration/gravity_samples.cpp
@@ -78,6 +79,7 @@ target_link_libraries(airec_host PRIVATE util)
 add_library(airec_sim_teleop STATIC
   src/sim/follower_robot.cpp
   src/sim/teleop_session.cpp
+  src/sim/homing_experiment.cpp
 )
 target_link_libraries(airec_sim_teleop PUBLIC airec_host airec_sim_hal airec_leader_app PRIVATE airec_warnings)
 target_compile_definitions(airec_sim_teleop PUBLIC AIREC_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
@@ -92,6 +94,7 @@ add_executable(airec
   src/cli/sim_command.cpp
   src/cli/sim_servos_command.cpp
   src/cli/sim_teleop_command.cpp
+  src/cli/sim_homing_command.cpp
   src/cli/calib_command.cpp
   src/cli/calib_joints_command.cpp
   src/cli/bridge_command.cpp

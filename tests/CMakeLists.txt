@@ -44,7 +44,7 @@ file(GLOB airec_hil_test_sources CONFIGURE_DEPENDS hil/*_test.cpp)
 if(airec_hil_test_sources)
   add_executable(airec_hil_tests ${airec_hil_test_sources})
   target_include_directories(airec_hil_tests PRIVATE support)
-  target_link_libraries(airec_hil_tests PRIVATE airec_sim_hal airec_host airec_leader_app GTest::gtest_main
+  target_link_libraries(airec_hil_tests PRIVATE airec_sim_hal airec_host airec_sim_teleop airec_leader_app GTest::gtest_main
                                                 airec_warnings)
   gtest_discover_tests(airec_hil_tests PROPERTIES LABELS hil DISCOVERY_TIMEOUT 60)
 endif()

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "airec/sim/posture_metrics.hpp"
+#include "cli/sim_homing_command.hpp"
 #include "cli/sim_servos_command.hpp"
 #include "cli/sim_teleop_command.hpp"
 #include "sim/leader_session.hpp"
@@ -204,6 +205,7 @@ void add_sim_command(CLI::App& app, int& exit_code) {
   leader->callback([o, &exit_code] { exit_code = run_sim_leader(*o); });
   add_sim_servos_command(*sim_cmd, exit_code);
   add_sim_teleop_command(*sim_cmd, exit_code);
+  add_sim_homing_command(*sim_cmd, exit_code);
 }
 
 }  // namespace airec::host

@@ -10,6 +10,7 @@
 #include <array>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -53,6 +54,13 @@ struct LeaderSessionOptions {
   // What a trigger reading may be: the firmware's bounds unless a test narrows them.
   firmware::TriggerBounds trigger_bounds = firmware::leader_trigger_bounds(
       firmware::AppSettings{}.reach_margin_rad, firmware::AppSettings{}.velocity_bound_factor);
+  // The arm as built (sim::MassPerturbation): the MuJoCo arm's masses and centres of mass off the URDF's,
+  // which the blob's gravity model does not know unless gravity_parameters says so. Seed 0: as drawn.
+  sim::MassPerturbation mass_perturbation{};
+  // The blob's gravity parameters (an identified model, docs/calibration.md); none: the URDF's nominal ones.
+  std::optional<core::GravityParameters<double>> gravity_parameters;
+  // The blob's neutral posture (SHC's target); none: kWorkPosture_rad.
+  std::optional<std::array<double, 8>> neutral_rad;
 };
 
 class LeaderSession {
@@ -146,6 +154,7 @@ class LeaderSession {
   static sim::MujocoPlantConfig plant_config(const LeaderSessionOptions& o) {
     sim::MujocoPlantConfig c;
     c.mjcf_path = model_path(o, "xml");
+    c.mass_perturbation = o.mass_perturbation;
     return c;
   }
 
@@ -155,16 +164,29 @@ class LeaderSession {
     return c;
   }
 
-  // The session's calibration blob: the leader URDF's arm and nominal gravity parameters, the paper's SHC
-  // defaults about the working posture, an XM430-W350 at IDs 1..8 (as `airec calib blob` makes it).
+  // The session's calibration blob: the leader URDF's arm and nominal gravity parameters (or the options'),
+  // the paper's SHC defaults about the working posture (or the options' neutral posture), an XM430-W350 at
+  // IDs 1..8 (as `airec calib blob` makes it).
   static std::vector<std::uint8_t> make_blob(const LeaderSessionOptions& o) {
     CalibrationBlobOptions b;
-    b.neutral_rad.assign(kWorkPosture_rad.begin(), kWorkPosture_rad.end());
+    const std::array<double, 8>& neutral = o.neutral_rad ? *o.neutral_rad : kWorkPosture_rad;
+    b.neutral_rad.assign(neutral.begin(), neutral.end());
     b.gravity_feedforward = o.gravity_feedforward;
     b.servo_model_number = core::kXm430W350.model_number;
     b.first_servo_id = 1;
-    const CalibrationBuildResult r = calibration_data_from_urdf(model_path(o, "urdf"), b);
+    CalibrationBuildResult r = calibration_data_from_urdf(model_path(o, "urdf"), b);
     if (!r.ok) throw std::runtime_error(r.error);
+    if (o.gravity_parameters) {
+      const core::GravityParameters<double>& p = *o.gravity_parameters;
+      if (p.link_count != r.data.arm.joint_count)
+        throw std::invalid_argument("gravity_parameters: " + std::to_string(p.link_count) +
+                                    " links for an arm of " + std::to_string(r.data.arm.joint_count));
+      r.data.gravity.link_count = p.link_count;
+      for (std::size_t k = 0; k < static_cast<std::size_t>(p.link_count); ++k) {
+        r.data.gravity.links[k].mass_kg = static_cast<float>(p.links[k].mass_kg);
+        r.data.gravity.links[k].first_moment_kg_m = p.links[k].first_moment_kg_m.cast<float>();
+      }
+    }
     core::BlobStatus status = core::BlobStatus::kOk;
     std::vector<std::uint8_t> bytes = encode_calibration_blob_bytes(r.data, status);
     if (bytes.empty()) throw std::runtime_error("the session's calibration blob was refused");

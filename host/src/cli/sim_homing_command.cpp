@@ -1,0 +1,109 @@
+#include "cli/sim_homing_command.hpp"
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "calibration/calibration_blob_io.hpp"
+#include "sim/gravity_oracle.hpp"
+#include "sim/homing_experiment.hpp"
+
+namespace airec::host {
+namespace {
+
+struct SimHomingOptions {
+  std::uint64_t perturb_seed = 1;
+  std::string calib_blob;  // a calibration blob whose gravity parameters make a third column
+  bool oracle = true;
+  bool feedforward = true;
+  int start_pairs = 3;
+  double settle_s = 30.0;
+  double hold_offset_rad = 0.2;
+};
+
+core::GravityParameters<double> blob_gravity(const core::CalibrationData& data) {
+  core::GravityParameters<double> p;
+  p.link_count = data.gravity.link_count;
+  for (std::size_t k = 0; k < static_cast<std::size_t>(p.link_count); ++k) {
+    p.links[k].mass_kg = static_cast<double>(data.gravity.links[k].mass_kg);
+    p.links[k].first_moment_kg_m = data.gravity.links[k].first_moment_kg_m.cast<double>();
+  }
+  return p;
+}
+
+int run_sim_homing(const SimHomingOptions& o) {
+  if (o.perturb_seed == 0) {
+    std::cerr << "airec sim homing: --perturb-seed must be > 0 (0 is the arm as drawn, where every model "
+                 "is right)\n";
+    return 2;
+  }
+  if (o.start_pairs < 1 || o.start_pairs > 50 || !(o.settle_s >= 0.5 && o.settle_s <= 60) ||
+      !(o.hold_offset_rad > 0.0 && o.hold_offset_rad <= 0.6)) {
+    std::cerr << "airec sim homing: --start-pairs 1..50, --settle-s 0.5..60, --hold-offset-rad (0, 0.6]\n";
+    return 2;
+  }
+  HomingExperimentOptions x;
+  x.mass_perturbation.seed = o.perturb_seed;
+  x.gravity_feedforward = o.feedforward;
+  x.start_pairs = o.start_pairs;
+  x.settle_s = o.settle_s;
+  x.hold_offset_rad = o.hold_offset_rad;
+  std::vector<HomingColumn> columns;
+  try {
+    columns.push_back({"URDF (nominal)", measure_homing(x, std::nullopt)});
+    if (o.oracle) {
+      const UrdfLoadResult urdf = load_urdf_arm_file(std::string(AIREC_MODELS_DIR) + "/leader_arm.urdf");
+      if (!urdf.ok) throw std::runtime_error(urdf.error);
+      sim::MujocoPlantConfig plant;
+      plant.mass_perturbation = x.mass_perturbation;
+      const GravityOracleResult fit = fit_oracle_gravity(urdf.arm, plant);
+      columns.push_back({"oracle (exact LSQ fit)", measure_homing(x, fit.parameters)});
+    }
+    if (!o.calib_blob.empty()) {
+      const BlobFileResult blob = read_calibration_blob_file(o.calib_blob);
+      if (blob.status != core::BlobStatus::kOk) {
+        std::cerr << "airec sim homing: " << blob.error << "\n";
+        return 2;
+      }
+      columns.push_back({"blob " + o.calib_blob, measure_homing(x, blob_gravity(blob.data))});
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "airec sim homing: " << e.what() << "\n";
+    return 1;
+  }
+  std::printf(
+      "Soft Homing Control on the simulated leader (the leader firmware on 9 simulated XM430s, MuJoCo arm "
+      "as built: masses and centres of mass off the URDF's, seed %llu), gravity feed-forward %s.\n"
+      "err: |q - qn| %.1f s after release at rest from %d displaced starts (mean / worst); asym: "
+      "|pull(+d) + pull(-d)| / (|pull(+d)| + |pull(-d)|), arm held at qn +- %.2f rad; dtau_g(qn): the "
+      "model's gravity torque at qn minus the truth, N.m. docs/calibration.md.\n\n",
+      static_cast<unsigned long long>(o.perturb_seed), o.feedforward ? "on" : "off", o.settle_s,
+      2 * o.start_pairs, o.hold_offset_rad);
+  std::fputs(homing_table(columns).c_str(), stdout);
+  return 0;
+}
+
+}  // namespace
+
+void add_sim_homing_command(CLI::App& sim_cmd, int& exit_code) {
+  auto o = std::make_shared<SimHomingOptions>();
+  CLI::App* cmd = sim_cmd.add_subcommand(
+      "homing",
+      "What a wrong gravity model does to Soft Homing Control: on a simulated leader whose masses differ\n"
+      "from the URDF's (seeded), the homing error after release and the asymmetry of the SHC pull, per\n"
+      "joint, with the URDF's gravity model and an identified one in the firmware's blob.");
+  cmd->add_option("--perturb-seed", o->perturb_seed, "Seed of the arm as built (sim::MassPerturbation), > 0")
+      ->required();
+  cmd->add_option("--calib-blob", o->calib_blob,
+                  "A calibration blob (airec calib blob) whose gravity parameters are measured too");
+  cmd->add_flag("!--no-oracle", o->oracle, "Leave out the oracle (exact least-squares) model");
+  cmd->add_flag("!--no-feedforward", o->feedforward, "Gravity feed-forward off in the blob");
+  cmd->add_option("--start-pairs", o->start_pairs, "Pairs of mirrored displaced starts (default 3)");
+  cmd->add_option("--settle-s", o->settle_s, "Time after release before the error is read, s (default 30)");
+  cmd->add_option("--hold-offset-rad", o->hold_offset_rad, "d of the pull measurement, rad (default 0.2)");
+  cmd->callback([o, &exit_code] { exit_code = run_sim_homing(*o); });
+}
+
+}  // namespace airec::host
