@@ -1,8 +1,9 @@
-// HAL-in-the-loop: what a wrong gravity model does to Soft Homing Control (host/src/sim/homing_experiment.hpp,
-// docs/calibration.md "Does it matter? (simulation)"). The leader firmware on the simulated arm as built
-// (masses and centres of mass off the URDF's by a seed) with the URDF's nominal gravity model in its blob and
-// with the oracle's (the exact least-squares fit, host/src/sim/gravity_oracle.hpp): the oracle's arm homes
-// closer to its neutral posture and pulls symmetrically.
+// HAL-in-the-loop: what a wrong gravity model does to Soft Homing Control
+// (host/src/sim/homing_experiment.hpp, docs/calibration.md "Does it matter? (simulation)"). The leader
+// firmware on the simulated arm as built (masses and centres of mass off the URDF's by a seed) with the
+// URDF's nominal gravity model in its blob and with the oracle's (the exact least-squares fit,
+// host/src/sim/gravity_oracle.hpp): the oracle's arm homes closer to its neutral posture and pulls
+// symmetrically.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -16,7 +17,8 @@ namespace airec::test {
 namespace {
 
 host::UrdfArm leader_arm() {
-  const host::UrdfLoadResult loaded = host::load_urdf_arm_file(std::string(AIREC_MODELS_DIR) + "/leader_arm.urdf");
+  const host::UrdfLoadResult loaded =
+      host::load_urdf_arm_file(std::string(AIREC_MODELS_DIR) + "/leader_arm.urdf");
   if (!loaded.ok) throw std::runtime_error(loaded.error);
   return loaded.arm;
 }
@@ -48,7 +50,8 @@ TEST(HomingHil, TheSessionBootsWithTheGivenGravityParametersNeutralPostureAndBui
   // of the arm as drawn, at the same posture.
   std::vector<sim::JointAngle> posture;
   for (int i = 0; i < 8; ++i)
-    posture.push_back({"joint" + std::to_string(i + 1), session.joint_positions_rad()[static_cast<std::size_t>(i)]});
+    posture.push_back(
+        {"joint" + std::to_string(i + 1), session.joint_positions_rad()[static_cast<std::size_t>(i)]});
   posture.push_back({"gripper_trigger", session.trigger_position_rad()});
   sim::MujocoPlantConfig c;
   c.mass_perturbation = o.mass_perturbation;
@@ -84,6 +87,37 @@ TEST(HomingHil, OnAPerturbedArmTheOracleModelHomesCloserAndPullsMoreSymmetricall
     EXPECT_LT(j.pull_plus_Nm, 0.0);
     EXPECT_GT(j.pull_minus_Nm, 0.0);
   }
+}
+
+TEST(HomingHil, WithoutFeedForwardEachModelsGravityNeutralPostureHomesCloserWithTheOracle) {
+  // The paper's setting: feed-forward off, qn gravity neutral, here each model's own one near the hanging
+  // posture. The URDF's "neutral" is not neutral on the arm as built, so SHC's band is off centre there.
+  host::HomingExperimentOptions o;
+  o.mass_perturbation.seed = 1;
+  o.gravity_feedforward = false;
+  o.model_gravity_neutral = true;
+  o.neutral_rad = {};  // preferred: hanging
+  const core::GravityParameters<double> oracle_parameters = oracle_for(o.mass_perturbation);
+  double oracle_left_Nm = 1.0, urdf_left_Nm = 1.0;
+  host::gravity_neutral_posture(oracle_parameters, o.neutral_rad, 1e-4, 0.02, &oracle_left_Nm);
+  host::gravity_neutral_posture(host::leader_urdf_gravity_parameters(), o.neutral_rad, 1e-4, 0.02,
+                                &urdf_left_Nm);
+  // The solver's posture is gravity neutral for its model, to 1 mN.m (a fifth of one Goal Current LSB).
+  EXPECT_LT(oracle_left_Nm, 1e-3);
+  EXPECT_LT(urdf_left_Nm, 1e-3);
+  const host::HomingResult urdf = host::measure_homing(o, std::nullopt);
+  const host::HomingResult oracle = host::measure_homing(o, oracle_parameters);
+  std::fputs(host::homing_table({{"URDF (nominal)", urdf}, {"oracle", oracle}}).c_str(), stdout);
+  std::printf("  mean homing error oracle / URDF %.2f, offset %.2f, mean asymmetry %.3f\n",
+              oracle.mean_error_rad / urdf.mean_error_rad, oracle.mean_offset_rad / urdf.mean_offset_rad,
+              oracle.mean_asymmetry / urdf.mean_asymmetry);
+  for (std::size_t i = 0; i < 8; ++i)
+    EXPECT_LT(std::fabs(oracle.neutral_gravity_error_Nm[i]), 1e-4) << "the oracle's qn is the arm's neutral";
+  // Measured 2026-12-22 (seed 1, 3 pairs of starts, 30 s): mean error 2.9 -> 1.1 mrad (x 0.36), offset
+  // 2.7 -> 0.2 mrad (x 0.08), mean asymmetry 0.035 -> 0.0003 (x 0.01). Asserted with margin.
+  EXPECT_LT(oracle.mean_error_rad, 0.6 * urdf.mean_error_rad);
+  EXPECT_LT(oracle.mean_offset_rad, 0.3 * urdf.mean_offset_rad);
+  EXPECT_LT(oracle.mean_asymmetry, 0.2 * urdf.mean_asymmetry);
 }
 
 TEST(HomingHil, OnTheArmAsDrawnTheUrdfModelPullsSymmetrically) {

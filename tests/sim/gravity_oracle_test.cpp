@@ -65,10 +65,11 @@ TEST(GravityOracle, OnThePerturbedArmTheFitPredictsHeldOutPosturesTheUrdfDoesNot
   const GravityOracleResult fit = fit_oracle_gravity(arm, config);
   const HeldOut oracle = held_out(arm, config, fit.parameters);
   const HeldOut urdf = held_out(arm, config, core::GravityParameters<double>::from_model(arm.model));
-  std::printf("  rank %d of %d; fit residual %.2e N.m (URDF %.4f); held-out rms error oracle %.2e, URDF %.4f "
-              "N.m (torques %.3f N.m rms)\n",
-              fit.rank, fit.parameter_count, fit.residual_rms_Nm, fit.urdf_residual_rms_Nm, oracle.error_rms_Nm,
-              urdf.error_rms_Nm, oracle.torque_rms_Nm);
+  std::printf(
+      "  rank %d of %d; fit residual %.2e N.m (URDF %.4f); held-out rms error oracle %.2e, URDF %.4f "
+      "N.m (torques %.3f N.m rms)\n",
+      fit.rank, fit.parameter_count, fit.residual_rms_Nm, fit.urdf_residual_rms_Nm, oracle.error_rms_Nm,
+      urdf.error_rms_Nm, oracle.torque_rms_Nm);
   EXPECT_LT(fit.rank, fit.parameter_count);  // the null space the minimum-norm solution leaves alone
   EXPECT_GT(fit.rank, arm.model.joint_count);
   EXPECT_GT(urdf.error_rms_Nm, 0.03 * urdf.torque_rms_Nm) << "the perturbation did not move tau_g";

@@ -1,5 +1,6 @@
 #include "cli/sim_homing_command.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -18,6 +19,8 @@ struct SimHomingOptions {
   std::string calib_blob;  // a calibration blob whose gravity parameters make a third column
   bool oracle = true;
   bool feedforward = true;
+  bool model_gravity_neutral = false;
+  std::vector<double> neutral_rad;  // empty: the working posture
   int start_pairs = 3;
   double settle_s = 30.0;
   double hold_offset_rad = 0.2;
@@ -47,6 +50,14 @@ int run_sim_homing(const SimHomingOptions& o) {
   HomingExperimentOptions x;
   x.mass_perturbation.seed = o.perturb_seed;
   x.gravity_feedforward = o.feedforward;
+  x.model_gravity_neutral = o.model_gravity_neutral;
+  if (!o.neutral_rad.empty()) {
+    if (o.neutral_rad.size() != 8) {
+      std::cerr << "airec sim homing: --neutral needs 8 angles in rad (one per joint)\n";
+      return 2;
+    }
+    std::copy(o.neutral_rad.begin(), o.neutral_rad.end(), x.neutral_rad.begin());
+  }
   x.start_pairs = o.start_pairs;
   x.settle_s = o.settle_s;
   x.hold_offset_rad = o.hold_offset_rad;
@@ -82,6 +93,14 @@ int run_sim_homing(const SimHomingOptions& o) {
       static_cast<unsigned long long>(o.perturb_seed), o.feedforward ? "on" : "off", o.settle_s,
       2 * o.start_pairs, o.hold_offset_rad);
   std::fputs(homing_table(columns).c_str(), stdout);
+  if (o.model_gravity_neutral) {
+    std::printf("\nqn (rad), each model's gravity-neutral posture nearest the preferred one:\n");
+    for (const auto& c : columns) {
+      std::printf("  %-24s", c.name.c_str());
+      for (double q : c.result.neutral_rad) std::printf(" %+7.4f", q);
+      std::printf("\n");
+    }
+  }
   return 0;
 }
 
@@ -100,6 +119,13 @@ void add_sim_homing_command(CLI::App& sim_cmd, int& exit_code) {
                   "A calibration blob (airec calib blob) whose gravity parameters are measured too");
   cmd->add_flag("!--no-oracle", o->oracle, "Leave out the oracle (exact least-squares) model");
   cmd->add_flag("!--no-feedforward", o->feedforward, "Gravity feed-forward off in the blob");
+  cmd->add_option("--neutral", o->neutral_rad,
+                  "qn, or with --model-gravity-neutral the preferred posture: 8 angles, rad, comma separated "
+                  "(default the working posture -0.5,0.15,0.3,-1.2,0.2,-0.4,0.15,0.1)")
+      ->delimiter(',');
+  cmd->add_flag("--model-gravity-neutral", o->model_gravity_neutral,
+                "qn: each model's own gravity-neutral posture nearest the working posture (the paper's "
+                "choice; use with --no-feedforward)");
   cmd->add_option("--start-pairs", o->start_pairs, "Pairs of mirrored displaced starts (default 3)");
   cmd->add_option("--settle-s", o->settle_s, "Time after release before the error is read, s (default 30)");
   cmd->add_option("--hold-offset-rad", o->hold_offset_rad, "d of the pull measurement, rad (default 0.2)");

@@ -18,8 +18,8 @@
 namespace airec::host {
 
 struct GravityOracleOptions {
-  int posture_count = 200;   // each gives one row per joint
-  std::uint64_t seed = 1;    // of the postures, uniform within each joint's limits
+  int posture_count = 200;  // each gives one row per joint
+  std::uint64_t seed = 1;   // of the postures, uniform within each joint's limits
   double limit_margin_rad = 0.05;
   // Singular values below this fraction of the largest are the null space (left at the URDF's values).
   double relative_rank_tolerance = 1e-9;
@@ -27,10 +27,10 @@ struct GravityOracleOptions {
 
 struct GravityOracleResult {
   core::GravityParameters<double> parameters{};
-  int rank = 0;                      // of the stacked regressor (of 4 per link)
+  int rank = 0;  // of the stacked regressor (of 4 per link)
   int parameter_count = 0;
-  double residual_rms_Nm = 0.0;      // on the fitted postures (0 up to rounding if the model fits the plant)
-  double urdf_residual_rms_Nm = 0.0; // of the URDF's parameters on the same postures: what there was to fix
+  double residual_rms_Nm = 0.0;       // on the fitted postures (0 up to rounding if the model fits the plant)
+  double urdf_residual_rms_Nm = 0.0;  // of the URDF's parameters on the same postures: what there was to fix
 };
 
 // arm: the URDF chain the parameters are for (its joint names must be the plant's). plant: the arm as built;

@@ -7,6 +7,7 @@
 
 #include <mujoco/mujoco.h>
 
+#include "model/urdf_arm_loader.hpp"
 #include "sim/leader_session.hpp"
 
 namespace airec::host {
@@ -26,7 +27,9 @@ LeaderSessionOptions session_options(const HomingExperimentOptions& o,
   return s;
 }
 
-int ticks(double seconds) { return static_cast<int>(std::lround(seconds * 1000.0)); }
+int ticks(double seconds) {
+  return static_cast<int>(std::lround(seconds * 1000.0));
+}
 
 using JointRanges = std::array<std::pair<double, double>, 8>;
 
@@ -66,7 +69,10 @@ std::vector<std::array<double, 8>> displaced_starts(const HomingExperimentOption
 // The plant's port vector (joints, then the trigger at rest) for a posture of the arm's joints.
 std::vector<double> port_posture(LeaderSession& session, const std::array<double, 8>& q) {
   std::vector<double> ports(q.begin(), q.end());
-  ports.push_back(session.trigger_position_rad());
+  // Where the trigger is, inside its range: MuJoCo's soft limit lets it rest a hair beyond the stop.
+  const mjModel& m = session.plant().model();
+  const int j = mj_name2id(&m, mjOBJ_JOINT, "gripper_trigger");
+  ports.push_back(std::clamp(session.trigger_position_rad(), m.jnt_range[2 * j], m.jnt_range[2 * j + 1]));
   return ports;
 }
 
@@ -112,11 +118,95 @@ double held_pull_Nm(LeaderSession& session, const std::array<double, 8>& held, i
   return sum / samples;
 }
 
+core::GravityModel<double> leader_gravity_model(const core::GravityParameters<double>* parameters) {
+  const UrdfLoadResult urdf = load_urdf_arm_file(std::string(AIREC_MODELS_DIR) + "/leader_arm.urdf");
+  if (!urdf.ok) throw std::runtime_error(urdf.error);
+  core::GravityModel<double> model;
+  if (model.configure(urdf.arm.model) != core::Status::kOk)
+    throw std::runtime_error("the leader URDF's gravity model was refused");
+  if (parameters != nullptr && model.set_parameters(*parameters) != core::Status::kOk)
+    throw std::invalid_argument("gravity parameters refused (link count or a value not finite)");
+  return model;
+}
+
 }  // namespace
 
-HomingResult measure_homing(const HomingExperimentOptions& options,
+core::GravityParameters<double> leader_urdf_gravity_parameters() {
+  return leader_gravity_model(nullptr).parameters();
+}
+
+std::array<double, 8> gravity_neutral_posture(const core::GravityParameters<double>& parameters,
+                                              const std::array<double, 8>& preferred, double lambda,
+                                              double margin_rad, double* max_abs_gravity_Nm) {
+  const core::GravityModel<double> model = leader_gravity_model(&parameters);
+  const int n = model.joint_count();
+  if (n != 8) throw std::invalid_argument("gravity_neutral_posture: the leader has 8 joints");
+  using Vec = Eigen::Matrix<double, 8, 1>;
+  auto tau = [&](const Vec& q) {
+    core::JointVec<double> full = core::JointVec<double>::Zero(), t;
+    full.head<8>() = q;
+    model.torques_Nm(full, t);
+    return Vec(t.head<8>());
+  };
+  auto jacobian = [&](const Vec& q) {
+    Eigen::Matrix<double, 8, 8> j;
+    for (int k = 0; k < n; ++k) {
+      Vec a = q, b = q;
+      a[k] += 1e-6;
+      b[k] -= 1e-6;
+      j.col(k) = (tau(a) - tau(b)) / 2e-6;
+    }
+    return j;
+  };
+  auto clamp = [&](Vec& q) {
+    for (int k = 0; k < n; ++k) {
+      const auto& joint = model.model().joints[static_cast<std::size_t>(k)];
+      q[k] = std::clamp(q[k], joint.lower_rad + margin_rad, joint.upper_rad - margin_rad);
+    }
+  };
+  const Vec q_pref = Eigen::Map<const Vec>(preferred.data());
+  Vec q = q_pref;
+  clamp(q);
+  // Damped Gauss-Newton on [tau_g(q); sqrt(w) (q - q_pref)]: the normal equations with a Levenberg-Marquardt
+  // damping that grows when a step does not lower the cost; w from 1e-2 down to lambda, so the posture
+  // follows the solution nearest the preferred one. Not down to 0: near the hanging posture the vertical
+  // joints (3, 5, 8) feel gravity only at second order, and zeroing their last 0.1 mN.m swings them by
+  // radians.
+  for (double w = 1e-2; w >= lambda * 0.999; w *= 0.1) {
+    auto cost = [&](const Vec& x) { return tau(x).squaredNorm() + w * (x - q_pref).squaredNorm(); };
+    double mu = 1e-3;
+    for (int it = 0; it < 200; ++it) {
+      const Eigen::Matrix<double, 8, 8> j = jacobian(q);
+      const Vec g = j.transpose() * tau(q) + w * (q - q_pref);
+      Eigen::Matrix<double, 8, 8> h = j.transpose() * j;
+      h.diagonal().array() += w + mu;
+      Vec next = q - h.ldlt().solve(g);
+      clamp(next);
+      if (cost(next) < cost(q)) {
+        const bool converged = (next - q).norm() < 1e-13;
+        q = next;
+        mu = std::max(mu / 3.0, 1e-15);
+        if (converged) break;
+      } else {
+        mu *= 10.0;
+        if (mu > 1e6) break;
+      }
+    }
+  }
+  if (max_abs_gravity_Nm != nullptr) *max_abs_gravity_Nm = tau(q).cwiseAbs().maxCoeff();
+  std::array<double, 8> out{};
+  for (int k = 0; k < 8; ++k) out[static_cast<std::size_t>(k)] = q[k];
+  return out;
+}
+
+HomingResult measure_homing(const HomingExperimentOptions& given,
                             const std::optional<core::GravityParameters<double>>& gravity_parameters) {
   HomingResult r;
+  HomingExperimentOptions options = given;
+  if (options.model_gravity_neutral)
+    options.neutral_rad = gravity_neutral_posture(
+        gravity_parameters ? *gravity_parameters : leader_urdf_gravity_parameters(), given.neutral_rad);
+  r.neutral_rad = options.neutral_rad;
   const LeaderSessionOptions base = session_options(options, gravity_parameters);
 
   // The pull, in one session: held at qn +- d on each joint in turn.
@@ -135,26 +225,33 @@ HomingResult measure_homing(const HomingExperimentOptions& options,
     const Eigen::VectorXd truth_at_neutral = truth_plant.gravity_torque_Nm();
     std::array<double, 8> truth{};
     for (int i = 0; i < kJoints; ++i)
-      truth[static_cast<std::size_t>(i)] = truth_at_neutral[truth_plant.dof_of_joint("joint" + std::to_string(i + 1))];
+      truth[static_cast<std::size_t>(i)] =
+          truth_at_neutral[truth_plant.dof_of_joint("joint" + std::to_string(i + 1))];
     core::GravityModel<float> model;
     if (model.configure(session.model()) == core::Status::kOk &&
         model.set_parameters(session.core_config().gravity_parameters) == core::Status::kOk) {
       core::JointVec<float> q = core::JointVec<float>::Zero(), tau;
-      for (int i = 0; i < kJoints; ++i) q[i] = static_cast<float>(options.neutral_rad[static_cast<std::size_t>(i)]);
+      for (int i = 0; i < kJoints; ++i)
+        q[i] = static_cast<float>(options.neutral_rad[static_cast<std::size_t>(i)]);
       model.torques_Nm(q, tau);
-      for (std::size_t i = 0; i < 8; ++i) r.neutral_gravity_error_Nm[i] = static_cast<double>(tau[static_cast<int>(i)]) - truth[i];
+      for (std::size_t i = 0; i < 8; ++i)
+        r.neutral_gravity_error_Nm[i] = static_cast<double>(tau[static_cast<int>(i)]) - truth[i];
     }
     bool first = true;
     for (int i = 0; i < kJoints; ++i) {
       const auto k = static_cast<std::size_t>(i);
       JointHomingResult& j = r.joints[k];
+      // The same d on both sides, or the pull is not compared like with like: less near a limit.
+      const double margin = 0.05;
+      j.hold_offset_rad =
+          std::max(0.0, std::min({options.hold_offset_rad, options.neutral_rad[k] - range[k].first - margin,
+                                  range[k].second - margin - options.neutral_rad[k]}));
       for (const double sign : {+1.0, -1.0}) {
         std::array<double, 8> held = options.neutral_rad;
-        held[k] += sign * options.hold_offset_rad;
-        held = clamp_to_range(range, held);
-        const double pull = held_pull_Nm(session, held, i,
-                                         ticks(first ? options.first_hold_settle_s : options.hold_settle_s),
-                                         ticks(options.hold_average_s));
+        held[k] += sign * j.hold_offset_rad;
+        const double pull =
+            held_pull_Nm(session, held, i, ticks(first ? options.first_hold_settle_s : options.hold_settle_s),
+                         ticks(options.hold_average_s));
         first = false;
         (sign > 0 ? j.pull_plus_Nm : j.pull_minus_Nm) = pull;
       }
@@ -203,8 +300,7 @@ std::string homing_table(const std::vector<HomingColumn>& columns) {
     add(cell);
   }
   add("\n      ");
-  for (std::size_t c = 0; c < columns.size(); ++c)
-    add("| err mean/worst  offset  asym  dtau_g(qn)");
+  for (std::size_t c = 0; c < columns.size(); ++c) add("| err mean/worst  offset  asym  dtau_g(qn)");
   add("\n");
   for (std::size_t i = 0; i < 8; ++i) {
     std::snprintf(cell, sizeof cell, "q%zu    ", i + 1);
@@ -220,9 +316,9 @@ std::string homing_table(const std::vector<HomingColumn>& columns) {
   }
   add("all   ");
   for (const auto& c : columns) {
-    std::snprintf(cell, sizeof cell, "| %5.1f / %5.1f  %6.1f   %5.3f  (max %.3f)", 1e3 * c.result.mean_error_rad,
-                  1e3 * c.result.worst_error_rad, 1e3 * c.result.mean_offset_rad, c.result.mean_asymmetry,
-                  c.result.worst_asymmetry);
+    std::snprintf(cell, sizeof cell, "| %5.1f / %5.1f  %6.1f   %5.3f  (max %.3f)",
+                  1e3 * c.result.mean_error_rad, 1e3 * c.result.worst_error_rad,
+                  1e3 * c.result.mean_offset_rad, c.result.mean_asymmetry, c.result.worst_asymmetry);
     add(cell);
   }
   add("\n");
