@@ -17,8 +17,8 @@ namespace {
 struct SimHomingOptions {
   std::uint64_t perturb_seed = 1;
   std::string calib_blob;  // a calibration blob whose gravity parameters make a third column
-  bool oracle = true;
-  bool feedforward = true;
+  bool no_oracle = false;
+  bool no_feedforward = false;
   bool model_gravity_neutral = false;
   std::vector<double> neutral_rad;  // empty: the working posture
   int start_pairs = 3;
@@ -49,7 +49,7 @@ int run_sim_homing(const SimHomingOptions& o) {
   }
   HomingExperimentOptions x;
   x.mass_perturbation.seed = o.perturb_seed;
-  x.gravity_feedforward = o.feedforward;
+  x.gravity_feedforward = !o.no_feedforward;
   x.model_gravity_neutral = o.model_gravity_neutral;
   if (!o.neutral_rad.empty()) {
     if (o.neutral_rad.size() != 8) {
@@ -64,7 +64,7 @@ int run_sim_homing(const SimHomingOptions& o) {
   std::vector<HomingColumn> columns;
   try {
     columns.push_back({"URDF (nominal)", measure_homing(x, std::nullopt)});
-    if (o.oracle) {
+    if (!o.no_oracle) {
       const UrdfLoadResult urdf = load_urdf_arm_file(std::string(AIREC_MODELS_DIR) + "/leader_arm.urdf");
       if (!urdf.ok) throw std::runtime_error(urdf.error);
       sim::MujocoPlantConfig plant;
@@ -90,7 +90,7 @@ int run_sim_homing(const SimHomingOptions& o) {
       "err: |q - qn| %.1f s after release at rest from %d displaced starts (mean / worst); asym: "
       "|pull(+d) + pull(-d)| / (|pull(+d)| + |pull(-d)|), arm held at qn +- %.2f rad; dtau_g(qn): the "
       "model's gravity torque at qn minus the truth, N.m. docs/calibration.md.\n\n",
-      static_cast<unsigned long long>(o.perturb_seed), o.feedforward ? "on" : "off", o.settle_s,
+      static_cast<unsigned long long>(o.perturb_seed), o.no_feedforward ? "off" : "on", o.settle_s,
       2 * o.start_pairs, o.hold_offset_rad);
   std::fputs(homing_table(columns).c_str(), stdout);
   if (o.model_gravity_neutral) {
@@ -115,17 +115,18 @@ void add_sim_homing_command(CLI::App& sim_cmd, int& exit_code) {
       "joint, with the URDF's gravity model and an identified one in the firmware's blob.");
   cmd->add_option("--perturb-seed", o->perturb_seed, "Seed of the arm as built (sim::MassPerturbation), > 0")
       ->required();
-  cmd->add_option("--calib-blob", o->calib_blob,
-                  "A calibration blob (airec calib blob) whose gravity parameters are measured too");
-  cmd->add_flag("!--no-oracle", o->oracle, "Leave out the oracle (exact least-squares) model");
-  cmd->add_flag("!--no-feedforward", o->feedforward, "Gravity feed-forward off in the blob");
+  cmd->add_option(
+      "--calib-blob", o->calib_blob,
+      "A calibration blob (airec calib blob) whose gravity parameters are measured too (default: none)");
+  cmd->add_flag("--no-oracle", o->no_oracle, "Leave out the oracle (exact least-squares) model");
+  cmd->add_flag("--no-feedforward", o->no_feedforward, "Gravity feed-forward off in the blob");
   cmd->add_option("--neutral", o->neutral_rad,
                   "qn, or with --model-gravity-neutral the preferred posture: 8 angles, rad, comma separated "
                   "(default the working posture -0.5,0.15,0.3,-1.2,0.2,-0.4,0.15,0.1)")
       ->delimiter(',');
   cmd->add_flag("--model-gravity-neutral", o->model_gravity_neutral,
-                "qn: each model's own gravity-neutral posture nearest the working posture (the paper's "
-                "choice; use with --no-feedforward)");
+                "qn: each model's own gravity-neutral posture nearest --neutral (the paper's choice; use "
+                "with --no-feedforward and --neutral 0,0,0,0,0,0,0,0, the hanging posture)");
   cmd->add_option("--start-pairs", o->start_pairs, "Pairs of mirrored displaced starts (default 3)");
   cmd->add_option("--settle-s", o->settle_s, "Time after release before the error is read, s (default 30)");
   cmd->add_option("--hold-offset-rad", o->hold_offset_rad, "d of the pull measurement, rad (default 0.2)");
