@@ -39,6 +39,7 @@ TEST(HomingHil, TheSessionBootsWithTheGivenGravityParametersNeutralPostureAndBui
   o.neutral_rad = neutral;
   o.start_rad = neutral;
   host::LeaderSession session(o);
+  EXPECT_EQ(host::HomingExperimentOptions{}.neutral_rad, host::kWorkPosture_rad);  // the header's copy
   const auto& booted = session.core_config();
   for (std::size_t k = 0; k < 8; ++k) {
     EXPECT_FLOAT_EQ(booted.gravity_parameters.links[k].mass_kg, static_cast<float>(p.links[k].mass_kg));
