@@ -61,6 +61,13 @@ struct LeaderSessionOptions {
   // blob's gravity parameters from it instead of the URDF's and, if it has a [neutral], its neutral posture
   // and SHC limits instead of kWorkPosture_rad and the paper's L. Empty: the URDF's nominal model.
   std::optional<GravityCalibration> gravity_calibration;
+  // The arm as built (sim::MassPerturbation): the MuJoCo arm's masses and centres of mass off the URDF's,
+  // which the blob's gravity model does not know unless gravity_parameters says so. Seed 0: as drawn.
+  sim::MassPerturbation mass_perturbation{};
+  // The blob's gravity parameters (an identified model, docs/calibration.md); none: the URDF's nominal ones.
+  std::optional<core::GravityParameters<double>> gravity_parameters;
+  // The blob's neutral posture (SHC's target); none: kWorkPosture_rad.
+  std::optional<std::array<double, 8>> neutral_rad;
 };
 
 class LeaderSession {
@@ -154,6 +161,7 @@ class LeaderSession {
   static sim::MujocoPlantConfig plant_config(const LeaderSessionOptions& o) {
     sim::MujocoPlantConfig c;
     c.mjcf_path = model_path(o, "xml");
+    c.mass_perturbation = o.mass_perturbation;
     return c;
   }
 
@@ -165,7 +173,8 @@ class LeaderSession {
 
   // The session's calibration blob: the leader URDF's arm and nominal gravity parameters, the paper's SHC
   // defaults about the working posture, an XM430-W350 at IDs 1..8 (as `airec calib blob` makes it); with a
-  // gravity calibration, its parameters and [neutral] (as `calib blob --calib` makes it).
+  // gravity calibration, its parameters and [neutral] (as `calib blob --calib` makes it); gravity_parameters
+  // and neutral_rad, when given, override both.
   static std::vector<std::uint8_t> make_blob(const LeaderSessionOptions& o) {
     const std::string urdf = model_path(o, "urdf");
     const UrdfLoadResult loaded = load_urdf_arm_file(urdf);
@@ -173,7 +182,9 @@ class LeaderSession {
     const GravityCalibration* calibration = o.gravity_calibration ? &*o.gravity_calibration : nullptr;
     const bool file_neutral = calibration != nullptr && calibration->neutral.has_value();
     CalibrationBlobOptions b;
-    if (file_neutral)
+    if (o.neutral_rad)
+      b.neutral_rad.assign(o.neutral_rad->begin(), o.neutral_rad->end());
+    else if (file_neutral)
       b.neutral_rad = calibration->neutral->q_rad;
     else
       b.neutral_rad.assign(kWorkPosture_rad.begin(), kWorkPosture_rad.end());
@@ -184,8 +195,20 @@ class LeaderSession {
     if (!r.ok) throw std::runtime_error(urdf + ": " + r.error);
     if (calibration != nullptr)
       apply_gravity_calibration(*calibration, loaded.arm, "the leader's gravity calibration",
-                                file_neutral ? BlobNeutralSource::kCalibration : BlobNeutralSource::kGiven,
+                                file_neutral && !o.neutral_rad ? BlobNeutralSource::kCalibration
+                                                               : BlobNeutralSource::kGiven,
                                 r.data);
+    if (o.gravity_parameters) {
+      const core::GravityParameters<double>& p = *o.gravity_parameters;
+      if (p.link_count != r.data.arm.joint_count)
+        throw std::invalid_argument("gravity_parameters: " + std::to_string(p.link_count) +
+                                    " links for an arm of " + std::to_string(r.data.arm.joint_count));
+      r.data.gravity.link_count = p.link_count;
+      for (std::size_t k = 0; k < static_cast<std::size_t>(p.link_count); ++k) {
+        r.data.gravity.links[k].mass_kg = static_cast<float>(p.links[k].mass_kg);
+        r.data.gravity.links[k].first_moment_kg_m = p.links[k].first_moment_kg_m.cast<float>();
+      }
+    }
     core::BlobStatus status = core::BlobStatus::kOk;
     std::vector<std::uint8_t> bytes = encode_calibration_blob_bytes(r.data, status);
     if (bytes.empty()) throw std::runtime_error("the session's calibration blob was refused");
