@@ -83,6 +83,9 @@ set_tests_properties(cli_calib PROPERTIES LABELS cli)
 add_test(NAME cli_calib_gravity COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/calib_gravity_cli_test.sh
                                         $<TARGET_FILE:airec> ${AIREC_MODELS_DIR})
 set_tests_properties(cli_calib_gravity PROPERTIES LABELS cli)
+add_test(NAME cli_calib_gravity_chain COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/calib_gravity_chain_test.sh
+                                              $<TARGET_FILE:airec> ${AIREC_MODELS_DIR})
+set_tests_properties(cli_calib_gravity_chain PROPERTIES LABELS cli TIMEOUT 600)
 add_test(NAME cli_gravity_calib
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/gravity_calib_cli_test.sh $<TARGET_FILE:airec> ${AIREC_MODELS_DIR}
                  ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/samples ${PROJECT_SOURCE_DIR}/config)

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "calibration/calibration_blob_io.hpp"
+#include "calibration/gravity_calibration.hpp"
 #include "sim/gravity_oracle.hpp"
 #include "sim/homing_experiment.hpp"
 
@@ -17,6 +18,7 @@ namespace {
 struct SimHomingOptions {
   std::uint64_t perturb_seed = 1;
   std::string calib_blob;  // a calibration blob whose gravity parameters make a third column
+  std::string calib;       // a gravity calibration (`airec calib fit`): its parameters make a column too
   bool no_oracle = false;
   bool no_feedforward = false;
   bool model_gravity_neutral = false;
@@ -72,6 +74,19 @@ int run_sim_homing(const SimHomingOptions& o) {
       const GravityOracleResult fit = fit_oracle_gravity(urdf.arm, plant);
       columns.push_back({"oracle (exact LSQ fit)", measure_homing(x, fit.parameters)});
     }
+    if (!o.calib.empty()) {
+      const UrdfLoadResult urdf = load_urdf_arm_file(std::string(AIREC_MODELS_DIR) + "/leader_arm.urdf");
+      if (!urdf.ok) throw std::runtime_error(urdf.error);
+      GravityCalibration calibration;
+      try {
+        calibration = load_gravity_calibration(o.calib);
+        check_matches_arm(calibration, urdf.arm, o.calib);
+      } catch (const std::exception& e) {
+        std::cerr << "airec sim homing: " << e.what() << "\n";
+        return 2;
+      }
+      columns.push_back({"fitted " + o.calib, measure_homing(x, calibration.gravity)});
+    }
     if (!o.calib_blob.empty()) {
       const BlobFileResult blob = read_calibration_blob_file(o.calib_blob);
       if (blob.status != core::BlobStatus::kOk) {
@@ -118,6 +133,9 @@ void add_sim_homing_command(CLI::App& sim_cmd, int& exit_code) {
   cmd->add_option(
       "--calib-blob", o->calib_blob,
       "A calibration blob (airec calib blob) whose gravity parameters are measured too (default: none)");
+  cmd->add_option("--calib", o->calib,
+                  "A gravity calibration of the left leader (airec calib fit) whose model is measured too "
+                  "(default: none)");
   cmd->add_flag("--no-oracle", o->no_oracle, "Leave out the oracle (exact least-squares) model");
   cmd->add_flag("--no-feedforward", o->no_feedforward, "Gravity feed-forward off in the blob");
   cmd->add_option("--neutral", o->neutral_rad,
