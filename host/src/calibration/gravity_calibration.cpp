@@ -27,12 +27,12 @@ constexpr const char* kAxisNames[3] = {"x", "y", "z"};
 // reads also makes a blob; beyond them it is not an arm but a corrupted or mis-generated file. The torque
 // terms share the blob's effort bound; a torque scale beyond 10x (or below 1/10) is a wrong torque constant,
 // not a calibration (2026-12-22).
-constexpr double kMaxLinkMass_kg = core::kBlobMaxLinkMass_kg;
-constexpr double kMaxFirstMoment_kg_m = core::kBlobMaxFirstMoment_kg_m;
-constexpr double kMaxTorque_Nm = core::kBlobMaxEffort_Nm;
+constexpr double kMaxLinkMass_kg = static_cast<double>(core::kBlobMaxLinkMass_kg);
+constexpr double kMaxFirstMoment_kg_m = static_cast<double>(core::kBlobMaxFirstMoment_kg_m);
+constexpr double kMaxTorque_Nm = static_cast<double>(core::kBlobMaxEffort_Nm);
 constexpr double kMinTorqueScale = 0.1;
 constexpr double kMaxTorqueScale = 10.0;
-constexpr double kMaxAngle_rad = core::kBlobMaxJointAngle_rad;
+constexpr double kMaxAngle_rad = static_cast<double>(core::kBlobMaxJointAngle_rad);
 
 // A TOML basic string (names come from URDFs and paths): quotes and backslashes escaped, control characters
 // dropped.

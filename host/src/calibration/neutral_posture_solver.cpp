@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 
 #include "airec/core/soft_homing.hpp"
@@ -91,7 +92,7 @@ NeutralSolveOutcome solve_neutral_posture(const UrdfArm& arm, const GravityCalib
   solver.gradient_tolerance = 1e-20;
   solver.parameter_tolerance = 1e-14;
   solver.logging_type = ceres::SILENT;
-  double best_cost = INFINITY;
+  double best_cost = std::numeric_limits<double>::infinity();
   for (std::vector<double>& start : starts) {
     ceres::Problem problem;
     problem.AddResidualBlock(NeutralPostureCost::Create(gravity, options.preferred_rad, options.lambda),

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <memory>
 
 #include "gravity_calibration_support.hpp"
@@ -67,7 +68,7 @@ TEST_F(NeutralPostureCostTest, CreateGivesTheJacobianOfGravity) {
 TEST_F(NeutralPostureCostTest, RefusesAMismatchedPostureOrANegativeWeight) {
   EXPECT_THROW(NeutralPostureCost(gravity_, {0.0, 0.0}, 1.0), std::invalid_argument);
   EXPECT_THROW(NeutralPostureCost(gravity_, preferred_, -1.0), std::invalid_argument);
-  EXPECT_THROW(NeutralPostureCost(gravity_, preferred_, NAN), std::invalid_argument);
+  EXPECT_THROW(NeutralPostureCost(gravity_, preferred_, std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);
 }
 
 }  // namespace
