@@ -80,13 +80,20 @@ const IdentifiedParameter* find_parameter(const GravityFitReport& report, const 
 }
 
 // The report's uncertainties for link k, if the report has all four of its parameters.
-bool link_uncertainties(const GravityFitReport& report, int k,
+// By name ("m3", "hx3", ...: link 3, counted from 1); failing that, a report of exactly 4 per link in
+// theta's order (m, hx, hy, hz per link, GravityModel::regressor's columns) by position.
+bool link_uncertainties(const GravityFitReport& report, int k, int link_count,
                         std::array<const IdentifiedParameter*, 4>& out) {
   const char* const quantities[4] = {"m", "hx", "hy", "hz"};
-  for (int q = 0; q < 4; ++q) {
+  bool by_name = true;
+  for (int q = 0; q < 4 && by_name; ++q) {
     out[static_cast<std::size_t>(q)] = find_parameter(report, link_parameter_name(quantities[q], k));
-    if (out[static_cast<std::size_t>(q)] == nullptr) return false;
+    by_name = out[static_cast<std::size_t>(q)] != nullptr;
   }
+  if (by_name) return true;
+  if (report.parameters.size() != static_cast<std::size_t>(4 * link_count)) return false;
+  for (int q = 0; q < 4; ++q)
+    out[static_cast<std::size_t>(q)] = &report.parameters[static_cast<std::size_t>(4 * k + q)];
   return true;
 }
 
@@ -241,7 +248,7 @@ std::string gravity_calibration_toml(const GravityCalibration& c) {
         << number_list({link.first_moment_kg_m.x(), link.first_moment_kg_m.y(), link.first_moment_kg_m.z()})
         << "  # kg.m, mass * centre of mass, in the joint's frame\n";
     std::array<const IdentifiedParameter*, 4> p{};
-    if (link_uncertainties(c.report, k, p)) {
+    if (link_uncertainties(c.report, k, c.gravity.link_count, p)) {
       out << "mass_std_kg = " << number(p[0]->std_dev) << "  # kg, one standard deviation\n";
       out << "first_moment_std_kg_m = " << number_list({p[1]->std_dev, p[2]->std_dev, p[3]->std_dev})
           << "  # kg.m\n";

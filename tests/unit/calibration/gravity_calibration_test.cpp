@@ -123,6 +123,19 @@ TEST_F(GravityCalibrationFile, WrittenAndReadBackIsTheSame) {
   EXPECT_FALSE(again.neutral.has_value());
 }
 
+TEST_F(GravityCalibrationFile, UncertaintiesNamedOtherwiseAreTakenInThetasOrder) {
+  GravityCalibration renamed = calibration_;
+  for (std::size_t i = 0; i < renamed.report.parameters.size(); ++i)
+    renamed.report.parameters[i].name = "theta" + std::to_string(i);
+  const GravityCalibration back = parse_gravity_calibration(gravity_calibration_toml(renamed), "r.toml");
+  ASSERT_EQ(back.report.parameters.size(), calibration_.report.parameters.size());
+  for (std::size_t i = 0; i < back.report.parameters.size(); ++i) {
+    EXPECT_EQ(back.report.parameters[i].name, calibration_.report.parameters[i].name);  // m1, hx1, ...
+    EXPECT_NEAR(back.report.parameters[i].std_dev, calibration_.report.parameters[i].std_dev, 1e-12);
+    EXPECT_EQ(back.report.parameters[i].identifiable, calibration_.report.parameters[i].identifiable);
+  }
+}
+
 TEST_F(GravityCalibrationFile, SavedAndLoadedIsTheSame) {
   const auto path = std::filesystem::temp_directory_path() / "airec_gravity_calibration_test.toml";
   save_gravity_calibration(calibration_, path.string());
