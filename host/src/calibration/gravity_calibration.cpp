@@ -27,12 +27,12 @@ constexpr const char* kAxisNames[3] = {"x", "y", "z"};
 // reads also makes a blob; beyond them it is not an arm but a corrupted or mis-generated file. The torque
 // terms share the blob's effort bound; a torque scale beyond 10x (or below 1/10) is a wrong torque constant,
 // not a calibration (2026-12-22).
-constexpr double kMaxLinkMass_kg = core::kBlobMaxLinkMass_kg;
-constexpr double kMaxFirstMoment_kg_m = core::kBlobMaxFirstMoment_kg_m;
-constexpr double kMaxTorque_Nm = core::kBlobMaxEffort_Nm;
+constexpr double kMaxLinkMass_kg = static_cast<double>(core::kBlobMaxLinkMass_kg);
+constexpr double kMaxFirstMoment_kg_m = static_cast<double>(core::kBlobMaxFirstMoment_kg_m);
+constexpr double kMaxTorque_Nm = static_cast<double>(core::kBlobMaxEffort_Nm);
 constexpr double kMinTorqueScale = 0.1;
 constexpr double kMaxTorqueScale = 10.0;
-constexpr double kMaxAngle_rad = core::kBlobMaxJointAngle_rad;
+constexpr double kMaxAngle_rad = static_cast<double>(core::kBlobMaxJointAngle_rad);
 
 // A TOML basic string (names come from URDFs and paths): quotes and backslashes escaped, control characters
 // dropped.
@@ -80,13 +80,20 @@ const IdentifiedParameter* find_parameter(const GravityFitReport& report, const 
 }
 
 // The report's uncertainties for link k, if the report has all four of its parameters.
-bool link_uncertainties(const GravityFitReport& report, int k,
+// By name ("m3", "hx3", ...: link 3, counted from 1); failing that, a report of exactly 4 per link in
+// theta's order (m, hx, hy, hz per link, GravityModel::regressor's columns) by position.
+bool link_uncertainties(const GravityFitReport& report, int k, int link_count,
                         std::array<const IdentifiedParameter*, 4>& out) {
   const char* const quantities[4] = {"m", "hx", "hy", "hz"};
-  for (int q = 0; q < 4; ++q) {
+  bool by_name = true;
+  for (int q = 0; q < 4 && by_name; ++q) {
     out[static_cast<std::size_t>(q)] = find_parameter(report, link_parameter_name(quantities[q], k));
-    if (out[static_cast<std::size_t>(q)] == nullptr) return false;
+    by_name = out[static_cast<std::size_t>(q)] != nullptr;
   }
+  if (by_name) return true;
+  if (report.parameters.size() != static_cast<std::size_t>(4 * link_count)) return false;
+  for (int q = 0; q < 4; ++q)
+    out[static_cast<std::size_t>(q)] = &report.parameters[static_cast<std::size_t>(4 * k + q)];
   return true;
 }
 
@@ -241,7 +248,7 @@ std::string gravity_calibration_toml(const GravityCalibration& c) {
         << number_list({link.first_moment_kg_m.x(), link.first_moment_kg_m.y(), link.first_moment_kg_m.z()})
         << "  # kg.m, mass * centre of mass, in the joint's frame\n";
     std::array<const IdentifiedParameter*, 4> p{};
-    if (link_uncertainties(c.report, k, p)) {
+    if (link_uncertainties(c.report, k, c.gravity.link_count, p)) {
       out << "mass_std_kg = " << number(p[0]->std_dev) << "  # kg, one standard deviation\n";
       out << "first_moment_std_kg_m = " << number_list({p[1]->std_dev, p[2]->std_dev, p[3]->std_dev})
           << "  # kg.m\n";
