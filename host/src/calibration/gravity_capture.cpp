@@ -293,6 +293,7 @@ void GravityCapture::bring_up() {
         !bus_->write_one(id, dxl::xm::kTorqueEnable, 1))
       throw CaptureError(servo_name(arm_, arm_.servos[i]) + " refused torque-on", kRuntimeFailure);
   }
+  brought_up_ = true;
 }
 
 std::vector<double> GravityCapture::clamped(std::vector<double> q_rad) const {

@@ -122,6 +122,7 @@ class GravityCapture {
   void move_to(const std::vector<double>& q_rad, const std::atomic<bool>* stop);
   // Every servo's torque off: a leader arm falls.
   void torque_off();
+  bool brought_up() const { return brought_up_; }
   // The joint angles the goals last asked for.
   const std::vector<double>& commanded_rad() const { return commanded_; }
 
@@ -142,6 +143,7 @@ class GravityCapture {
   std::vector<const core::ActuatorSpec*> specs_;  // per servo, from its Model Number
   std::vector<std::int32_t> held_ticks_;          // per servo: the gripper's hold position
   std::vector<double> commanded_;                 // per joint
+  bool brought_up_ = false;                       // torque on, goals written from here
 };
 
 }  // namespace airec::host

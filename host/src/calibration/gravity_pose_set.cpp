@@ -165,11 +165,12 @@ bool pose_clear_of_collisions(const core::ArmModel<double>& model, const std::ve
                               const PoseSetOptions& options, std::string* why) {
   const std::vector<Eigen::Vector3d> zero = arm_points(model, std::vector<double>(q_rad.size(), 0.0));
   const std::vector<Eigen::Vector3d> points = arm_points(model, q_rad);
-  // The base plane (z = 0 of the base frame, through the mount): every point stays on the side it is on in
-  // the zero posture, base_clearance_m from it; points within the clearance there (a shoulder on the mount)
-  // are left alone. A hanging arm stays below its mount, a standing one above its table.
+  // The base plane (z = 0 of the base frame, through the mount): every point farther than shoulder_radius_m
+  // from the first joint stays on the side it is on in the zero posture, base_clearance_m from it; the
+  // shoulder's own points turn with it and are left alone. A hanging arm stays below its mount, a standing
+  // one above its table.
   for (std::size_t i = 1; i < points.size(); ++i) {
-    if (std::fabs(zero[i].z()) < options.base_clearance_m) continue;
+    if ((zero[i] - zero[0]).norm() < options.shoulder_radius_m) continue;
     const double side = zero[i].z() > 0.0 ? 1.0 : -1.0;
     if (side * points[i].z() < options.base_clearance_m) {
       if (why != nullptr)
@@ -194,6 +195,24 @@ bool pose_clear_of_collisions(const core::ArmModel<double>& model, const std::ve
               "arm segments " + std::to_string(a + 1) + " and " + std::to_string(b + 1) + " come too close";
         return false;
       }
+    }
+  }
+  return true;
+}
+
+bool pose_and_approach_clear(const core::ArmModel<double>& model, const std::vector<double>& q_rad,
+                             const PoseSetOptions& options, std::string* why) {
+  if (!pose_clear_of_collisions(model, q_rad, options, why)) return false;
+  if (options.approach_delta_rad <= 0.0) return true;
+  for (const double sign : {-1.0, 1.0}) {
+    std::vector<double> via = q_rad;
+    for (std::size_t j = 0; j < via.size(); ++j) {
+      const auto& spec = model.joints[j];
+      via[j] = std::clamp(via[j] + sign * options.approach_delta_rad, spec.lower_rad, spec.upper_rad);
+    }
+    if (!pose_clear_of_collisions(model, via, options, why)) {
+      if (why != nullptr) *why = (sign < 0 ? "the via point below: " : "the via point above: ") + *why;
+      return false;
     }
   }
   return true;
@@ -265,7 +284,8 @@ PoseSet choose_gravity_poses(const core::ArmModel<double>& model, const PoseSetO
       const double lo = spec.lower_rad + options.margin_rad, hi = spec.upper_rad - options.margin_rad;
       q[static_cast<std::size_t>(j)] = lo + (hi - lo) * uniform01(rng);
     }
-    if (pose_clear_of_collisions(model, q, options)) candidates.push_back(std::move(q));
+    const bool clear = pose_and_approach_clear(model, q, options);
+    if (clear) candidates.push_back(std::move(q));
   }
   if (static_cast<int>(candidates.size()) < options.pose_count)
     throw std::runtime_error("only " + std::to_string(candidates.size()) + " collision-free poses in " +
@@ -289,7 +309,7 @@ PoseSet choose_gravity_poses(const core::ArmModel<double>& model, const PoseSetO
   MatrixXd info = options.ridge * MatrixXd::Identity(cols, cols);
   MatrixXd info_inv = MatrixXd::Identity(cols, cols) / options.ridge;
   std::vector<bool> chosen(candidates.size(), false);
-  std::vector<std::vector<double>> poses;
+  std::vector<std::size_t> picked;
   for (int k = 0; k < options.pose_count; ++k) {
     std::size_t best = candidates.size();
     double best_gain = -std::numeric_limits<double>::infinity();
@@ -300,10 +320,64 @@ PoseSet choose_gravity_poses(const core::ArmModel<double>& model, const PoseSetO
       if (gain > best_gain) best_gain = gain, best = c;
     }
     chosen[best] = true;
-    poses.push_back(candidates[best]);
+    picked.push_back(best);
     info += 2.0 * rows[best].transpose() * rows[best];
     info_inv = info.llt().solve(MatrixXd::Identity(cols, cols));
   }
+
+  // Exchanges: D-optimality weighs every direction alike, so one weak combination can stay weak and set the
+  // condition number. Each chosen pose in turn is offered exchange_tries random unchosen candidates; the
+  // first that lowers the condition number (pose_set_quality's, from the unscaled information matrix G:
+  // the scaled matrix's singular values squared are the eigenvalues of S G S, S the column scaling) takes
+  // its place.
+  const int full = 6 * n;  // regressor, offset, direction
+  auto gram_of = [&](std::size_t c) {
+    const MatrixXd raw = rows[c] * scale.cwiseInverse().cwiseMin(1e300).asDiagonal();
+    MatrixXd g = MatrixXd::Zero(full, full);
+    g.topLeftCorner(cols, cols) = 2.0 * raw.transpose() * raw;
+    g.bottomRightCorner(n, n) = 2.0 * MatrixXd::Identity(n, n);
+    return g;
+  };
+  MatrixXd gram = MatrixXd::Zero(full, full);
+  for (const std::size_t c : picked) gram += gram_of(c);
+  std::vector<Eigen::Index> kept;  // the non-zero columns (zero ones are so for every pose)
+  const double row_count = 2.0 * static_cast<double>(picked.size()) * n;
+  for (Eigen::Index c = 0; c < full; ++c)
+    if (std::sqrt(gram(c, c) / row_count) >= kZeroColumn) kept.push_back(c);
+  std::vector<std::vector<double>> greedy;
+  for (const std::size_t c : picked) greedy.push_back(candidates[c]);
+  const int rank = pose_set_quality(model, greedy, options.ridge).rank;
+  auto condition_squared = [&](const MatrixXd& g) {
+    const auto k = static_cast<Eigen::Index>(kept.size());
+    MatrixXd m(k, k);
+    for (Eigen::Index a = 0; a < k; ++a)
+      for (Eigen::Index b = 0; b < k; ++b)
+        m(a, b) = g(kept[a], kept[b]) / std::sqrt(g(kept[a], kept[a]) * g(kept[b], kept[b]));
+    const VectorXd e = Eigen::SelfAdjointEigenSolver<MatrixXd>(m, Eigen::EigenvaluesOnly).eigenvalues();
+    return e(k - 1) / e(k - rank);  // ascending: the largest over the smallest identifiable one
+  };
+  double best_condition = condition_squared(gram);
+  std::vector<std::size_t> unchosen;
+  for (std::size_t c = 0; c < candidates.size(); ++c)
+    if (!chosen[c]) unchosen.push_back(c);
+  for (std::size_t k = 0; k < picked.size() && !unchosen.empty(); ++k) {
+    const MatrixXd without = gram - gram_of(picked[k]);
+    for (int t = 0; t < options.exchange_tries; ++t) {
+      const std::size_t u =
+          std::min(unchosen.size() - 1,
+                   static_cast<std::size_t>(uniform01(rng) * static_cast<double>(unchosen.size())));
+      const MatrixXd trial = without + gram_of(unchosen[u]);
+      const double condition = condition_squared(trial);
+      if (condition < best_condition) {
+        best_condition = condition;
+        gram = trial;
+        std::swap(unchosen[u], picked[k]);
+        break;
+      }
+    }
+  }
+  std::vector<std::vector<double>> poses;
+  for (const std::size_t c : picked) poses.push_back(candidates[c]);
 
   order_for_short_moves(model, poses);
   PoseSet set;
@@ -312,10 +386,11 @@ PoseSet choose_gravity_poses(const core::ArmModel<double>& model, const PoseSetO
   set.quality = pose_set_quality(model, poses, options.ridge);
   std::uint64_t h = 14695981039346656037ull;
   char text[256];
-  std::snprintf(text, sizeof text, "%d %llu %.9g %d %.9g %.9g %.9g %.9g;", options.pose_count,
+  std::snprintf(text, sizeof text, "%d %llu %.9g %d %.9g %.9g %.9g %.9g %.9g %d %.9g;", options.pose_count,
                 static_cast<unsigned long long>(options.seed), options.margin_rad,
                 options.candidates_per_pose, options.ridge, options.base_clearance_m,
-                options.segment_clearance_m, options.chain_gap_m);
+                options.segment_clearance_m, options.chain_gap_m, options.approach_delta_rad,
+                options.exchange_tries, options.shoulder_radius_m);
   fnv1a(h, text);
   for (const auto& q : poses)
     for (const double v : q) {

@@ -9,14 +9,19 @@
 // to unit RMS over the candidates (so that masses in kg and first moments in kg.m weigh alike). A pose gives
 // two rows, [Y(q) I +I] and [Y(q) I -I] (regressor, offset, direction): their information is
 // 2 [Y I]^T [Y I] plus a constant 2 I on the direction columns, so the direction columns change no choice and
-// the search runs on [Y I] alone. The chosen poses are then ordered to keep moves short (nearest neighbour,
-// then 2-opt, in the largest joint step: a move's duration at a bounded joint speed).
+// the search runs on [Y I] alone. Then one pass of exchanges lowers the condition number (D-optimality
+// weighs every direction alike and can leave one combination weak): each chosen pose is offered
+// exchange_tries random unchosen candidates, the first that lowers it takes its place. 2026-12-22, the
+// leader, 24 poses: condition number 21.6 after the greedy choice, 18.6 after the exchanges; 50 random
+// admissible sets of 24: 24.0 at best, 32.9 median. The chosen poses are then ordered to keep moves short
+// (nearest neighbour, then 2-opt, in the largest joint step: a move's duration at a bounded joint speed).
 //
 // Collision stand-in until libccd collision (issue 15): the arm as a polyline through its joint origins and
-// the last link's centre of mass (the hand). Every point past the first joint stays on the side of the base
-// plane (z = 0 of the base frame: the mount, the table) it is on in the zero posture, base_clearance_m from
-// it, and segments with at least chain_gap_m of chain between them stay segment_clearance_m apart.
-// Conservative for the shipped arms' slim links (it refuses some reachable poses); not a model of volumes.
+// the last link's centre of mass (the hand). Every point beyond the shoulder (shoulder_radius_m from the
+// first joint) stays on the side of the base plane (z = 0 of the base frame: the mount, the table) it is on
+// in the zero posture, base_clearance_m from it, and segments with at least chain_gap_m of chain between them
+// stay segment_clearance_m apart. Candidates must pass it at their capture via points too. Conservative for
+// the shipped arms' slim links (it refuses some reachable poses); not a model of volumes.
 //
 // Deterministic: the same model, options and seed give the same poses on every machine (a fixed-algorithm
 // generator, no std::uniform_real_distribution).
@@ -35,11 +40,18 @@ struct PoseSetOptions {
   std::uint64_t seed = 1;
   double margin_rad = 0.15;  // candidates stay this far inside each joint's limits
   // Candidates drawn per pose wanted (at least kMinCandidates in all). 2026-12-22: 10 (2000 for 200 poses)
-  // selects the leader's default set in ~4 s on a loaded 2-core machine, condition number ~290.
+  // selects the leader's default set in ~1.3 s on a loaded 2-core machine, condition number 16.5.
   int candidates_per_pose = 10;
-  double ridge = 1e-3;  // on the unit-scaled information matrix: keeps unidentifiable directions finite
+  double ridge = 1e-3;
+  // After the greedy choice: random unchosen candidates offered to each chosen pose, the first that lowers
+  // the condition number taking its place (0: none). See choose_gravity_poses.
+  int exchange_tries = 20;  // on the unit-scaled information matrix: keeps unidentifiable directions finite
   double base_clearance_m = 0.05;
+  double shoulder_radius_m = 0.1;  // points this close to the first joint are the shoulder's (not checked)
   double segment_clearance_m = 0.04;
+  // The capture's approach (CaptureSettings::delta_rad): each pose's via points q -+ delta pass the collision
+  // stand-in too. The moves between poses are not checked.
+  double approach_delta_rad = 0.1;
   // Segments closer along the chain than this are neighbours (a wrist's short links always are close).
   double chain_gap_m = 0.08;
 };
@@ -70,6 +82,11 @@ PoseSet choose_gravity_poses(const core::ArmModel<double>& model, const PoseSetO
 // The collision stand-in above; false with the reason in *why (when given).
 bool pose_clear_of_collisions(const core::ArmModel<double>& model, const std::vector<double>& q_rad,
                               const PoseSetOptions& options, std::string* why = nullptr);
+
+// The same for the pose and its capture via points (q -+ approach_delta_rad, clamped to the limits): what a
+// candidate must pass.
+bool pose_and_approach_clear(const core::ArmModel<double>& model, const std::vector<double>& q_rad,
+                             const PoseSetOptions& options, std::string* why = nullptr);
 
 PoseSetQuality pose_set_quality(const core::ArmModel<double>& model,
                                 const std::vector<std::vector<double>>& poses, double ridge = 1e-3);

@@ -220,6 +220,7 @@ int run_capture(const CaptureOptions& o) {
   pose_options.pose_count = o.poses;
   pose_options.seed = o.seed;
   pose_options.margin_rad = o.margin_rad;
+  pose_options.approach_delta_rad = o.delta_rad;
   PoseSet poses;
   try {
     poses = choose_gravity_poses(model, pose_options);
@@ -341,6 +342,9 @@ int run_capture(const CaptureOptions& o) {
   } catch (const CaptureError& e) {
     bar.end_line();
     status = fail(e.what(), e.exit_status());
+    if (capture != nullptr && capture->brought_up())
+      std::cerr << "the servos that still answer hold their last goal, torque on; rows measured are in "
+                << o.out_path << " (rerun the same command to resume)\n";
   }
   // Afterwards, in every case but a bring-up that never got the servos: the rest move, then torque off,
   // only when asked (a leader arm falls without torque).

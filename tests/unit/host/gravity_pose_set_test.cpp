@@ -42,6 +42,7 @@ TEST(GravityPoseSet, InsideTheLimitsWithTheMarginClearAndTheSameForTheSameSeed) 
       }
       std::string why;
       EXPECT_TRUE(pose_clear_of_collisions(model, q, o, &why)) << why;
+      EXPECT_TRUE(pose_and_approach_clear(model, q, o, &why)) << why;
     }
     const PoseSet again = choose_gravity_poses(model, o);
     EXPECT_EQ(again.q_rad, a.q_rad);
@@ -69,7 +70,7 @@ TEST(GravityPoseSet, BetterConditionedThanAsManyRandomPoses) {
                                                  spec.upper_rad - o.margin_rad);
         q.push_back(u(rng));
       }
-      if (pose_clear_of_collisions(model, q, o)) random.push_back(q);
+      if (pose_and_approach_clear(model, q, o)) random.push_back(q);  // what a candidate must pass
     }
     const PoseSetQuality r = pose_set_quality(model, random, o.ridge);
     EXPECT_EQ(r.rank, chosen.quality.rank) << "trial " << trial;
