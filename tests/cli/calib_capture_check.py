@@ -94,6 +94,17 @@ if code != 1 or "nonexistent-airec" not in err:
     fail("no-device", f"exit {code}\n{err}")
 ok("no transport (exit 2), no device (exit 1)")
 
+# After the capture: the rest posture, then torque off only when asked; a rest posture past a limit refused.
+rest_csv = os.path.join(WORK, "rest.csv")
+rest = ["calib", "capture", "--urdf", URDF, "--sim", "leader", "--poses", "2", "--out", rest_csv, "--max-rows", "1"]
+code, out, err = run(rest + ["--rest", "0,0,0,-0.5,0,0,0,0", "--torque-off"])
+if code != 0 or "moving to the rest posture" not in out or "torque off" not in out:
+    fail("rest-torque-off", f"exit {code}\n{out}\n{err}")
+code, out, err = run(rest + ["--rest", "0,0,0,0.5,0,0,0,0"])  # joint4's upper limit is 0.1
+if code != 2 or "joint4" not in err or "outside its limits" not in err:
+    fail("rest-outside", f"exit {code}\n{out}\n{err}")
+ok("--rest then --torque-off; a --rest past a limit refused (exit 2)")
+
 # SIGINT after the first row: a clean stop (exit 0), every finished row on disk, how to resume said.
 int_csv = os.path.join(WORK, "sigint.csv")
 p = subprocess.Popen([AIREC] + sim[:-1] + [int_csv], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
