@@ -188,9 +188,8 @@ int run_capture(const CaptureOptions& o) {
   if (o.poses < 1 || !(o.speed_rad_s > 0.0) || !(o.approach_speed_rad_s > 0.0) || !(o.window_s > 0.0) ||
       !(o.delta_rad >= 0.0) || !(o.current_noise_lsb >= 0.0) || !(o.settle_timeout_s > 0.0))
     return fail(
-        "--poses >= 1, --speed-rad-s, --approach-speed-rad-s, --window-s and --settle-timeout-s > 0, "
-        "--delta-rad and "
-        "--current-noise-lsb >= 0",
+        "--poses >= 1; --speed-rad-s, --approach-speed-rad-s, --window-s, --settle-timeout-s > 0; "
+        "--delta-rad, --current-noise-lsb >= 0",
         kBadInput);
 
   const UrdfLoadResult urdf = load_urdf_arm_file(o.urdf_path);
