@@ -175,6 +175,25 @@ TEST(GravityCapture, AServoThatShutsDownIsARuntimeFailureNamingItsHardwareError)
   }
 }
 
+TEST(GravityCapture, AJointThatDoesNotSettleIsARuntimeFailureNamingIt) {
+  Rig rig(1);
+  CaptureSettings settings;
+  settings.settle_timeout_s = 0.5;
+  settings.settle_spread_ticks = -1;  // no reading can be this still: every joint keeps "moving"
+  GravityCapture capture(*rig.transport, rig.arm, settings);
+  capture.bring_up();
+  try {
+    capture.run(
+        rig.poses.q_rad, {}, [](const GravitySample&) {}, nullptr, nullptr);
+    FAIL() << "a joint that never settled was not reported";
+  } catch (const CaptureError& e) {
+    EXPECT_EQ(e.exit_status(), 1);
+    const std::string what = e.what();
+    EXPECT_NE(what.find("not still within 0.5"), std::string::npos) << what;
+    EXPECT_NE(what.find("servo ID 1 (joint1)"), std::string::npos) << what;
+  }
+}
+
 TEST(GravityCapture, AStopKeepsTheFinishedRowsAndAResumedRunMeasuresOnlyTheRest) {
   Rig rig(3);
   std::atomic<bool> stop{false};

@@ -374,10 +374,13 @@ void GravityCapture::settle(const std::atomic<bool>* stop) {
                   std::to_string(hi - lo) + " ticks, " + std::to_string(fastest) + " x 0.229 rpm)";
     }
     if (recent.size() == window && moving.empty()) return;
-    if (transport_.now_ns() - t0 > ns_of(settings_.settle_timeout_s))
-      throw CaptureError("not still within " + std::to_string(settings_.settle_timeout_s) + " s: " + moving +
+    if (transport_.now_ns() - t0 > ns_of(settings_.settle_timeout_s)) {
+      char limit[32];
+      std::snprintf(limit, sizeof limit, "%g", settings_.settle_timeout_s);
+      throw CaptureError("not still within " + std::string(limit) + " s: " + moving +
                              " (a joint oscillating or pushed: check the arm is free to move)",
                          kRuntimeFailure);
+    }
     transport_.sleep_ns(ns_of(settings_.read_period_s));
   }
 }
