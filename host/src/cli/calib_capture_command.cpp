@@ -188,9 +188,8 @@ int run_capture(const CaptureOptions& o) {
   if (o.poses < 1 || !(o.speed_rad_s > 0.0) || !(o.approach_speed_rad_s > 0.0) || !(o.window_s > 0.0) ||
       !(o.delta_rad >= 0.0) || !(o.current_noise_lsb >= 0.0) || !(o.settle_timeout_s > 0.0))
     return fail(
-        "--poses >= 1, --speed-rad-s, --approach-speed-rad-s, --window-s and --settle-timeout-s > 0, "
-        "--delta-rad and "
-        "--current-noise-lsb >= 0",
+        "--poses >= 1; --speed-rad-s, --approach-speed-rad-s, --window-s, --settle-timeout-s > 0; "
+        "--delta-rad, --current-noise-lsb >= 0",
         kBadInput);
 
   const UrdfLoadResult urdf = load_urdf_arm_file(o.urdf_path);
@@ -220,6 +219,7 @@ int run_capture(const CaptureOptions& o) {
   pose_options.pose_count = o.poses;
   pose_options.seed = o.seed;
   pose_options.margin_rad = o.margin_rad;
+  pose_options.approach_delta_rad = o.delta_rad;
   PoseSet poses;
   try {
     poses = choose_gravity_poses(model, pose_options);
@@ -341,6 +341,9 @@ int run_capture(const CaptureOptions& o) {
   } catch (const CaptureError& e) {
     bar.end_line();
     status = fail(e.what(), e.exit_status());
+    if (capture != nullptr && capture->brought_up())
+      std::cerr << "the servos that still answer hold their last goal, torque on; rows measured are in "
+                << o.out_path << " (rerun the same command to resume)\n";
   }
   // Afterwards, in every case but a bring-up that never got the servos: the rest move, then torque off,
   // only when asked (a leader arm falls without torque).
