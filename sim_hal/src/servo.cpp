@@ -805,7 +805,8 @@ void SimServo::control_step(std::uint64_t step_start_ns, double dt_s, MotorPort&
   port.torque_command_Nm = torque_Nm_;
   reported_current_lsb_ = current_lsb_;
   if (config_.current_noise_std_lsb > 0.0)
-    reported_current_lsb_ += static_cast<std::int32_t>(std::lround(config_.current_noise_std_lsb * next_gaussian()));
+    reported_current_lsb_ +=
+        static_cast<std::int32_t>(std::lround(config_.current_noise_std_lsb * next_gaussian()));
   store(xm::kPresentCurrent.address, 2, static_cast<std::uint32_t>(reported_current_lsb_) & 0xFFFFu);
 }
 

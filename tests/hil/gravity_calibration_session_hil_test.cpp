@@ -28,7 +28,8 @@ TEST(GravityCalibrationSession, TheLeaderBootsWithTheCalibration) {
   const auto& booted = session.core_config();
   ASSERT_EQ(booted.gravity_parameters.link_count, 8);
   for (std::size_t k = 0; k < 8; ++k) {
-    EXPECT_FLOAT_EQ(booted.gravity_parameters.links[k].mass_kg, static_cast<float>(c.gravity.links[k].mass_kg));
+    EXPECT_FLOAT_EQ(booted.gravity_parameters.links[k].mass_kg,
+                    static_cast<float>(c.gravity.links[k].mass_kg));
     EXPECT_FLOAT_EQ(booted.shc.neutral_rad[static_cast<int>(k)], static_cast<float>(c.neutral->q_rad[k]));
     EXPECT_FLOAT_EQ(session.limit_Nm(static_cast<int>(k)), static_cast<float>(c.neutral->shc_limit_Nm[k]));
   }

@@ -1,6 +1,6 @@
-// The simulated arm as built (sim::MassPerturbation) and the Present Current reading's noise: what the gravity
-// calibration's tests identify against. The perturbation must move the gravity torques (else the calibration
-// has nothing to find), stay within its stated bounds, and be the same for the same seed.
+// The simulated arm as built (sim::MassPerturbation) and the Present Current reading's noise: what the
+// gravity calibration's tests identify against. The perturbation must move the gravity torques (else the
+// calibration has nothing to find), stay within its stated bounds, and be the same for the same seed.
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
@@ -14,8 +14,8 @@
 namespace airec::sim {
 namespace {
 
-const std::vector<JointAngle> kBentPosture = {{"joint1", -0.6}, {"joint2", 0.3}, {"joint4", -1.0},
-                                              {"joint6", 0.5}};
+const std::vector<JointAngle> kBentPosture = {
+    {"joint1", -0.6}, {"joint2", 0.3}, {"joint4", -1.0}, {"joint6", 0.5}};
 
 TEST(BuiltArm, APerturbedArmHasOtherGravityTorquesTheSameForTheSameSeed) {
   MujocoArmPlant drawn;

@@ -1,7 +1,8 @@
-// The gravity fit (host/src/calibration/gravity_fit.hpp) against an arm it was not told about: MuJoCo's leader
-// with every link's mass and centre of mass moved by up to 30 % (sim::MassPerturbation), its exact gravity
-// torques plus the two-direction Coulomb friction of its joints, a per-joint offset and Gaussian noise. The
-// model must predict held-out poses to within 1.2x the noise floor; without the friction terms it must not.
+// The gravity fit (host/src/calibration/gravity_fit.hpp) against an arm it was not told about: MuJoCo's
+// leader with every link's mass and centre of mass moved by up to 30 % (sim::MassPerturbation), its exact
+// gravity torques plus the two-direction Coulomb friction of its joints, a per-joint offset and Gaussian
+// noise. The model must predict held-out poses to within 1.2x the noise floor; without the friction terms it
+// must not.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -24,7 +25,8 @@ UrdfArm leader_arm() {
 }
 
 // `poses` postures, each approached from both directions, measured on the built arm of `seed`.
-GravitySampleSet synthetic_samples(const UrdfArm& arm, std::uint64_t seed, int poses, std::uint64_t pose_seed) {
+GravitySampleSet synthetic_samples(const UrdfArm& arm, std::uint64_t seed, int poses,
+                                   std::uint64_t pose_seed) {
   testing::SyntheticGravityOptions o;
   o.perturbation_seed = seed;
   o.poses = poses;
@@ -93,7 +95,8 @@ TEST(GravityFit, ReportsTheCombinationsNoPoseCanSeeAndKeepsThemAtThePrior) {
   ASSERT_TRUE(fit.ok) << fit.error;
   const IdentifiabilityReport& id = fit.identifiability;
   EXPECT_EQ(id.rank, id.structural_rank);
-  EXPECT_LT(id.rank, static_cast<int>(id.parameter_names.size())) << "a serial arm's gravity has a null space";
+  EXPECT_LT(id.rank, static_cast<int>(id.parameter_names.size()))
+      << "a serial arm's gravity has a null space";
   EXPECT_FALSE(id.null_combinations.empty());
   EXPECT_GT(id.condition_number, 1.0);
   // Link 1's mass is never seen (it hangs from the base); its fitted value is the URDF's, its deviation the

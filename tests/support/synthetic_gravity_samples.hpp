@@ -1,6 +1,6 @@
 // Gravity samples of an arm the fit is not told about (tests and the fit benchmark): a MuJoCo arm built with
-// every link's mass and centre of mass off the URDF's (sim::MassPerturbation), its exact gravity torques, plus
-// per joint the Coulomb friction the approach direction loads, an offset and Gaussian noise. What `calib
+// every link's mass and centre of mass off the URDF's (sim::MassPerturbation), its exact gravity torques,
+// plus per joint the Coulomb friction the approach direction loads, an offset and Gaussian noise. What `calib
 // capture` measures on a real arm, without the servo loop (the capture's own tests cover that).
 #pragma once
 
@@ -21,8 +21,8 @@ struct SyntheticGravityOptions {
   int poses = 200;  // each approached from both directions: 2 samples
   std::uint64_t pose_seed = 1;
   double noise_Nm = 0.01;
-  double friction_Nm = 0.08;     // models/leader_arm.xml's frictionloss
-  double max_offset_Nm = 0.02;   // per joint, uniform, from perturbation_seed
+  double friction_Nm = 0.08;    // models/leader_arm.xml's frictionloss
+  double max_offset_Nm = 0.02;  // per joint, uniform, from perturbation_seed
   double limit_margin_rad = 0.15;
 };
 
@@ -32,7 +32,8 @@ inline host::UrdfArm load_test_arm(const std::string& urdf_path) {
   return r.arm;
 }
 
-inline host::GravitySampleSet synthetic_gravity_samples(const host::UrdfArm& arm, const SyntheticGravityOptions& o) {
+inline host::GravitySampleSet synthetic_gravity_samples(const host::UrdfArm& arm,
+                                                        const SyntheticGravityOptions& o) {
   sim::MujocoPlantConfig config;
   config.mjcf_path = o.mjcf_path;
   config.actuator_names.clear();  // the plant's ports are not used here
@@ -43,7 +44,8 @@ inline host::GravitySampleSet synthetic_gravity_samples(const host::UrdfArm& arm
   const std::size_t n = arm.joint_names.size();
   std::vector<double> offset_Nm(n);
   std::mt19937_64 offset_rng(o.perturbation_seed);
-  for (double& v : offset_Nm) v = std::uniform_real_distribution<double>(-o.max_offset_Nm, o.max_offset_Nm)(offset_rng);
+  for (double& v : offset_Nm)
+    v = std::uniform_real_distribution<double>(-o.max_offset_Nm, o.max_offset_Nm)(offset_rng);
   host::GravitySampleSet set;
   set.joint_names = arm.joint_names;
   for (int p = 0; p < o.poses; ++p) {

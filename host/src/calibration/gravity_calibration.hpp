@@ -25,17 +25,18 @@ struct JointTorqueTerms {
 };
 
 struct IdentifiedParameter {
-  std::string name;    // "m3" (kg), "hx3" / "hy3" / "hz3" (kg.m, link 3's first moment in its own frame)
+  std::string name;  // "m3" (kg), "hx3" / "hy3" / "hz3" (kg.m, link 3's first moment in its own frame)
   double value = 0.0;
-  double std_dev = 0.0;   // from ceres::Covariance at the solution; the prior's width where data says nothing
-  bool identifiable = true;  // false: it lies (partly) in the regressor's null space; its value is the prior's
+  double std_dev = 0.0;  // from ceres::Covariance at the solution; the prior's width where data says nothing
+  bool identifiable =
+      true;  // false: it lies (partly) in the regressor's null space; its value is the prior's
 };
 
 struct GravityFitReport {
   int sample_count = 0;
   std::vector<double> residual_rms_Nm;  // per joint, at the solution, on the fitted data
-  double condition_number = 0.0;         // of the column-scaled stacked regressor's identifiable part
-  int identifiable_count = 0;            // rank of the stacked regressor
+  double condition_number = 0.0;        // of the column-scaled stacked regressor's identifiable part
+  int identifiable_count = 0;           // rank of the stacked regressor
   // Each non-identifiable direction, e.g. "m8 + 0.5 hx8 (not seen: link 8 ...)", for the operator.
   std::vector<std::string> unidentifiable_combinations;
   std::vector<IdentifiedParameter> parameters;  // the gravity parameters with their uncertainties
@@ -50,13 +51,13 @@ struct NeutralPostureResult {
 };
 
 struct GravityCalibration {
-  std::string robot_name;                 // the URDF's <robot name>
-  std::vector<std::string> joint_names;   // chain order
-  std::string kinematics_hash;            // of the URDF chain's joint origins, axes and limits (16 hex digits)
+  std::string robot_name;                // the URDF's <robot name>
+  std::vector<std::string> joint_names;  // chain order
+  std::string kinematics_hash;           // of the URDF chain's joint origins, axes and limits (16 hex digits)
   std::string created_utc;
-  std::string data_source;                // the CSV it was fitted on (name and content hash)
+  std::string data_source;  // the CSV it was fitted on (name and content hash)
   core::GravityParameters<double> gravity{};
-  std::vector<JointTorqueTerms> joints;   // one per joint
+  std::vector<JointTorqueTerms> joints;  // one per joint
   GravityFitReport report;
   std::optional<NeutralPostureResult> neutral;
 };
@@ -75,6 +76,7 @@ void save_gravity_calibration(const GravityCalibration& calibration, const std::
 void check_matches_arm(const GravityCalibration& calibration, const UrdfArm& arm, const std::string& source);
 
 // The calibrated tau_g(q) (no friction, no offset: what gravity feed-forward and the neutral posture use).
-core::GravityModel<double> calibrated_gravity_model(const UrdfArm& arm, const GravityCalibration& calibration);
+core::GravityModel<double> calibrated_gravity_model(const UrdfArm& arm,
+                                                    const GravityCalibration& calibration);
 
 }  // namespace airec::host

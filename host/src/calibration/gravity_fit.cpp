@@ -105,7 +105,8 @@ RankAnalysis analyse_rank(const Eigen::MatrixXd& w, const std::vector<std::strin
     for (std::size_t t = 0; t < terms.size() && t < 6; ++t) {
       const double coefficient = sign * terms[t].first;
       char buf[96];
-      std::snprintf(buf, sizeof buf, "%s%.2f %s", t == 0 ? (coefficient < 0 ? "-" : "") : (coefficient < 0 ? " - " : " + "),
+      std::snprintf(buf, sizeof buf, "%s%.2f %s",
+                    t == 0 ? (coefficient < 0 ? "-" : "") : (coefficient < 0 ? " - " : " + "),
                     std::fabs(coefficient), names[static_cast<std::size_t>(terms[t].second)].c_str());
       text += buf;
     }
@@ -190,8 +191,8 @@ IdentifiabilityReport analyse_identifiability(const UrdfArm& arm, const std::vec
 }
 
 std::vector<double> predicted_measured_torque_Nm(const core::GravityModel<double>& gravity,
-                                                 const GravityCalibration& c, const std::vector<double>& q_rad,
-                                                 int direction) {
+                                                 const GravityCalibration& c,
+                                                 const std::vector<double>& q_rad, int direction) {
   core::JointVec<double> tau;
   gravity.torques_Nm(joint_vec(q_rad), tau);
   const int n = gravity.joint_count();
@@ -215,9 +216,12 @@ GravityFitResult fit_gravity(const UrdfArm& arm, const GravitySampleSet& data, c
   bool has_up = false, has_down = false;
   for (const auto& s : samples) (s.direction > 0 ? has_up : has_down) = true;
   if (o.fit_friction && !(has_up && has_down)) {
-    result.error = "Coulomb friction needs poses approached from both directions (capture does both); the data has " +
-                   std::string(has_up ? "only +1" : has_down ? "only -1" : "no") +
-                   " rows. Fit without it: --no-friction";
+    result.error =
+        "Coulomb friction needs poses approached from both directions (capture does both); the data has " +
+        std::string(has_up     ? "only +1"
+                    : has_down ? "only -1"
+                               : "no") +
+        " rows. Fit without it: --no-friction";
     return result;
   }
   const core::GravityModel<double> nominal = nominal_model(arm);
@@ -226,8 +230,8 @@ GravityFitResult fit_gravity(const UrdfArm& arm, const GravitySampleSet& data, c
   if (!id.missing.empty() || id.rank < id.structural_rank) {
     std::string list;
     for (const auto& m : id.missing) list += (list.empty() ? "" : ", ") + m;
-    result.error = std::to_string(samples.size()) + " samples identify " + std::to_string(id.rank) + " of the " +
-                   std::to_string(id.structural_rank) +
+    result.error = std::to_string(samples.size()) + " samples identify " + std::to_string(id.rank) +
+                   " of the " + std::to_string(id.structural_rank) +
                    " parameter combinations this arm's kinematics allow (too few or degenerate poses)" +
                    (list.empty() ? "" : "; not identified: " + list) +
                    ". Capture more poses spread over the joint ranges (airec calib capture --poses 200)";
@@ -239,14 +243,16 @@ GravityFitResult fit_gravity(const UrdfArm& arm, const GravitySampleSet& data, c
   const Eigen::MatrixXd w = stacked_design_matrix(nominal, samples, o);
   Eigen::VectorXd b(w.rows());
   for (std::size_t s = 0; s < samples.size(); ++s)
-    for (int j = 0; j < n; ++j) b[static_cast<Eigen::Index>(s) * n + j] = samples[s].tau_Nm[static_cast<std::size_t>(j)];
+    for (int j = 0; j < n; ++j)
+      b[static_cast<Eigen::Index>(s) * n + j] = samples[s].tau_Nm[static_cast<std::size_t>(j)];
   Eigen::BDCSVD<Eigen::MatrixXd> svd(w, Eigen::ComputeThinU | Eigen::ComputeThinV);
   svd.setThreshold(o.rank_tolerance);
   const Eigen::VectorXd residual = w * svd.solve(b) - b;
   std::vector<double> abs_residual(static_cast<std::size_t>(residual.size()));
-  for (Eigen::Index i = 0; i < residual.size(); ++i) abs_residual[static_cast<std::size_t>(i)] = std::fabs(residual[i]);
-  const double dof_correction =
-      std::sqrt(static_cast<double>(w.rows()) / std::max<double>(1.0, static_cast<double>(w.rows() - id.rank)));
+  for (Eigen::Index i = 0; i < residual.size(); ++i)
+    abs_residual[static_cast<std::size_t>(i)] = std::fabs(residual[i]);
+  const double dof_correction = std::sqrt(static_cast<double>(w.rows()) /
+                                          std::max<double>(1.0, static_cast<double>(w.rows() - id.rank)));
   const double sigma = std::max(1.4826 * median(abs_residual) * dof_correction, 1e-4);
   result.noise_sigma_Nm = sigma;
 
@@ -257,9 +263,10 @@ GravityFitResult fit_gravity(const UrdfArm& arm, const GravitySampleSet& data, c
   for (int l = 0; l < n; ++l) {
     const auto& link = urdf.links[static_cast<std::size_t>(l)];
     const double mass_width = std::max(o.prior_fraction * link.mass_kg, o.min_mass_width_kg);
-    const double moment_width = o.prior_fraction * link.first_moment_kg_m.norm() + mass_width * o.min_length_width_m;
-    theta_prior.insert(theta_prior.end(), {link.mass_kg, link.first_moment_kg_m.x(), link.first_moment_kg_m.y(),
-                                           link.first_moment_kg_m.z()});
+    const double moment_width =
+        o.prior_fraction * link.first_moment_kg_m.norm() + mass_width * o.min_length_width_m;
+    theta_prior.insert(theta_prior.end(), {link.mass_kg, link.first_moment_kg_m.x(),
+                                           link.first_moment_kg_m.y(), link.first_moment_kg_m.z()});
     width.insert(width.end(), {mass_width, moment_width, moment_width, moment_width});
   }
   theta = theta_prior;
@@ -326,7 +333,8 @@ GravityFitResult fit_gravity(const UrdfArm& arm, const GravitySampleSet& data, c
     covariance.GetCovarianceBlock(theta.data(), theta.data(), theta_cov.data());
     for (std::size_t j = 0; j < nj; ++j) {
       double v = 0.0;
-      if (o.fit_offset && covariance.GetCovarianceBlock(&offset[j], &offset[j], &v)) offset_sd[j] = std::sqrt(std::max(v, 0.0));
+      if (o.fit_offset && covariance.GetCovarianceBlock(&offset[j], &offset[j], &v))
+        offset_sd[j] = std::sqrt(std::max(v, 0.0));
       if (o.fit_friction && covariance.GetCovarianceBlock(&friction[j], &friction[j], &v))
         friction_sd[j] = std::sqrt(std::max(v, 0.0));
       if (o.fit_torque_scale && covariance.GetCovarianceBlock(&scale[j], &scale[j], &v))
@@ -358,7 +366,8 @@ GravityFitResult fit_gravity(const UrdfArm& arm, const GravitySampleSet& data, c
   r.identifiable_count = id.rank;
   r.unidentifiable_combinations = id.null_combinations;
   for (std::size_t i = 0; i < theta.size(); ++i)
-    r.parameters.push_back({id.parameter_names[i], theta[i], std::sqrt(std::max(theta_cov[i * theta.size() + i], 0.0)),
+    r.parameters.push_back({id.parameter_names[i], theta[i],
+                            std::sqrt(std::max(theta_cov[i * theta.size() + i], 0.0)),
                             static_cast<bool>(id.identifiable[i])});
   (void)offset_sd;
   (void)friction_sd;
@@ -375,7 +384,8 @@ GravityFitResult fit_gravity(const UrdfArm& arm, const GravitySampleSet& data, c
     for (std::size_t j = 0; j < nj; ++j) r.residual_rms_Nm[j] += (p[j] - s.tau_Nm[j]) * (p[j] - s.tau_Nm[j]);
     result.predicted_Nm.push_back(std::move(p));
   }
-  for (double& v : r.residual_rms_Nm) v = std::sqrt(v / static_cast<double>(std::max<std::size_t>(samples.size(), 1)));
+  for (double& v : r.residual_rms_Nm)
+    v = std::sqrt(v / static_cast<double>(std::max<std::size_t>(samples.size(), 1)));
   result.ok = true;
   return result;
 }
@@ -411,7 +421,8 @@ std::vector<JointValidation> validate_gravity(const UrdfArm& arm, const GravityC
   return out;
 }
 
-std::string predicted_vs_measured_svg(const GravitySampleSet& data, const std::vector<std::vector<double>>& predicted,
+std::string predicted_vs_measured_svg(const GravitySampleSet& data,
+                                      const std::vector<std::vector<double>>& predicted,
                                       const std::string& title) {
   const std::size_t n = data.joint_names.size();
   const int columns = 4;
@@ -421,7 +432,8 @@ std::string predicted_vs_measured_svg(const GravitySampleSet& data, const std::v
   svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << columns * panel << "\" height=\""
       << rows * panel + 40 << "\" font-family=\"sans-serif\" font-size=\"11\">\n"
       << "<text x=\"8\" y=\"20\" font-size=\"14\">" << title
-      << " — predicted (y) vs measured (x) torque, N·m; blue: approached from below, red: from above</text>\n";
+      << " — predicted (y) vs measured (x) torque, N·m; blue: approached from below, red: from "
+         "above</text>\n";
   for (std::size_t j = 0; j < n; ++j) {
     double lo = 1e300, hi = -1e300, sq = 0.0;
     for (std::size_t s = 0; s < data.samples.size(); ++s) {
@@ -437,7 +449,8 @@ std::string predicted_vs_measured_svg(const GravitySampleSet& data, const std::v
     const double pad = 0.05 * (hi - lo);
     lo -= pad;
     hi += pad;
-    const int x0 = static_cast<int>(j % columns) * panel + 30, y0 = static_cast<int>(j / columns) * panel + 50;
+    const int x0 = static_cast<int>(j % columns) * panel + 30,
+              y0 = static_cast<int>(j / columns) * panel + 50;
     const int size = panel - 45;
     auto px = [&](double v) { return x0 + (v - lo) / (hi - lo) * size; };
     auto py = [&](double v) { return y0 + size - (v - lo) / (hi - lo) * size; };
@@ -446,8 +459,9 @@ std::string predicted_vs_measured_svg(const GravitySampleSet& data, const std::v
         << "\" fill=\"none\" stroke=\"#999\"/>\n"
         << "<line x1=\"" << px(lo) << "\" y1=\"" << py(lo) << "\" x2=\"" << px(hi) << "\" y2=\"" << py(hi)
         << "\" stroke=\"#bbb\"/>\n"
-        << "<text x=\"" << x0 << "\" y=\"" << y0 - 6 << "\">" << data.joint_names[j] << "  rms " << fmt(rms, "%.3g")
-        << " N·m  [" << fmt(lo + pad, "%.3g") << ", " << fmt(hi - pad, "%.3g") << "]</text>\n";
+        << "<text x=\"" << x0 << "\" y=\"" << y0 - 6 << "\">" << data.joint_names[j] << "  rms "
+        << fmt(rms, "%.3g") << " N·m  [" << fmt(lo + pad, "%.3g") << ", " << fmt(hi - pad, "%.3g")
+        << "]</text>\n";
     for (std::size_t s = 0; s < data.samples.size(); ++s)
       svg << "<circle cx=\"" << fmt(px(data.samples[s].tau_Nm[j]), "%.1f") << "\" cy=\""
           << fmt(py(predicted[s][j]), "%.1f") << "\" r=\"1.8\" fill=\""

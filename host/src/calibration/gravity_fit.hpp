@@ -1,11 +1,12 @@
 // Identifying an arm's gravity model from its own measurements (`airec calib fit`, `calib validate`;
-// docs/calibration.md, "The fit"): the samples of gravity_samples.hpp, the arm's kinematics from its URDF, and
-// Ceres. Per sample and joint the data term of gravity_torque_cost.hpp; the URDF's masses and first moments as a
-// prior (parameter_prior_cost.hpp); masses and frictions bounded below by 0 and the torque scale to [0.5, 2]; a
-// Huber loss so that a bumped or misread pose cannot drag the fit. Before solving, the stacked regressor says
-// what the data can identify: its rank against the rank a rich pose set reaches, the combinations no pose moves
-// (reported, held at the prior), and its condition number. Data that cannot identify what the arm's kinematics
-// allow is refused, naming the parameters, and no calibration comes out of a failed fit.
+// docs/calibration.md, "The fit"): the samples of gravity_samples.hpp, the arm's kinematics from its URDF,
+// and Ceres. Per sample and joint the data term of gravity_torque_cost.hpp; the URDF's masses and first
+// moments as a prior (parameter_prior_cost.hpp); masses and frictions bounded below by 0 and the torque scale
+// to [0.5, 2]; a Huber loss so that a bumped or misread pose cannot drag the fit. Before solving, the stacked
+// regressor says what the data can identify: its rank against the rank a rich pose set reaches, the
+// combinations no pose moves (reported, held at the prior), and its condition number. Data that cannot
+// identify what the arm's kinematics allow is refused, naming the parameters, and no calibration comes out of
+// a failed fit.
 #pragma once
 
 #include <string>
@@ -50,7 +51,8 @@ struct IdentifiabilityReport {
 
 // The stacked design matrix of the samples (rows: sample-major, joint-minor) for the parameters above.
 Eigen::MatrixXd stacked_design_matrix(const core::GravityModel<double>& gravity,
-                                      const std::vector<GravitySample>& samples, const GravityFitOptions& options);
+                                      const std::vector<GravitySample>& samples,
+                                      const GravityFitOptions& options);
 IdentifiabilityReport analyse_identifiability(const UrdfArm& arm, const std::vector<GravitySample>& samples,
                                               const GravityFitOptions& options);
 
@@ -59,12 +61,13 @@ struct GravityFitResult {
   std::string error;  // why no calibration (the parameters the data cannot identify, too few samples, ...)
   GravityCalibration calibration;
   IdentifiabilityReport identifiability;
-  double noise_sigma_Nm = 0.0;          // the torque noise estimated from the data (robust)
-  double solve_time_s = 0.0;            // Ceres' solve and covariance, wall time
+  double noise_sigma_Nm = 0.0;                    // the torque noise estimated from the data (robust)
+  double solve_time_s = 0.0;                      // Ceres' solve and covariance, wall time
   std::vector<std::vector<double>> predicted_Nm;  // per sample, per joint: the model's measured torque
 };
 
-GravityFitResult fit_gravity(const UrdfArm& arm, const GravitySampleSet& data, const GravityFitOptions& options);
+GravityFitResult fit_gravity(const UrdfArm& arm, const GravitySampleSet& data,
+                             const GravityFitOptions& options);
 
 // The torque the servos would report at q after approaching from `direction`: (tau_g + o + d F) / k.
 std::vector<double> predicted_measured_torque_Nm(const core::GravityModel<double>& gravity,
@@ -75,7 +78,7 @@ struct JointValidation {
   std::string joint;
   double rms_error_Nm = 0.0;
   double max_abs_error_Nm = 0.0;
-  double mean_error_Nm = 0.0;     // bias: predicted - measured
+  double mean_error_Nm = 0.0;         // bias: predicted - measured
   double nominal_rms_error_Nm = 0.0;  // the URDF model's (no offset, no friction) on the same samples
 };
 

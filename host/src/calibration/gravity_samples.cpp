@@ -120,12 +120,12 @@ GravitySampleSet parse_gravity_samples(const std::string& csv_text, const std::s
           if (f.rfind(prefix, 0) != 0) continue;
           const int j = joint_index(f.substr(prefix.size()));
           if (j < 0)
-            fail(source, line_number, col,
-                 "column '" + f + "' names no joint of the arm (joints: " + [&] {
-                   std::string all;
-                   for (const auto& n : names) all += (all.empty() ? "" : ", ") + n;
-                   return all;
-                 }() + ")");
+            fail(
+                source, line_number, col, "column '" + f + "' names no joint of the arm (joints: " + [&] {
+                  std::string all;
+                  for (const auto& n : names) all += (all.empty() ? "" : ", ") + n;
+                  return all;
+                }() + ")");
           if (p.kind == ColumnKind::kCurrent && options.torque_constant_Nm_per_A.empty())
             fail(source, line_number, col,
                  "column '" + f +
@@ -139,11 +139,14 @@ GravitySampleSet parse_gravity_samples(const std::string& csv_text, const std::s
         if (!matched)
           fail(source, line_number, col,
                "unknown column '" + f +
-                   "' (expected pose, direction, q_<joint>, tau_<joint>, current_<joint>, temperature_<joint>)");
+                   "' (expected pose, direction, q_<joint>, tau_<joint>, current_<joint>, "
+                   "temperature_<joint>)");
       }
       if (column_of.count("pose") == 0) fail(source, line_number, 0, "the header has no 'pose' column");
-      if (column_of.count("direction") == 0) fail(source, line_number, 0, "the header has no 'direction' column");
-      if (!options.torque_constant_Nm_per_A.empty() && options.torque_constant_Nm_per_A.size() != names.size())
+      if (column_of.count("direction") == 0)
+        fail(source, line_number, 0, "the header has no 'direction' column");
+      if (!options.torque_constant_Nm_per_A.empty() &&
+          options.torque_constant_Nm_per_A.size() != names.size())
         fail(source, line_number, 0,
              std::to_string(options.torque_constant_Nm_per_A.size()) + " torque constants for " +
                  std::to_string(names.size()) + " joints");
@@ -152,13 +155,15 @@ GravitySampleSet parse_gravity_samples(const std::string& csv_text, const std::s
         if (has_tau[j] && has_current[j])
           fail(source, line_number, 0, "both tau_" + names[j] + " and current_" + names[j] + ": give one");
         if (!has_tau[j] && !has_current[j])
-          fail(source, line_number, 0, "the header has no column tau_" + names[j] + " (or current_" + names[j] + ")");
+          fail(source, line_number, 0,
+               "the header has no column tau_" + names[j] + " (or current_" + names[j] + ")");
         if (has_temp[j]) have_temperature = true;
       }
       if (have_temperature)
         for (std::size_t j = 0; j < names.size(); ++j)
           if (!has_temp[j])
-            fail(source, line_number, 0, "temperature columns for some joints but not temperature_" + names[j]);
+            fail(source, line_number, 0,
+                 "temperature columns for some joints but not temperature_" + names[j]);
       set.joint_names = names;
       continue;
     }
@@ -193,11 +198,13 @@ GravitySampleSet parse_gravity_samples(const std::string& csv_text, const std::s
           s.q_rad[k.joint] = v;
           break;
         case ColumnKind::kTorque:
-          if (std::fabs(v) > 1000.0) fail(source, line_number, col, "torque " + fields[c] + " N.m is implausible");
+          if (std::fabs(v) > 1000.0)
+            fail(source, line_number, col, "torque " + fields[c] + " N.m is implausible");
           s.tau_Nm[k.joint] = v;
           break;
         case ColumnKind::kCurrent:
-          if (std::fabs(v) > 100.0) fail(source, line_number, col, "current " + fields[c] + " A is implausible");
+          if (std::fabs(v) > 100.0)
+            fail(source, line_number, col, "current " + fields[c] + " A is implausible");
           s.tau_Nm[k.joint] = v * options.torque_constant_Nm_per_A[k.joint];
           break;
         case ColumnKind::kTemperature:
@@ -215,7 +222,8 @@ GravitySampleSet parse_gravity_samples(const std::string& csv_text, const std::s
                " again (first on line " + std::to_string(it->second) + ")");
     set.samples.push_back(std::move(s));
   }
-  if (!have_header) fail(source, line_number, 0, "no header line (pose,direction,q_<joint>...,tau_<joint>...)");
+  if (!have_header)
+    fail(source, line_number, 0, "no header line (pose,direction,q_<joint>...,tau_<joint>...)");
   return set;
 }
 
@@ -258,7 +266,8 @@ std::string gravity_samples_csv(const GravitySampleSet& set) {
   out += header_line(set, with_temperature);
   for (const auto& s : set.samples) {
     GravitySample row = s;
-    if (with_temperature && row.temperature_degC.empty()) row.temperature_degC.assign(set.joint_names.size(), 0.0);
+    if (with_temperature && row.temperature_degC.empty())
+      row.temperature_degC.assign(set.joint_names.size(), 0.0);
     out += row_line(row, with_temperature);
   }
   return out;

@@ -4,12 +4,12 @@
 //
 //     pose,direction,q_<joint>...,tau_<joint>...[,temperature_<joint>...]
 //
-// with the joint names of the URDF's chain (urdf_arm_loader.hpp), q in rad, tau in N.m (the torque the joint's
-// servos apply, in the joint's positive sense), direction +1 when the pose was approached with increasing joint
-// angles and -1 otherwise, temperature in degC (optional, reported only). `current_<joint>` columns in A may
-// stand in for `tau_<joint>` when the reader is given a torque constant per joint. Lines starting with '#'
-// are comments (capture writes its provenance there). Outside bytes: every field is checked, and a bad one is
-// refused with file, line and column.
+// with the joint names of the URDF's chain (urdf_arm_loader.hpp), q in rad, tau in N.m (the torque the
+// joint's servos apply, in the joint's positive sense), direction +1 when the pose was approached with
+// increasing joint angles and -1 otherwise, temperature in degC (optional, reported only). `current_<joint>`
+// columns in A may stand in for `tau_<joint>` when the reader is given a torque constant per joint. Lines
+// starting with '#' are comments (capture writes its provenance there). Outside bytes: every field is
+// checked, and a bad one is refused with file, line and column.
 #pragma once
 
 #include <optional>
@@ -55,8 +55,8 @@ GravitySampleSet parse_gravity_samples(const std::string& csv_text, const std::s
                                        const GravitySampleReadOptions& options = {});
 GravitySampleSet load_gravity_samples(const std::string& path, const GravitySampleReadOptions& options = {});
 
-// The CSV text: the comments, the header (tau_ columns; temperature_ columns if any sample has them), then the
-// rows, numbers with 9 significant digits (q, tau) so that a written set reads back the same to 1e-9.
+// The CSV text: the comments, the header (tau_ columns; temperature_ columns if any sample has them), then
+// the rows, numbers with 9 significant digits (q, tau) so that a written set reads back the same to 1e-9.
 std::string gravity_samples_csv(const GravitySampleSet& set);
 // Appends one row to an open CSV file (capture writes each as it is measured, so nothing is lost when it
 // stops); writes the header first if the file is empty.

@@ -1,15 +1,16 @@
-// The gravity fit's data term (`airec calib fit`, gravity_fit.hpp): one joint of one sample. The servos report a
-// torque tau_m (Present Current times the torque constant); what the joint really applies is k tau_m, with k the
-// joint's current->torque scale (1 for a correct torque constant). Held still after approaching from direction d
+// The gravity fit's data term (`airec calib fit`, gravity_fit.hpp): one joint of one sample. The servos
+// report a torque tau_m (Present Current times the torque constant); what the joint really applies is k
+// tau_m, with k the joint's current->torque scale (1 for a correct torque constant). Held still after
+// approaching from direction d
 // (+1 from below, -1 from above), that torque carries gravity, the joint's offset o and its Coulomb (static)
 // friction F, which stays loaded the way the last motion pushed it:
 //
 //     k tau_m = y(q) . theta + o + d F
 //
-// with y(q) the joint's row of the core's gravity regressor (linear in theta = [m_1, h_1, ..., m_n, h_n]). The
-// residual is that equation's error divided by sigma, the torque noise, so that every term of the problem is in
-// standard deviations and the solution's covariance is the parameters' (ceres::Covariance). Linear in every
-// parameter: the Jacobian is exact and analytic.
+// with y(q) the joint's row of the core's gravity regressor (linear in theta = [m_1, h_1, ..., m_n, h_n]).
+// The residual is that equation's error divided by sigma, the torque noise, so that every term of the problem
+// is in standard deviations and the solution's covariance is the parameters' (ceres::Covariance). Linear in
+// every parameter: the Jacobian is exact and analytic.
 #pragma once
 
 #include <ceres/ceres.h>

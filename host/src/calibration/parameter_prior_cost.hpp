@@ -1,8 +1,8 @@
-// The gravity fit's prior (`airec calib fit`, gravity_fit.hpp): the URDF's masses and first moments, each with a
-// width, pull every parameter the data does not determine (a link whose centre of mass lies on every axis
-// below it, a mass that only appears in a sum) toward the design value instead of leaving it anywhere along
-// the regressor's null space. Residual i = (theta_i - prior_i) / width_i: in standard deviations, like the
-// data term, so the widths say how much the URDF is trusted (docs/calibration.md, "The fit").
+// The gravity fit's prior (`airec calib fit`, gravity_fit.hpp): the URDF's masses and first moments, each
+// with a width, pull every parameter the data does not determine (a link whose centre of mass lies on every
+// axis below it, a mass that only appears in a sum) toward the design value instead of leaving it anywhere
+// along the regressor's null space. Residual i = (theta_i - prior_i) / width_i: in standard deviations, like
+// the data term, so the widths say how much the URDF is trusted (docs/calibration.md, "The fit").
 #pragma once
 
 #include <ceres/ceres.h>

@@ -40,7 +40,7 @@ struct BridgeOptions {
   double duration_s = 0.0;
   bool engage = false;
   bool keyboard = true;
-  RecordingOptions recording;  // --record and its options
+  RecordingOptions recording;            // --record and its options
   std::vector<std::string> calib_paths;  // leaders' gravity calibrations: their SHC limits to the leaders
 };
 

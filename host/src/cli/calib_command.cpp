@@ -16,8 +16,8 @@
 #include "calibration/gravity_calibration.hpp"
 #include "calibration/gravity_calibration_blob.hpp"
 #include "calibration/joint_calibration.hpp"
-#include "cli/calib_fit_command.hpp"
 #include "cli/calib_capture_command.hpp"
+#include "cli/calib_fit_command.hpp"
 #include "cli/calib_joints_command.hpp"
 #include "cli/calib_neutral_command.hpp"
 

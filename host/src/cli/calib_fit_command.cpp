@@ -42,7 +42,8 @@ bool load_arm(const std::string& path, UrdfArm& arm, const char* command) {
   return true;
 }
 
-bool parse_torque_constants(const std::string& text, std::size_t joints, std::vector<double>& out, std::string& error) {
+bool parse_torque_constants(const std::string& text, std::size_t joints, std::vector<double>& out,
+                            std::string& error) {
   out.clear();
   if (text.empty()) return true;
   std::stringstream ss(text);
@@ -58,8 +59,8 @@ bool parse_torque_constants(const std::string& text, std::size_t joints, std::ve
   }
   if (out.size() == 1) out.assign(joints, out.front());
   if (out.size() != joints) {
-    error = "--torque-constant-Nm-per-A: " + std::to_string(out.size()) + " values for " + std::to_string(joints) +
-            " joints (give one for all, or one per joint)";
+    error = "--torque-constant-Nm-per-A: " + std::to_string(out.size()) + " values for " +
+            std::to_string(joints) + " joints (give one for all, or one per joint)";
     return false;
   }
   return true;
@@ -69,7 +70,8 @@ bool load_samples(const FitOptions& o, const UrdfArm& arm, GravitySampleSet& set
   GravitySampleReadOptions read;
   read.expected_joints = arm.joint_names;
   std::string error;
-  if (!parse_torque_constants(o.torque_constants_text, arm.joint_names.size(), read.torque_constant_Nm_per_A, error)) {
+  if (!parse_torque_constants(o.torque_constants_text, arm.joint_names.size(), read.torque_constant_Nm_per_A,
+                              error)) {
     std::cerr << "airec calib " << command << ": " << error << "\n";
     return false;
   }
@@ -105,11 +107,11 @@ void print_fit_report(const GravityFitResult& r, const UrdfArm& arm, const Gravi
   const IdentifiabilityReport& id = r.identifiability;
   int up = 0;
   for (const auto& s : data.samples) up += s.direction > 0;
-  std::printf("samples    %zu (%d approached from below, %zu from above), %zu joints\n", data.samples.size(), up,
-              data.samples.size() - static_cast<std::size_t>(up), arm.joint_names.size());
+  std::printf("samples    %zu (%d approached from below, %zu from above), %zu joints\n", data.samples.size(),
+              up, data.samples.size() - static_cast<std::size_t>(up), arm.joint_names.size());
   std::printf("noise      %.4f N.m (robust estimate from the residuals)\n", r.noise_sigma_Nm);
-  std::printf("identified %d of %zu parameters (this arm's kinematics allow %d), condition number %.1f\n", id.rank,
-              id.parameter_names.size(), id.structural_rank, id.condition_number);
+  std::printf("identified %d of %zu parameters (this arm's kinematics allow %d), condition number %.1f\n",
+              id.rank, id.parameter_names.size(), id.structural_rank, id.condition_number);
   if (!id.null_combinations.empty()) {
     std::printf("not identifiable from any pose (held at the URDF prior):\n");
     for (const auto& n : id.null_combinations) std::printf("  %s\n", n.c_str());
@@ -183,7 +185,8 @@ int run_validate(const FitOptions& o) {
   GravitySampleSet data;
   if (!load_samples(o, arm, data, "validate")) return 2;
   const std::vector<JointValidation> v = validate_gravity(arm, c, data);
-  std::printf("%zu samples of %s against %s\n\n", data.samples.size(), o.data_path.c_str(), o.calib_path.c_str());
+  std::printf("%zu samples of %s against %s\n\n", data.samples.size(), o.data_path.c_str(),
+              o.calib_path.c_str());
   std::printf("%-10s %12s %12s %12s %16s\n", "joint", "rms_Nm", "max_Nm", "bias_Nm", "urdf_rms_Nm");
   bool within = true;
   for (const JointValidation& j : v) {
@@ -195,7 +198,8 @@ int run_validate(const FitOptions& o) {
   if (!o.plot_path.empty()) {
     core::GravityModel<double> g = calibrated_gravity_model(arm, c);
     std::vector<std::vector<double>> predicted;
-    for (const auto& s : data.samples) predicted.push_back(predicted_measured_torque_Nm(g, c, s.q_rad, s.direction));
+    for (const auto& s : data.samples)
+      predicted.push_back(predicted_measured_torque_Nm(g, c, s.q_rad, s.direction));
     std::ofstream f(o.plot_path, std::ios::binary | std::ios::trunc);
     f << predicted_vs_measured_svg(data, predicted, arm.robot_name + " (held-out data)");
   }
@@ -207,37 +211,46 @@ int run_validate(const FitOptions& o) {
 }
 
 void add_data_options(CLI::App& cmd, FitOptions& o) {
-  cmd.add_option("--urdf", o.urdf_path, "URDF of the arm (its chain's joint names are the CSV's columns)")->required();
+  cmd.add_option("--urdf", o.urdf_path, "URDF of the arm (its chain's joint names are the CSV's columns)")
+      ->required();
   cmd.add_option("--data", o.data_path,
                  "Gravity samples, CSV (`airec calib capture`; docs/calibration.md \"Gravity samples, CSV\")")
       ->required();
-  cmd.add_option("--torque-constant-Nm-per-A", o.torque_constants_text,
-                 "N.m per A, one for all joints or one per joint: lets current_<joint> columns (A) stand in for "
-                 "tau_<joint> (default: none, current columns refused)");
-  cmd.add_option("--plot", o.plot_path, "Also write predicted vs measured torque per joint as an SVG (default: none)");
+  cmd.add_option(
+      "--torque-constant-Nm-per-A", o.torque_constants_text,
+      "N.m per A, one for all joints or one per joint: lets current_<joint> columns (A) stand in for "
+      "tau_<joint> (default: none, current columns refused)");
+  cmd.add_option("--plot", o.plot_path,
+                 "Also write predicted vs measured torque per joint as an SVG (default: none)");
 }
 
 }  // namespace
 
 void add_calib_fit_commands(CLI::App& calib, int& exit_code) {
   auto o = std::make_shared<FitOptions>();
-  CLI::App* fit = calib.add_subcommand(
-      "fit",
-      "Identify the arm's gravity model from its own samples (Ceres): the identifiable link masses and first\n"
-      "moments (the rest held at the URDF, a weighted prior), per joint a torque offset and Coulomb friction\n"
-      "(from the two approach directions), optionally a current->torque scale. Robust (Huber) loss, masses >= 0.\n"
-      "Prints residuals, standard deviations (ceres::Covariance), the condition number and what the data cannot\n"
-      "identify; exit 2 and no file when the data cannot identify what the arm allows.\n"
-      "Example:\n"
-      "  airec calib fit --urdf models/leader_arm.urdf --data left.csv --out left_gravity.toml --plot left.svg");
+  CLI::App* fit =
+      calib.add_subcommand("fit",
+                           "Identify the arm's gravity model from its own samples (Ceres): the identifiable "
+                           "link masses and first\n"
+                           "moments (the rest held at the URDF, a weighted prior), per joint a torque offset "
+                           "and Coulomb friction\n"
+                           "(from the two approach directions), optionally a current->torque scale. Robust "
+                           "(Huber) loss, masses >= 0.\n"
+                           "Prints residuals, standard deviations (ceres::Covariance), the condition number "
+                           "and what the data cannot\n"
+                           "identify; exit 2 and no file when the data cannot identify what the arm allows.\n"
+                           "Example:\n"
+                           "  airec calib fit --urdf models/leader_arm.urdf --data left.csv --out "
+                           "left_gravity.toml --plot left.svg");
   add_data_options(*fit, *o);
   fit->add_option("--out", o->out_path, "The calibration file to write (TOML)")->required();
   fit->add_flag("--no-offset", o->no_offset, "Do not fit a per-joint torque offset (default: fit it)");
   fit->add_flag("--no-friction", o->no_friction,
                 "Do not fit Coulomb friction (default: fit it; needs both approach directions)");
-  fit->add_flag("--fit-torque-scale", o->fit_torque_scale,
-                "Fit a per-joint current->torque scale, 1 +- 0.1 prior (default: off; it trades off against the "
-                "masses, so only the prior pins it)");
+  fit->add_flag(
+      "--fit-torque-scale", o->fit_torque_scale,
+      "Fit a per-joint current->torque scale, 1 +- 0.1 prior (default: off; it trades off against the "
+      "masses, so only the prior pins it)");
   fit->add_option("--prior-fraction", o->prior_fraction,
                   "How far the URDF's masses and first moments are trusted, as a fraction (default 0.3)")
       ->check(CLI::Range(0.01, 10.0));
@@ -248,14 +261,16 @@ void add_calib_fit_commands(CLI::App& calib, int& exit_code) {
 
   CLI::App* validate = calib.add_subcommand(
       "validate",
-      "Torque prediction error per joint of a gravity calibration on held-out samples (and the URDF model's,\n"
+      "Torque prediction error per joint of a gravity calibration on held-out samples (and the URDF "
+      "model's,\n"
       "for comparison). Exit 1 if --max-rms-Nm is given and a joint exceeds it.\n"
       "Example:\n"
       "  airec calib validate --urdf models/leader_arm.urdf --calib left_gravity.toml --data held_out.csv");
   add_data_options(*validate, *o);
   validate->add_option("--calib", o->calib_path, "The gravity calibration (`airec calib fit`)")->required();
-  validate->add_option("--max-rms-Nm", o->max_rms_Nm,
-                       "Fail (exit 1) when a joint's rms error exceeds this, N.m (default 0: report only)")
+  validate
+      ->add_option("--max-rms-Nm", o->max_rms_Nm,
+                   "Fail (exit 1) when a joint's rms error exceeds this, N.m (default 0: report only)")
       ->check(CLI::NonNegativeNumber);
   validate->callback([o, &exit_code] { exit_code = run_validate(*o); });
 }

@@ -17,9 +17,9 @@
 #include "airec/sim/camera_renderer.hpp"
 #include "airec/sim/posture_metrics.hpp"
 #include "bridge/bridge_recording.hpp"
+#include "bridge/bridge_replay.hpp"
 #include "calibration/gravity_calibration.hpp"
 #include "calibration/leader_calibrations.hpp"
-#include "bridge/bridge_replay.hpp"
 #include "recording/episode_layout.hpp"
 #include "recording/episode_recorder.hpp"
 #include "sim/teleop_session.hpp"
@@ -41,7 +41,6 @@ struct SimTeleopOptions {
   std::vector<std::string> calib_paths;  // gravity calibrations, each of the left or the right leader
   std::array<std::optional<GravityCalibration>, 2> calibrations{};  // from calib_paths, per leader
 };
-
 
 // The operator's task, as offsets of the hand from where it starts (m), over duration_s: reach forward and
 // down, close the grippers (the trigger schedule), lift, move aside, come back.
@@ -264,8 +263,8 @@ int run_sim_teleop(const SimTeleopOptions& given) {
   layout.attributes.calibration_id = "sim: models/leader_arm*.urdf nominal";
   for (std::size_t a = 0; a < 2; ++a)
     if (o.calibrations[a])
-      layout.attributes.calibration_id += std::string(a == 0 ? "; left" : "; right") + " leader gravity " +
-                                          o.calibrations[a]->data_source;
+      layout.attributes.calibration_id +=
+          std::string(a == 0 ? "; left" : "; right") + " leader gravity " + o.calibrations[a]->data_source;
   layout.attributes.config_hash = config_hash(o.config_path);
 
   std::vector<std::pair<bool, std::vector<sim::JointTrajectory>>> trajectories;

@@ -194,10 +194,10 @@ class LeaderSession {
     CalibrationBuildResult r = calibration_data_from_arm(loaded.arm, b);
     if (!r.ok) throw std::runtime_error(urdf + ": " + r.error);
     if (calibration != nullptr)
-      apply_gravity_calibration(*calibration, loaded.arm, "the leader's gravity calibration",
-                                file_neutral && !o.neutral_rad ? BlobNeutralSource::kCalibration
-                                                               : BlobNeutralSource::kGiven,
-                                r.data);
+      apply_gravity_calibration(
+          *calibration, loaded.arm, "the leader's gravity calibration",
+          file_neutral && !o.neutral_rad ? BlobNeutralSource::kCalibration : BlobNeutralSource::kGiven,
+          r.data);
     if (o.gravity_parameters) {
       const core::GravityParameters<double>& p = *o.gravity_parameters;
       if (p.link_count != r.data.arm.joint_count)

@@ -1,6 +1,7 @@
-// The gravity fit's two cost functors (host/src/calibration/gravity_torque_cost.hpp, parameter_prior_cost.hpp):
-// the residual is the equation of their header comments in standard deviations, and the analytic Jacobians
-// agree with central differences of the residual (plain arrays: this binary forbids Eigen's heap).
+// The gravity fit's two cost functors (host/src/calibration/gravity_torque_cost.hpp,
+// parameter_prior_cost.hpp): the residual is the equation of their header comments in standard deviations,
+// and the analytic Jacobians agree with central differences of the residual (plain arrays: this binary
+// forbids Eigen's heap).
 #include <gtest/gtest.h>
 
 #include <array>
@@ -50,7 +51,8 @@ TEST(GravityTorqueCost, ResidualIsTheScaledTorqueMinusGravityOffsetAndFrictionIn
   double j_offset = 0, j_friction = 0, j_scale = 0;
   std::array<double*, 4> jacobians = {j_theta.data(), &j_offset, &j_friction, &j_scale};
   ASSERT_TRUE(cost.Evaluate(p.data(), &residual, jacobians.data()));
-  for (std::size_t i = 0; i < 4; ++i) EXPECT_NEAR(j_theta[i], numeric_column(cost, blocks, 0, i)[0], 1e-6) << i;
+  for (std::size_t i = 0; i < 4; ++i)
+    EXPECT_NEAR(j_theta[i], numeric_column(cost, blocks, 0, i)[0], 1e-6) << i;
   EXPECT_NEAR(j_offset, numeric_column(cost, blocks, 1, 0)[0], 1e-6);
   EXPECT_NEAR(j_friction, numeric_column(cost, blocks, 2, 0)[0], 1e-6);
   EXPECT_NEAR(j_scale, numeric_column(cost, blocks, 3, 0)[0], 1e-6);

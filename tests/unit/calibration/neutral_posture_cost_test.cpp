@@ -68,7 +68,8 @@ TEST_F(NeutralPostureCostTest, CreateGivesTheJacobianOfGravity) {
 TEST_F(NeutralPostureCostTest, RefusesAMismatchedPostureOrANegativeWeight) {
   EXPECT_THROW(NeutralPostureCost(gravity_, {0.0, 0.0}, 1.0), std::invalid_argument);
   EXPECT_THROW(NeutralPostureCost(gravity_, preferred_, -1.0), std::invalid_argument);
-  EXPECT_THROW(NeutralPostureCost(gravity_, preferred_, std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);
+  EXPECT_THROW(NeutralPostureCost(gravity_, preferred_, std::numeric_limits<double>::quiet_NaN()),
+               std::invalid_argument);
 }
 
 }  // namespace

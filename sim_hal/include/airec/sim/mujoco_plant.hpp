@@ -47,8 +47,8 @@ class PlantLoadError : public std::runtime_error {
 // The leader arm's actuators in the order of ArmPlant::motors() (arm_plant.hpp).
 std::vector<std::string> leader_actuator_names();
 
-// The arm as built rather than as drawn: every body's mass and centre of mass moved off the MJCF's (and so the
-// URDF's) values, the way printed parts, cables and screws move a real arm's. Per body, with u uniform in
+// The arm as built rather than as drawn: every body's mass and centre of mass moved off the MJCF's (and so
+// the URDF's) values, the way printed parts, cables and screws move a real arm's. Per body, with u uniform in
 // [-1, 1] drawn from the seed: mass * (1 + max_fraction u), and each centre-of-mass coordinate
 // + max_fraction u' max(|c|, min_length_m) (a centre on an axis moves off it). Inertias are kept (statics do
 // not need them). The gravity calibration's simulated arm (docs/calibration.md).

@@ -65,9 +65,9 @@ struct SimServoConfig {
   std::uint16_t input_voltage_dV = 120;  // 12.0 V, the e-manual's recommended supply
   std::uint8_t temperature_degC = 32;
   // Noise on the Present Current reading only (the motor's current, and so its torque, stay exact): a
-  // Gaussian of this standard deviation in LSB (2.69 mA), drawn afresh each physics step from noise_seed, then
-  // rounded. 0: none. A real XM430's reading scatters by a few LSB at rest (the gravity calibration's noise
-  // floor, docs/calibration.md).
+  // Gaussian of this standard deviation in LSB (2.69 mA), drawn afresh each physics step from noise_seed,
+  // then rounded. 0: none. A real XM430's reading scatters by a few LSB at rest (the gravity calibration's
+  // noise floor, docs/calibration.md).
   double current_noise_std_lsb = 0.0;
   std::uint64_t noise_seed = 1;
   // How the servo is mounted on the joint it drives (the physical side; Drive Mode's reverse bit applies on
