@@ -26,4 +26,5 @@ check direction 2 'dir.csv:3:2: direction .2. is not \+1 or -1' -- "$AIREC" cali
 check duplicate 2 'dup.csv:3:1: pose 0 direction 1 again \(first on line 2\)' -- "$AIREC" calib fit --urdf "$U" --data "$tmp/dup.csv" --out "$tmp/c.toml"
 check no-file 2 'no-such.csv: cannot open' -- "$AIREC" calib fit --urdf "$U" --data "$tmp/no-such.csv" --out "$tmp/c.toml"
 check validate-no-calib 2 'no-such.toml' -- "$AIREC" calib validate --urdf "$U" --calib "$tmp/no-such.toml" --data "$tmp/two.csv"
+check prior-range 2 "prior-fraction 20 is outside 0.01..10" -- "$AIREC" calib fit --urdf "$U" --data "$tmp/two.csv" --out "$tmp/c.toml" --prior-fraction 20
 finish

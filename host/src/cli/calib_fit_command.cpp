@@ -128,6 +128,14 @@ void print_fit_report(const GravityFitResult& r, const UrdfArm& arm, const Gravi
 }
 
 int run_fit(const FitOptions& o) {
+  if (!(o.prior_fraction >= 0.01 && o.prior_fraction <= 10.0)) {
+    std::cerr << "airec calib fit: --prior-fraction " << o.prior_fraction << " is outside 0.01..10\n";
+    return 2;
+  }
+  if (!(o.huber_sigma >= 0.5 && o.huber_sigma <= 100.0)) {
+    std::cerr << "airec calib fit: --huber-sigma " << o.huber_sigma << " is outside 0.5..100\n";
+    return 2;
+  }
   UrdfArm arm;
   if (!load_arm(o.urdf_path, arm, "fit")) return 2;
   GravitySampleSet data;
@@ -251,12 +259,11 @@ void add_calib_fit_commands(CLI::App& calib, int& exit_code) {
       "--fit-torque-scale", o->fit_torque_scale,
       "Fit a per-joint current->torque scale, 1 +- 0.1 prior (default: off; it trades off against the "
       "masses, so only the prior pins it)");
-  fit->add_option("--prior-fraction", o->prior_fraction,
-                  "How far the URDF's masses and first moments are trusted, as a fraction (default 0.3)")
-      ->check(CLI::Range(0.01, 10.0));
+  fit->add_option(
+      "--prior-fraction", o->prior_fraction,
+      "How far the URDF's masses and first moments are trusted, as a fraction, 0.01..10 (default 0.3)");
   fit->add_option("--huber-sigma", o->huber_sigma,
-                  "Huber loss threshold in noise standard deviations (default 2.5)")
-      ->check(CLI::Range(0.5, 100.0));
+                  "Huber loss threshold in noise standard deviations, 0.5..100 (default 2.5)");
   fit->callback([o, &exit_code] { exit_code = run_fit(*o); });
 
   CLI::App* validate = calib.add_subcommand(
