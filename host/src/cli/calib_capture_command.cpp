@@ -5,6 +5,7 @@
 // refused. SIGINT: no new move, the arm holds where it is (torque on), the rows measured are on disk; a
 // second SIGINT during the rest move (--rest) stops that too.
 #include "cli/calib_capture_command.hpp"
+#include "cli/calib_neutral_command.hpp"
 
 #include <unistd.h>
 
@@ -121,22 +122,6 @@ class ProgressBar {
   std::chrono::steady_clock::time_point start_;
 };
 
-bool parse_angles(const std::string& text, std::vector<double>& out) {
-  out.clear();
-  std::stringstream ss(text);
-  std::string field;
-  while (std::getline(ss, field, ',')) {
-    std::size_t used = 0;
-    try {
-      out.push_back(std::stod(field, &used));
-    } catch (const std::exception&) {
-      return false;
-    }
-    if (used != field.size() || !std::isfinite(out.back())) return false;
-  }
-  return !out.empty() && text.back() != ',';
-}
-
 // The rows of an existing --out, after checking that it was made with this pose set; throws CaptureError.
 std::set<std::pair<int, int>> rows_already_captured(const CaptureOptions& o,
                                                     const std::vector<std::string>& joints,
@@ -203,7 +188,8 @@ int run_capture(const CaptureOptions& o) {
   }
   std::vector<double> rest;
   if (!o.rest_text.empty()) {
-    if (!parse_angles(o.rest_text, rest) || rest.size() != arm.joint_names.size())
+    std::string list_error;
+    if (!parse_angle_list(o.rest_text, "--rest", rest, list_error) || rest.size() != arm.joint_names.size())
       return fail(
           "--rest needs " + std::to_string(arm.joint_names.size()) + " angles in rad, comma-separated",
           kBadInput);

@@ -55,32 +55,6 @@ std::string reproducing_command(const CalibOptions& o, std::uint64_t serial) {
   return c + " --out " + o.out_path;
 }
 
-// Parses "a,b,c" into finite numbers; false with a message naming the offending field.
-bool parse_angles(const std::string& text, std::vector<double>& values, std::string& error) {
-  values.clear();
-  std::stringstream ss(text);
-  std::string field;
-  int index = 0;
-  while (std::getline(ss, field, ',')) {
-    ++index;
-    char* end = nullptr;
-    const double v = std::strtod(field.c_str(), &end);
-    const bool only_space =
-        end != nullptr &&
-        field.find_first_not_of(" \t", static_cast<std::size_t>(end - field.c_str())) == std::string::npos;
-    if (field.find_first_not_of(" \t") == std::string::npos || !only_space || !std::isfinite(v)) {
-      error = "value " + std::to_string(index) + " of --neutral ('" + field + "') is not a finite number";
-      return false;
-    }
-    values.push_back(v);
-  }
-  if (values.empty() || text.back() == ',') {
-    error = "--neutral needs one angle in rad per joint, comma-separated";
-    return false;
-  }
-  return true;
-}
-
 // The leader's measured zeros and directions (`airec calib joints --leader-blob`) into the blob's servos,
 // joint by joint; false with a message if the file does not fit this arm.
 bool apply_leader_joint_calibration(const std::string& path, core::CalibrationData& data,
@@ -120,7 +94,7 @@ int run_blob(const CalibOptions& o) {
     std::cerr << "airec calib blob: --neutral is required (or --calib with a [neutral] table)\n";
     return 2;
   }
-  if (!o.neutral_text.empty() && !parse_angles(o.neutral_text, options.neutral_rad, error)) {
+  if (!o.neutral_text.empty() && !parse_angle_list(o.neutral_text, "--neutral", options.neutral_rad, error)) {
     std::cerr << "airec calib blob: " << error << "\n";
     return 2;
   }

@@ -1,4 +1,5 @@
 #include "cli/calib_fit_command.hpp"
+#include "cli/calib_neutral_command.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -46,17 +47,12 @@ bool parse_torque_constants(const std::string& text, std::size_t joints, std::ve
                             std::string& error) {
   out.clear();
   if (text.empty()) return true;
-  std::stringstream ss(text);
-  std::string field;
-  while (std::getline(ss, field, ',')) {
-    char* end = nullptr;
-    const double v = std::strtod(field.c_str(), &end);
-    if (field.empty() || *end != '\0' || !std::isfinite(v) || v <= 0.0) {
-      error = "--torque-constant-Nm-per-A: '" + field + "' is not a positive number";
+  if (!parse_angle_list(text, "--torque-constant-Nm-per-A", out, error)) return false;
+  for (const double v : out)
+    if (v <= 0.0) {
+      error = "--torque-constant-Nm-per-A: every value must be > 0 N.m/A";
       return false;
     }
-    out.push_back(v);
-  }
   if (out.size() == 1) out.assign(joints, out.front());
   if (out.size() != joints) {
     error = "--torque-constant-Nm-per-A: " + std::to_string(out.size()) + " values for " +

@@ -2,6 +2,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include <string>
+#include <vector>
+
 namespace airec::host {
 
 // `calib neutral` under the `calib` command (calib_neutral_command.cpp).
