@@ -13,6 +13,15 @@ add_library(airec_embedded_rules INTERFACE)
 target_compile_options(airec_embedded_rules INTERFACE -fno-exceptions -fno-rtti)
 target_compile_definitions(airec_embedded_rules INTERFACE EIGEN_NO_MALLOC EIGEN_MPL2_ONLY)
 
+# Under ASan, Eigen's headers switch to their own aligned allocator (Memory.h: __SANITIZE_ADDRESS__), while
+# Debian's libceres was built with the plain one: a matrix allocated by an Eigen template instantiated here and
+# freed by the same template inside libceres is a bad free (2026-12-22, ceres::Covariance's SVD). glibc's and
+# ASan's malloc are 16-byte aligned, what Eigen needs on x86-64 without AVX, so the sanitized builds use the
+# plain allocator too, as every unsanitized build does.
+if(AIREC_SANITIZE OR AIREC_LIBFUZZER)
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+endif()
+
 if(AIREC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
