@@ -15,6 +15,19 @@ set(AIREC_MODELS_DIR "${PROJECT_SOURCE_DIR}/models")
 
 # Unit tests: one binary, every tests/unit/**/*_test.cpp.
 file(GLOB_RECURSE airec_unit_test_sources CONFIGURE_DEPENDS unit/*_test.cpp)
+# The gravity calibration's tests run Ceres and Eigen's dynamic matrices, which the host library allocates: they
+# are their own binary, without EIGEN_NO_MALLOC (a template instantiated here under it would also be used by
+# the library, and its heap use would abort a debug build).
+list(FILTER airec_unit_test_sources EXCLUDE REGEX "/unit/calibration/")
+file(GLOB airec_calibration_test_sources CONFIGURE_DEPENDS unit/calibration/*_test.cpp)
+add_executable(airec_calibration_tests ${airec_calibration_test_sources})
+target_include_directories(airec_calibration_tests PRIVATE support)
+target_link_libraries(airec_calibration_tests PRIVATE airec_host airec_sim_hal GTest::gtest_main airec_warnings)
+target_compile_definitions(airec_calibration_tests PRIVATE AIREC_MODELS_DIR="${AIREC_MODELS_DIR}"
+                                                           AIREC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                           AIREC_BINARY="$<TARGET_FILE:airec>")
+add_dependencies(airec_calibration_tests airec)
+gtest_discover_tests(airec_calibration_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 add_executable(airec_unit_tests ${airec_unit_test_sources})
 target_include_directories(airec_unit_tests PRIVATE support)
 target_link_libraries(airec_unit_tests PRIVATE airec_core airec_host airec_sim_hal GTest::gtest_main airec_warnings)
