@@ -81,7 +81,8 @@ RankAnalysis analyse_rank(const Eigen::MatrixXd& w, const std::vector<std::strin
   Eigen::MatrixXd scaled(w.rows(), static_cast<Eigen::Index>(live.size()));
   for (std::size_t k = 0; k < live.size(); ++k)
     scaled.col(static_cast<Eigen::Index>(k)) = w.col(live[k]) / w.col(live[k]).norm();
-  const Eigen::BDCSVD<Eigen::MatrixXd> svd(scaled, Eigen::ComputeThinV);
+  // Full V: with fewer rows than columns the thin V lacks the null directions, which are what is reported.
+  const Eigen::BDCSVD<Eigen::MatrixXd> svd(scaled, Eigen::ComputeFullV);
   const Eigen::VectorXd& s = svd.singularValues();
   const double s_max = s.size() > 0 ? s[0] : 0.0;
   for (Eigen::Index i = 0; i < s.size(); ++i)
