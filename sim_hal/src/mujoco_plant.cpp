@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <string>
 
+#include "splitmix64.hpp"
+
 namespace airec::sim {
 
 namespace {
@@ -107,15 +109,8 @@ MujocoArmPlant::MujocoArmPlant(const MujocoPlantConfig& config) {
 void MujocoArmPlant::perturb_masses(const MassPerturbation& p) {
   mjModel* m = model_.get();
   std::uint64_t state = p.seed * 0x9E3779B97F4A7C15ull;
-  auto uniform = [&state] {  // splitmix64 -> [-1, 1]
-    state += 0x9E3779B97F4A7C15ull;
-    std::uint64_t z = state;
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    z ^= z >> 31;
-    return static_cast<double>(z >> 11) * 0x1.0p-52 - 1.0;
-  };
-  for (int b = 1; b < m->nbody; ++b) {  // body 0 is the world
+  auto uniform = [&state] { return 2.0 * unit_interval(splitmix64(state)) - 1.0; };  // [-1, 1)
+  for (int b = 1; b < m->nbody; ++b) {                                               // body 0 is the world
     if (m->body_mass[b] <= 0.0) continue;
     m->body_mass[b] *= 1.0 + p.max_fraction * uniform();
     double* c = m->body_ipos + 3 * b;

@@ -6,6 +6,7 @@
 
 #include "airec/dxl/endian.hpp"
 #include "airec/dxl/packet.hpp"
+#include "splitmix64.hpp"
 
 namespace airec::sim {
 
@@ -812,14 +813,8 @@ void SimServo::control_step(std::uint64_t step_start_ns, double dt_s, MotorPort&
 
 // A standard normal draw (Box-Muller over splitmix64): deterministic per servo, no allocation.
 double SimServo::next_gaussian() {
-  auto next_unit = [this] {
-    noise_state_ += 0x9E3779B97F4A7C15ull;
-    std::uint64_t z = noise_state_;
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    z ^= z >> 31;
-    return (static_cast<double>(z >> 11) + 0.5) * 0x1.0p-53;  // in (0, 1)
-  };
+  // In (0, 1): half a step off 0, so the logarithm is finite.
+  auto next_unit = [this] { return unit_interval(splitmix64(noise_state_)) + 0x1.0p-54; };
   const double u1 = next_unit();
   const double u2 = next_unit();
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);

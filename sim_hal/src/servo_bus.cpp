@@ -5,6 +5,7 @@
 
 #include "airec/dxl/endian.hpp"
 #include "airec/dxl/packet.hpp"
+#include "splitmix64.hpp"
 
 namespace airec::sim {
 
@@ -17,18 +18,6 @@ constexpr std::uint64_t kNsPerSecond = 1'000'000'000;
 constexpr std::size_t kStatusHeaderBytes = 8;
 constexpr std::size_t kScheduleCapacity = 8192;
 constexpr std::size_t kMaxListedServos = 256;
-
-std::uint64_t splitmix64(std::uint64_t& state) {
-  std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-// [0, 1) from the top 53 bits: exact and the same on every platform (std distributions are not).
-double unit_interval(std::uint64_t bits) {
-  return static_cast<double>(bits >> 11) * 0x1.0p-53;
-}
 
 struct SequencedAnswer {
   std::size_t line;

@@ -14,6 +14,7 @@
 #include "airec/core/calibration_blob.hpp"
 #include "bridge/bridge_config.hpp"
 #include "bridge/toml_section.hpp"
+#include "calibration/fnv1a.hpp"
 
 namespace airec::host {
 namespace {
@@ -188,11 +189,8 @@ bool is_hash(const std::string& text) {
 }  // namespace
 
 std::string kinematics_hash(const UrdfArm& arm) {
-  std::uint64_t h = 14695981039346656037ull;
-  const auto mix_byte = [&h](std::uint8_t b) {
-    h ^= b;
-    h *= 1099511628211ull;
-  };
+  Fnv1a64 h;
+  const auto mix_byte = [&h](std::uint8_t b) { h.byte(b); };
   const auto mix_text = [&](const char* text) {
     for (; *text != '\0'; ++text) mix_byte(static_cast<std::uint8_t>(*text));
     mix_byte(0);  // "ab"+"c" is not "a"+"bc"
@@ -201,7 +199,7 @@ std::string kinematics_hash(const UrdfArm& arm) {
   const auto mix_number = [&](double v) {
     if (v == 0.0) v = 0.0;  // -0 and +0 are the same kinematics
     const auto bits = std::bit_cast<std::uint64_t>(v);
-    for (int b = 0; b < 8; ++b) mix_byte(static_cast<std::uint8_t>(bits >> (8 * b)));
+    h.word(bits);
   };
   const core::ArmModel<double>& m = arm.model;
   for (int i = 0; i < m.joint_count; ++i) {
@@ -214,9 +212,7 @@ std::string kinematics_hash(const UrdfArm& arm) {
     mix_number(j.lower_rad);
     mix_number(j.upper_rad);
   }
-  char text[17];
-  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(h));
-  return text;
+  return h.hex();
 }
 
 std::string gravity_calibration_toml(const GravityCalibration& c) {

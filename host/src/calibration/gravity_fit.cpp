@@ -172,13 +172,14 @@ Eigen::MatrixXd stacked_design_matrix(const core::GravityModel<double>& gravity,
   return w;
 }
 
-IdentifiabilityReport analyse_identifiability(const UrdfArm& arm, const std::vector<GravitySample>& samples,
-                                              const GravityFitOptions& o) {
-  const core::GravityModel<double> gravity = nominal_model(arm);
+namespace {
+
+// analyse_identifiability for the samples' design matrix w (stacked_design_matrix), which the fit reuses.
+IdentifiabilityReport identifiability_of(const UrdfArm& arm, const core::GravityModel<double>& gravity,
+                                         const Eigen::MatrixXd& w, const GravityFitOptions& o) {
   IdentifiabilityReport report;
   report.parameter_names = parameter_names(arm.model.joint_count, o);
-  const RankAnalysis data =
-      analyse_rank(stacked_design_matrix(gravity, samples, o), report.parameter_names, o.rank_tolerance);
+  const RankAnalysis data = analyse_rank(w, report.parameter_names, o.rank_tolerance);
   const RankAnalysis rich = analyse_rank(stacked_design_matrix(gravity, rich_pose_set(arm, 400), o),
                                          report.parameter_names, o.rank_tolerance);
   report.rank = data.rank;
@@ -189,6 +190,14 @@ IdentifiabilityReport analyse_identifiability(const UrdfArm& arm, const std::vec
   for (std::size_t i = 0; i < report.parameter_names.size(); ++i)
     if (rich.identifiable[i] && !data.identifiable[i]) report.missing.push_back(report.parameter_names[i]);
   return report;
+}
+
+}  // namespace
+
+IdentifiabilityReport analyse_identifiability(const UrdfArm& arm, const std::vector<GravitySample>& samples,
+                                              const GravityFitOptions& o) {
+  const core::GravityModel<double> gravity = nominal_model(arm);
+  return identifiability_of(arm, gravity, stacked_design_matrix(gravity, samples, o), o);
 }
 
 std::vector<double> predicted_measured_torque_Nm(const core::GravityModel<double>& gravity,
@@ -226,7 +235,9 @@ GravityFitResult fit_gravity(const UrdfArm& arm, const GravitySampleSet& data, c
     return result;
   }
   const core::GravityModel<double> nominal = nominal_model(arm);
-  result.identifiability = analyse_identifiability(arm, samples, o);
+  // The design matrix: its rank says what the data identify, its rows are the residuals' regressors.
+  const Eigen::MatrixXd w = stacked_design_matrix(nominal, samples, o);
+  result.identifiability = identifiability_of(arm, nominal, w, o);
   const IdentifiabilityReport& id = result.identifiability;
   if (!id.missing.empty() || id.rank < id.structural_rank) {
     std::string list;
@@ -241,7 +252,6 @@ GravityFitResult fit_gravity(const UrdfArm& arm, const GravitySampleSet& data, c
 
   // A first, plain least-squares pass (minimum norm over the identifiable directions) estimates the torque
   // noise, robustly: sigma = 1.4826 MAD of its residuals, corrected for the fitted degrees of freedom.
-  const Eigen::MatrixXd w = stacked_design_matrix(nominal, samples, o);
   Eigen::VectorXd b(w.rows());
   for (std::size_t s = 0; s < samples.size(); ++s)
     for (int j = 0; j < n; ++j)
@@ -274,11 +284,12 @@ GravityFitResult fit_gravity(const UrdfArm& arm, const GravitySampleSet& data, c
   std::vector<double> offset(nj, 0.0), friction(nj, 0.0), scale(nj, 1.0);
   ceres::Problem::Options problem_options;
   ceres::Problem problem(problem_options);
-  for (const auto& s : samples) {
-    const Eigen::MatrixXd y = regressor_at(nominal, s.q_rad);
+  for (std::size_t si = 0; si < samples.size(); ++si) {
+    const GravitySample& s = samples[si];
     for (int j = 0; j < n; ++j) {
+      const Eigen::Index at = static_cast<Eigen::Index>(si) * n + j;
       std::vector<double> row(static_cast<std::size_t>(kPerLink * n));
-      for (int c = 0; c < kPerLink * n; ++c) row[static_cast<std::size_t>(c)] = y(j, c);
+      for (int c = 0; c < kPerLink * n; ++c) row[static_cast<std::size_t>(c)] = w(at, c);
       const auto k = static_cast<std::size_t>(j);
       problem.AddResidualBlock(new GravityTorqueCost(std::move(row), s.tau_Nm[k], s.direction, sigma),
                                new ceres::HuberLoss(o.huber_threshold_sigma), theta.data(), &offset[k],

@@ -10,6 +10,7 @@
 
 #include "airec/core/gravity_model.hpp"
 #include "airec/core/kinematics.hpp"
+#include "calibration/fnv1a.hpp"
 
 namespace airec::host {
 namespace {
@@ -93,19 +94,6 @@ std::vector<Eigen::Vector3d> arm_points(const core::ArmModel<double>& model, con
     points.push_back(pose.origin_world_m[static_cast<std::size_t>(i)]);
   points.push_back(pose.com_world_m[static_cast<std::size_t>(model.joint_count - 1)]);
   return points;
-}
-
-std::string hex64(std::uint64_t v) {
-  char text[17];
-  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(v));
-  return text;
-}
-
-void fnv1a(std::uint64_t& h, const std::string& s) {
-  for (const char c : s) {
-    h ^= static_cast<unsigned char>(c);
-    h *= 1099511628211ull;
-  }
 }
 
 // Orders the poses for short moves: nearest neighbour from the pose nearest the middle of the ranges, then
@@ -384,20 +372,20 @@ PoseSet choose_gravity_poses(const core::ArmModel<double>& model, const PoseSetO
   set.q_rad = poses;
   set.candidates = static_cast<int>(candidates.size());
   set.quality = pose_set_quality(model, poses, options.ridge);
-  std::uint64_t h = 14695981039346656037ull;
+  Fnv1a64 h;
   char text[256];
   std::snprintf(text, sizeof text, "%d %llu %.9g %d %.9g %.9g %.9g %.9g %.9g %d %.9g;", options.pose_count,
                 static_cast<unsigned long long>(options.seed), options.margin_rad,
                 options.candidates_per_pose, options.ridge, options.base_clearance_m,
                 options.segment_clearance_m, options.chain_gap_m, options.approach_delta_rad,
                 options.exchange_tries, options.shoulder_radius_m);
-  fnv1a(h, text);
+  h.text(text);
   for (const auto& q : poses)
     for (const double v : q) {
       std::snprintf(text, sizeof text, "%.9g,", v);
-      fnv1a(h, text);
+      h.text(text);
     }
-  set.fingerprint = hex64(h);
+  set.fingerprint = h.hex();
   return set;
 }
 

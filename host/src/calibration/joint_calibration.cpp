@@ -13,6 +13,7 @@
 #include "airec/core/calibration_blob.hpp"
 #include "bridge/bridge_config.hpp"
 #include "bridge/toml_section.hpp"
+#include "calibration/fnv1a.hpp"
 
 namespace airec::host {
 namespace {
@@ -75,22 +76,15 @@ const ServoCalibration* JointCalibration::find_id(std::uint8_t id) const {
 }
 
 std::string JointCalibration::content_hash() const {
-  std::uint64_t h = 14695981039346656037ull;
-  const auto mix = [&h](std::int64_t v) {
-    for (int b = 0; b < 8; ++b) {
-      h ^= static_cast<std::uint8_t>(static_cast<std::uint64_t>(v) >> (8 * b));
-      h *= 1099511628211ull;
-    }
-  };
+  Fnv1a64 h;
+  const auto mix = [&h](std::int64_t v) { h.word(static_cast<std::uint64_t>(v)); };
   for (const auto& s : servos) {
     mix(s.id);
     mix(s.joint);
     mix(s.map.zero_ticks);
     mix(s.map.direction);
   }
-  char text[17];
-  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(h));
-  return text;
+  return h.hex();
 }
 
 std::string check_step(const CalibrationPlan& plan, std::size_t joint_index,

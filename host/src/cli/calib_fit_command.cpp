@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "calibration/fnv1a.hpp"
 #include "calibration/gravity_calibration.hpp"
 #include "calibration/gravity_fit.hpp"
 #include "calibration/gravity_samples.hpp"
@@ -87,15 +88,10 @@ bool load_samples(const FitOptions& o, const UrdfArm& arm, GravitySampleSet& set
 // FNV-1a 64 of a file's bytes, 16 hex digits: which data a calibration came from.
 std::string file_hash(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
-  std::uint64_t h = 1469598103934665603ull;
+  Fnv1a64 h;
   char c;
-  while (f.get(c)) {
-    h ^= static_cast<unsigned char>(c);
-    h *= 1099511628211ull;
-  }
-  char buf[20];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
+  while (f.get(c)) h.byte(static_cast<std::uint8_t>(c));
+  return h.hex();
 }
 
 void print_fit_report(const GravityFitResult& r, const UrdfArm& arm, const GravitySampleSet& data) {
